@@ -1,0 +1,162 @@
+"""The robots' behaviours database: the knowledge base K and the rules repository R (section 3).
+
+- :class:`KnowledgeBase` is eq. (1), ``K = {T_i(x_i, y_i), m_i}``: the targets the team has found,
+  with their last seen position and a moving flag. It is shared by the whole team.
+- :class:`RulesRepository` is eqs. (2)-(6): one rule per sensed state, ``R_i: if S = S_i then
+  P(a_k | S_i)``, appended the first time any robot meets the state. Each rule holds the action
+  values ``Q(S_i, .)`` of the team table and how often it was used; its weight vector ``W_i``
+  (eq. 3) is derived from them by :func:`seqq.learning.action_weights`. ``R_0`` (nothing sensed)
+  is always present, first, and is never learned: its weights stay uniform, ``W_0 = [1/N ...]``
+  (eq. 5), which is the random search.
+- :class:`SharedKnowledge` bundles the two: the model-level object ``model.knowledge``.
+
+Forgetting targets (NOTES gap 6). Targets move, so an entry of K is refreshed on every sighting
+and dropped when it can no longer be right:
+
+1. its prey is surrounded (it is caught; it no longer needs following);
+2. a predator that was heading for it comes within sensing range of the stored position and does
+   not sense that prey there (the prey has moved on);
+3. optionally, it has not been refreshed for ``ttl`` steps;
+4. at the start of every trial, since every robot is placed at random again.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["KnowledgeBase", "RulesRepository", "SharedKnowledge", "Target"]
+
+
+@dataclass
+class Target:
+    """One entry ``T_i(x_i, y_i), m_i`` of the knowledge base (eq. 1).
+
+    Attributes:
+        prey: Which prey it is (robots recognise the target they see).
+        x: Last seen x.
+        y: Last seen y.
+        moving: ``m_i``: 1 if the prey had moved between its last two sightings, else 0.
+        seen_at: Model step of the last sighting.
+    """
+
+    prey: int
+    x: float
+    y: float
+    moving: int
+    seen_at: int
+
+
+class KnowledgeBase:
+    """The shared knowledge base K of eq. (1).
+
+    Args:
+        ttl: Drop a target that has not been seen for more than this many steps; None keeps
+            it until one of the other forgetting rules applies (see the module docstring).
+    """
+
+    def __init__(self, ttl: int | None = None) -> None:
+        self.ttl = ttl
+        self.targets: dict[int, Target] = {}
+
+    def __len__(self) -> int:
+        return len(self.targets)
+
+    def __contains__(self, prey: int) -> bool:
+        return prey in self.targets
+
+    def observe(self, prey: int, x: float, y: float, step: int) -> None:
+        """Record a sighting of ``prey`` at ``(x, y)``: store it or refresh it."""
+        target = self.targets.get(prey)
+        if target is None:
+            self.targets[prey] = Target(prey, x, y, 0, step)
+        else:
+            target.moving = int(target.x != x or target.y != y)
+            target.x = x
+            target.y = y
+            target.seen_at = step
+
+    def forget(self, prey: int) -> None:
+        """Drop the entry of ``prey`` if there is one."""
+        self.targets.pop(prey, None)
+
+    def expire(self, step: int) -> None:
+        """Drop the targets not seen for more than ``ttl`` steps (no-op when ttl is None)."""
+        if self.ttl is None:
+            return
+        stale = [p for p, t in self.targets.items() if step - t.seen_at > self.ttl]
+        for prey in stale:
+            del self.targets[prey]
+
+    def clear(self) -> None:
+        """Forget every target."""
+        self.targets.clear()
+
+    def records(self) -> list[dict]:
+        """The targets as rows ``{prey, x, y, moving, seen_at}``, ordered by prey."""
+        return [vars(self.targets[p]).copy() for p in sorted(self.targets)]
+
+
+class RulesRepository:
+    """The rules repository R of eqs. (2)-(6), one rule per state met.
+
+    Rules are numbered in the order their states were first met; rule 0 is ``R_0`` for the
+    state ``S_0 = 0`` (nothing sensed). There are at most ``2 ** n_sectors`` rules (eq. 6).
+
+    Args:
+        n_sectors: Number of sensing sectors, which is also the number N of actions.
+
+    Attributes:
+        keys: The state key of each rule (see :func:`seqq.sensing.bits_to_key`).
+        index: Map from state key to rule number.
+        q: The team's action values ``Q(S_i, .)``, one list of N floats per rule. Under a
+            private-table algorithm they stay zero and each robot's own table holds its values.
+        uses: How many times each rule chose an action.
+    """
+
+    def __init__(self, n_sectors: int = 8) -> None:
+        self.n_sectors = int(n_sectors)
+        self.n_actions = self.n_sectors
+        self.max_rules = 2**self.n_sectors
+        self.keys: list[int] = []
+        self.index: dict[int, int] = {}
+        self.q: list[list[float]] = []
+        self.uses: list[int] = []
+        self.lookup(0)
+
+    def __len__(self) -> int:
+        return len(self.keys)
+
+    def lookup(self, key: int) -> int:
+        """Steps (3.2)-(3.3): return the rule of state ``key``, appending it if it is new.
+
+        A new rule starts with all action values 0, so its weights are uniform like ``R_0``.
+        """
+        rule = self.index.get(key)
+        if rule is None:
+            rule = len(self.keys)
+            self.index[key] = rule
+            self.keys.append(key)
+            self.q.append([0.0] * self.n_actions)
+            self.uses.append(0)
+        return rule
+
+    def get(self, key: int) -> int | None:
+        """The rule number of state ``key``, or None if no robot has met it yet."""
+        return self.index.get(key)
+
+
+class SharedKnowledge:
+    """The behaviours database shared by the team: rules R and targets K.
+
+    Args:
+        n_sectors: Number of sensing sectors (and actions).
+        target_ttl: See :class:`KnowledgeBase`.
+
+    Attributes:
+        rules: The :class:`RulesRepository`.
+        targets: The :class:`KnowledgeBase`.
+    """
+
+    def __init__(self, n_sectors: int = 8, target_ttl: int | None = None) -> None:
+        self.rules = RulesRepository(n_sectors)
+        self.targets = KnowledgeBase(target_ttl)

@@ -1,0 +1,181 @@
+"""Expertise (eq. 12) and weighted strategy sharing (eqs. 13-15), in their standard form.
+
+The paper borrows weighted strategy sharing (WSS) from Ahmadabadi and Asadpour, "Expertness based
+cooperative Q-learning" (IEEE Trans. SMC-B 32(1), 2002). There, each robot learns on its own
+with eq. (11) at every step, and from time to time a *sharing step* replaces every robot's table
+by a weighted mean of the team's tables, ``Q_i <- sum_j W_ij Q_j``. Read literally, eqs. (14)-(15)
+would replace eq. (11) and so learn nothing from rewards; they are read as that sharing step
+(NOTES gap 4).
+
+Eq. (13) as printed, ``W_ij = (e_j - e_i) / sum_k e_k`` for ``e_j > e_i``, gives rows that do not
+sum to 1 and divides by zero or by a negative sum when the expertise values are not all positive.
+The "learning from experts" form of the 2002 paper is used instead::
+
+    W_ij = a (e_j - e_i) / sum_{k: e_k > e_i} (e_k - e_i)   if e_j > e_i
+    W_ii = 1 - a                                              if some e_k > e_i
+    W_ii = 1                                                  if no robot is more expert
+
+so a robot takes weight only from more expert robots, in proportion to the difference; the most
+expert robot keeps its own table; every row sums to 1; and it is defined for negative and for
+equal expertise. ``a`` is the impressibility (default 0.5).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "EXPERTISE_MEASURES",
+    "expertise",
+    "team_weights",
+    "wss_mix",
+    "wss_weights",
+]
+
+#: The expertise measures: the paper's eq. (12), and the four of Ahmadabadi and Asadpour.
+EXPERTISE_MEASURES = ("paper", "normal", "absolute", "positive", "negative")
+
+
+def expertise(
+    past: np.ndarray,
+    current: np.ndarray,
+    trial: int,
+    measure: str = "paper",
+    *,
+    past_pos: np.ndarray | None = None,
+    past_neg: np.ndarray | None = None,
+    current_pos: np.ndarray | None = None,
+    current_neg: np.ndarray | None = None,
+) -> np.ndarray:
+    """Eq. (12): each robot's expertise from its rewards.
+
+    ``r_i(t)`` is read as robot i's total reward in trial t, and ``T_n`` as the number of the
+    current trial. With ``measure="paper"``::
+
+        e_i = sum_{t < T_n} r_i(t) + r_i(T_n)           if r_i(T_n) >= 0
+        e_i = sum_{t < T_n} r_i(t) + r_i(T_n) / T_n     if r_i(T_n) < 0
+
+    The paper prints ``+ |r_i(T_n)| / T_n`` for the second case, which would turn a punishment
+    into a reward; its text says "the weight of punishments will decrease with the learning
+    time", so the punishment keeps its sign and is divided by ``T_n``.
+
+    The other measures, of Ahmadabadi and Asadpour (2002): ``"normal"`` is the plain sum of
+    rewards, ``"absolute"`` the sum of their absolute values, ``"positive"`` the sum of the
+    rewards above 0, ``"negative"`` the sum of the absolute punishments. They need the
+    per-sign sums.
+
+    Args:
+        past: Sum of each robot's rewards over the finished trials, shape (n,).
+        current: Each robot's reward in the current trial so far, shape (n,).
+        trial: ``T_n``, the current trial, >= 1.
+        measure: One of :data:`EXPERTISE_MEASURES`.
+        past_pos: Sum of the positive rewards over the finished trials (for the
+            sign-based measures).
+        past_neg: Sum of the absolute punishments over the finished trials.
+        current_pos: Positive rewards in the current trial.
+        current_neg: Absolute punishments in the current trial.
+
+    Returns:
+        The expertise values, shape (n,).
+    """
+    past = np.asarray(past, dtype=float)
+    current = np.asarray(current, dtype=float)
+    if measure == "paper":
+        return past + np.where(current >= 0.0, current, current / trial)
+    if measure == "normal":
+        return past + current
+    pos = np.asarray(past_pos, dtype=float) + np.asarray(current_pos, dtype=float)
+    neg = np.asarray(past_neg, dtype=float) + np.asarray(current_neg, dtype=float)
+    if measure == "absolute":
+        return pos + neg
+    if measure == "positive":
+        return pos
+    if measure == "negative":
+        return neg
+    raise ValueError(
+        f"measure must be one of {', '.join(EXPERTISE_MEASURES)}, actual value: {measure!r}"
+    )
+
+
+def wss_weights(expertise: np.ndarray, impressibility: float = 0.5) -> np.ndarray:
+    """Eq. (13), normalised: the n x n sharing weights ``W_ij``; every row sums to 1.
+
+    Args:
+        expertise: The expertise ``e_i`` of each robot, shape (n,); any real values.
+        impressibility: ``a`` in [0, 1], the share of its table a robot gives up to learn
+            from more expert robots.
+
+    Returns:
+        The matrix ``W`` with ``W[i, j]`` the weight robot i gives to robot j's table.
+    """
+    e = np.asarray(expertise, dtype=float)
+    diff = e[None, :] - e[:, None]  # diff[i, j] = e_j - e_i
+    gain = np.where(diff > 0.0, diff, 0.0)
+    total = gain.sum(axis=1)
+    learner = total > 0.0
+    w = np.zeros_like(gain)
+    w[learner] = impressibility * gain[learner] / total[learner, None]
+    w[np.arange(e.size), np.arange(e.size)] = np.where(learner, 1.0 - impressibility, 1.0)
+    return w
+
+
+def wss_mix(tables: np.ndarray, expertise: np.ndarray, impressibility: float = 0.5) -> np.ndarray:
+    """Eqs. (14)-(15) as the sharing step: ``Q_i <- sum_j W_ij Q_j`` with W from eq. (13).
+
+    Equal to ``wss_weights(expertise, a) @ tables`` (over the first axis) but O(n log n) in
+    time and O(n) in memory per table entry, by sorting the robots by expertise and using
+    suffix sums: ``sum_{j: e_j > e_i} (e_j - e_i) Q_j = S1_i - e_i S0_i``.
+
+    Args:
+        tables: The robots' values, shape (n, ...) (for example (n, N) for one state).
+        expertise: Shape (n,).
+        impressibility: ``a`` in [0, 1].
+
+    Returns:
+        The mixed tables, same shape.
+    """
+    q = np.asarray(tables, dtype=float)
+    e = np.asarray(expertise, dtype=float)
+    n = e.size
+    order = np.argsort(e, kind="stable")
+    es = e[order]
+    qs = q[order].reshape(n, -1)
+    # suffix sums over robots of strictly higher expertise
+    zero = np.zeros((1, qs.shape[1]))
+    s0 = np.concatenate([np.cumsum(qs[::-1], axis=0)[::-1], zero])
+    s1 = np.concatenate([np.cumsum((es[:, None] * qs)[::-1], axis=0)[::-1], zero])
+    c0 = np.concatenate([np.arange(n, 0, -1, dtype=float), [0.0]])
+    c1 = np.concatenate([np.cumsum(es[::-1])[::-1], [0.0]])
+    first = np.searchsorted(es, es, side="right")  # first robot strictly above each
+    gain_total = c1[first] - es * c0[first]
+    pulled = s1[first] - es[:, None] * s0[first]
+    learner = gain_total > 0.0
+    out = qs.copy()
+    out[learner] = (1.0 - impressibility) * qs[learner] + impressibility * (
+        pulled[learner] / gain_total[learner, None]
+    )
+    result = np.empty_like(out)
+    result[order] = out
+    return result.reshape(q.shape)
+
+
+def team_weights(expertise: np.ndarray) -> np.ndarray:
+    """How much each robot's table counts in the shared rules' values (eqs. 13 and 3).
+
+    The paper: "the behavior weight vector will be refined on the basis of the weighted sum of
+    teammate expertness". The shared rule's values are the mean of the robots' tables weighted
+    by ``e_j - min_k e_k``, that is, the row of eq. (13) for a learner less expert than
+    everyone, with impressibility 1. Uniform when all robots are equally expert.
+
+    Args:
+        expertise: Shape (n,).
+
+    Returns:
+        Non-negative weights summing to 1, shape (n,).
+    """
+    e = np.asarray(expertise, dtype=float)
+    gain = e - e.min()
+    total = gain.sum()
+    if not total > 0.0:
+        return np.full(e.size, 1.0 / e.size)
+    return gain / total
