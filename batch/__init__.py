@@ -1,0 +1,1 @@
+"""Experiment definitions (sweep files) that reproduce the paper and sweep its parameters."""

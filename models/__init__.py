@@ -1,0 +1,1 @@
+"""Mesa models built on seqq."""

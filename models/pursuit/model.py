@@ -1,0 +1,472 @@
+"""The paper's pursuit experiment (section 5) as a Mesa model.
+
+Twenty predators learn to follow and surround four preys in a bounded 10 x 10 arena. Each step,
+the predators act one at a time in a fixed order (index order), then the preys flee. A trial ends
+when every prey is surrounded or after ``max_trial_steps`` steps; the robots are then placed at
+random again and the learned rules carry over (NOTES gap 10). After ``n_trials`` trials the run
+ends.
+
+Every random number comes from ``model.rng`` (a :class:`numpy.random.Generator` seeded by Mesa):
+the placement draws one point per attempt, and every step draws one uniform number per robot
+(``rng.random(n_robots)``), used by that robot whatever it does. The same seed gives the same run.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import mesa
+from mesa.experimental.continuous_space import ContinuousSpace
+
+from models.pursuit.agents import Predator, Prey
+from seqq.arena import Arena
+from seqq.knowledge import SharedKnowledge
+from seqq.learners import ALGORITHMS, TeamLearner, settings_for
+from seqq.learning import action_weights
+from seqq.params import Param, check_values
+from seqq.sharing import EXPERTISE_MEASURES
+from seqq.surround import SURROUND_RULES, inside_hull
+
+__all__ = ["PARAMETERS", "PursuitModel"]
+
+_BIG = 1e9
+_P = Param
+
+#: Every parameter of :class:`PursuitModel`: type, default, allowed range and meaning.
+PARAMETERS: dict[str, Param] = {
+    p.name: p
+    for p in [
+        _P("algorithm", str, "improved", "learning algorithm", choices=tuple(ALGORITHMS)),
+        _P("n_predators", int, 20, "number of predators", low=1, high=1_000_000),
+        _P("n_preys", int, 4, "number of preys", low=1, high=1_000_000),
+        _P("width", float, 10.0, "arena width", low=0, high=_BIG, low_open=True),
+        _P("height", float, 10.0, "arena height", low=0, high=_BIG, low_open=True),
+        _P("sensing_radius", float, 1.0, "sensing radius", low=0, high=_BIG, low_open=True),
+        _P("max_step", float, 1.0, "longest predator step", low=0, high=_BIG, low_open=True),
+        _P("prey_step", float, 1.0, "longest prey step", low=0, high=_BIG),
+        _P("min_distance", float, 0.6, "no two robots come closer than this", low=0, high=_BIG),
+        _P("n_sectors", int, 8, "sensing sectors, and actions", low=2, high=16),
+        _P("alpha", float, 0.3, "learning rate (eq. 11)", low=0, high=1),
+        _P("gamma", float, 0.95, "discount factor (eq. 11)", low=0, high=1),
+        _P("epsilon", float, 0.5, "exploration probability in trial 1", low=0, high=1),
+        _P("epsilon_decay", float, 0.95, "epsilon factor per trial", low=0, high=1, low_open=True),
+        _P("epsilon_min", float, 0.01, "lowest epsilon", low=0, high=1),
+        _P("reward_approach", float, 0.2, "reward for moving nearer a prey", low=-_BIG, high=_BIG),
+        _P("reward_away", float, -0.2, "reward for moving away from a prey", low=-_BIG, high=_BIG),
+        _P("surround", str, "disc", "when a prey counts as surrounded", choices=SURROUND_RULES),
+        _P(
+            "body_radius",
+            float,
+            None,
+            "robot disc radius for the disc rule (None: min_distance / 2)",
+            low=0,
+            high=_BIG,
+            allow_none=True,
+        ),
+        _P(
+            "frame",
+            str,
+            "egocentric",
+            "sectors from the heading or the x axis",
+            choices=("egocentric", "world"),
+        ),
+        _P("n_trials", int, 50, "trials in a run", low=1, high=10_000_000),
+        _P("max_trial_steps", int, 500, "step limit of a trial", low=1, high=10_000_000),
+        _P(
+            "share_every", int, 1, "WSS sharing step every this many trials", low=1, high=1_000_000
+        ),
+        _P("impressibility", float, 0.5, "share a robot takes from experts (WSS)", low=0, high=1),
+        _P("expertise", str, "paper", "expertise measure (eq. 12)", choices=EXPERTISE_MEASURES),
+        _P(
+            "target_ttl",
+            int,
+            None,
+            "forget a target unseen for this many steps (None: never by age)",
+            low=1,
+            high=10_000_000,
+            allow_none=True,
+        ),
+        _P(
+            "closing_step",
+            bool,
+            True,
+            "after the last trial, one more step that moves nothing and repeats the final row",
+        ),
+        _P("seed", int, None, "random seed", low=0, high=2**63 - 1, allow_none=True),
+    ]
+}
+
+#: Reporters of the DataCollector: name -> model attribute (strings pickle, lambdas do not).
+MODEL_REPORTERS = {
+    "Trial": "trial",
+    "TrialStep": "trial_step",
+    "Searching": "searching",
+    "S0": "s0",
+    "Surrounded": "n_surrounded",
+    "Rules": "n_rules",
+    "Targets": "n_targets",
+    "Epsilon": "epsilon",
+    "TrialsDone": "trials_done",
+    "TrialsCompleted": "trials_completed",
+    "LastTrialSteps": "last_trial_steps",
+    "Sector1": "sector1",
+    "Sector4": "sector4",
+    "W1_a1": "w1_a1",
+    "W1_a8": "w1_a8",
+    "W4_a4": "w4_a4",
+    "W4_a5": "w4_a5",
+}
+
+TRIAL_COLUMNS = ["trial", "steps", "completed", "surrounded", "epsilon", "rules", "end_step"]
+
+
+class PursuitModel(mesa.Model):
+    """Predators learning to follow and surround preys (Song et al. 2014, section 5).
+
+    Args:
+        algorithm: ``"improved"`` (the paper's sequential Q-learning with knowledge sharing) or
+            ``"conventional"`` (independent Q-learners), or an ablation step: see
+            :data:`seqq.learners.ALGORITHMS`. Default ``"improved"``.
+        n_predators: Number of predators (default 20).
+        n_preys: Number of preys (default 4).
+        width: Arena width (default 10).
+        height: Arena height (default 10).
+        sensing_radius: Sensing radius of every robot (default 1).
+        max_step: Longest predator step (default 1).
+        prey_step: Longest prey step (default 1).
+        min_distance: No two robots ever come closer (default 0.6).
+        n_sectors: Sensing sectors, which is also the number of actions (default 8).
+        alpha: Learning rate (default 0.3).
+        gamma: Discount factor (default 0.95).
+        epsilon: Exploration probability in the first trial (default 0.5).
+        epsilon_decay: Factor applied to epsilon after each trial (default 0.95).
+        epsilon_min: Epsilon never falls below this (default 0.01).
+        reward_approach: Reward for a move nearer the prey sensed (default 0.2).
+        reward_away: Reward for a move away from it (default -0.2).
+        surround: ``"disc"`` (no free sector, robots as discs, walls block; default) or
+            ``"hull"`` (inside the convex hull of the predators within the sensing radius).
+        body_radius: Disc radius of a robot for the disc rule and the preys' sensing (default
+            None, meaning ``min_distance / 2``).
+        frame: ``"egocentric"`` (sectors and actions from the robot's heading, the direction of
+            its last move; default) or ``"world"`` (from the x axis).
+        n_trials: Trials in the run (default 50).
+        max_trial_steps: A trial that has not caught every prey ends after this many steps
+            (default 500).
+        share_every: The WSS sharing step runs after every this many trials (default 1).
+        impressibility: Share of its table a robot takes from more expert robots (default 0.5).
+        expertise: Expertise measure, ``"paper"`` (eq. 12; default), ``"normal"``,
+            ``"absolute"``, ``"positive"`` or ``"negative"``.
+        target_ttl: Forget a target of K not seen for this many steps (default None: only the
+            other forgetting rules of :mod:`seqq.knowledge` apply).
+        closing_step: After the last trial, keep ``running`` True for one more step that moves
+            nothing and collects the final row again, then stop (default True). This is what
+            keeps ``mesa.batch_run``, which drops the last collected row (mesa#2514), from
+            losing the last trial.
+        seed: Integer seed, or None for a random one.
+
+    Raises:
+        TypeError: A parameter of the wrong type or an unknown parameter.
+        ValueError: A value out of range, or a team that cannot be placed.
+    """
+
+    PARAMETERS = PARAMETERS
+
+    def __init__(self, **kwargs: Any) -> None:
+        p = check_values(PARAMETERS, kwargs)
+        if p["epsilon_min"] > p["epsilon"]:
+            raise ValueError(
+                f"epsilon_min must be in [0, epsilon={p['epsilon']}], "
+                f"actual value: {p['epsilon_min']}"
+            )
+        super().__init__(seed=p["seed"])
+        self.params = p
+        for name in (
+            "n_predators", "n_preys", "sensing_radius", "max_step", "prey_step",
+            "min_distance", "n_sectors", "reward_approach", "reward_away", "surround",
+            "n_trials", "max_trial_steps", "algorithm",
+        ):  # fmt: skip
+            setattr(self, name, p[name])
+        self.body_radius = (
+            p["min_distance"] / 2.0 if p["body_radius"] is None else p["body_radius"]
+        )
+        self.egocentric = p["frame"] == "egocentric"
+        self.sector_width = 2.0 * math.pi / self.n_sectors
+        n = self.n_predators + self.n_preys
+
+        self.knowledge = SharedKnowledge(self.n_sectors, p["target_ttl"])
+        settings = settings_for(
+            p["algorithm"],
+            **{k: p[k] for k in (
+                "alpha", "gamma", "epsilon", "epsilon_decay", "epsilon_min",
+                "share_every", "impressibility", "expertise",
+            )},
+        )  # fmt: skip
+        self.learner = TeamLearner(settings, self.n_predators, self.knowledge.rules)
+
+        self.space = ContinuousSpace(
+            [[0.0, p["width"]], [0.0, p["height"]]], torus=False, random=self.random, n_agents=n
+        )
+        self.arena = Arena(
+            p["width"],
+            p["height"],
+            n,
+            min_distance=p["min_distance"],
+            cell_size=self.sensing_radius,
+        )
+        self.predators = [Predator(self, i) for i in range(self.n_predators)]
+        self.preys = [Prey(self, self.n_predators + j) for j in range(self.n_preys)]
+        self.arena.mirror = self.space.agent_positions
+        self.free_prey = [True] * self.n_preys
+
+        self.trial = 0
+        self.trial_step = 0
+        self.trials_done = 0
+        self.trials_completed = 0
+        self.last_trial_steps = 0
+        self._trial_over = False
+        self._closing = False
+        self._weights_cache: dict[int, tuple[int, list[float]]] = {}
+        self._reset_counts()
+        self._start_trial()
+        self._count_initial_states()
+
+        self.datacollector = mesa.DataCollector(
+            model_reporters=MODEL_REPORTERS, tables={"trials": TRIAL_COLUMNS}
+        )
+        self.datacollector.collect(self)
+
+    # -- trials ------------------------------------------------------------------------------
+    def _start_trial(self) -> None:
+        """Place every robot at random again; the learned rules carry over (NOTES gap 10)."""
+        self.trial += 1
+        self.trial_step = 0
+        self._trial_over = False
+        self.arena.place_randomly(self.rng)
+        headings = self.rng.uniform(0.0, 2.0 * math.pi, self.arena.n)
+        for robot in (*self.predators, *self.preys):
+            robot.heading = float(headings[robot.index]) if self.egocentric else 0.0
+        for predator in self.predators:
+            predator.goal = -1
+        for prey in self.preys:
+            prey.surrounded = False
+        self.free_prey = [True] * self.n_preys
+        self.knowledge.targets.clear()
+
+    def _end_trial(self) -> None:
+        completed = self.n_surrounded == self.n_preys
+        self.trials_done += 1
+        self.trials_completed += int(completed)
+        self.last_trial_steps = self.trial_step
+        self.datacollector.add_table_row(
+            "trials",
+            {
+                "trial": self.trial,
+                "steps": self.trial_step,
+                "completed": completed,
+                "surrounded": self.n_surrounded,
+                "epsilon": self.learner.epsilon,
+                "rules": self.n_rules,
+                "end_step": self.steps,
+            },
+        )
+        self.learner.end_trial(self.trial)
+        if self.trial >= self.n_trials:
+            if self.params["closing_step"]:
+                self._closing = True
+            else:
+                self.running = False
+        else:
+            self._trial_over = True
+
+    def _update_surrounded(self) -> None:
+        """Mark the preys that the surround rule now holds; they stay caught for the trial."""
+        targets = self.knowledge.targets
+        for prey in self.preys:
+            if prey.surrounded:
+                continue
+            if self.surround == "disc":
+                caught = prey.sense() == (1 << self.n_sectors) - 1
+            else:
+                caught = self._inside_predator_hull(prey.index)
+            if caught:
+                prey.surrounded = True
+                self.free_prey[prey.number] = False
+                targets.forget(prey.index)
+
+    def _inside_predator_hull(self, j: int) -> bool:
+        arena = self.arena
+        near = [k for k in arena.neighbours(j, self.sensing_radius) if k < self.n_predators]
+        return inside_hull(
+            arena.x[j], arena.y[j], [arena.x[k] for k in near], [arena.y[k] for k in near]
+        )
+
+    # -- stepping ----------------------------------------------------------------------------
+    def _count_initial_states(self) -> None:
+        """Fill the step-0 reporters from what each predator would sense at placement.
+
+        Sensing here has no side effect (no rule is appended, K stays empty), so the initial
+        row shows the searching predators that Figure 4 starts from.
+        """
+        for p in self.predators:
+            key = p._observe(first=False)
+            self.count_s0 += key == 0
+            self.count_searching += key == 0
+            self.count_sector1 += bool(key & 1)
+            self.count_sector4 += bool(key & 8)
+
+    def _reset_counts(self) -> None:
+        self.count_s0 = 0
+        self.count_searching = 0
+        self.count_sector1 = 0
+        self.count_sector4 = 0
+        self.claims: dict[int, int] = {}
+        self.taken: set[tuple[int, int]] = set()
+
+    def step(self) -> None:
+        """One step: every predator in order, then every prey; then the trial bookkeeping."""
+        if self._closing:
+            self._closing = False
+            self.running = False
+            self.datacollector.collect(self)
+            return
+        if self._trial_over:
+            self._start_trial()
+        u = self.rng.random(self.arena.n).tolist()
+        self._reset_counts()
+        predators = self.predators
+        if self.learner.settings.sequential:
+            for p in predators:
+                p.sense()
+                p.act(u[p.index])
+                p.learn()
+        else:
+            for p in predators:
+                p.sense()
+            for p in predators:
+                p.act(u[p.index])
+            for p in predators:
+                p.learn()
+        self._update_surrounded()
+        for prey in self.preys:
+            prey.act(u[prey.index])
+        self._update_surrounded()
+        self.knowledge.targets.expire(self.steps)
+        self.trial_step += 1
+        if self.n_surrounded == self.n_preys or self.trial_step >= self.max_trial_steps:
+            self._end_trial()
+        self.datacollector.collect(self)
+
+    # -- reporters ---------------------------------------------------------------------------
+    @property
+    def searching(self) -> int:
+        """Predators with no target information this step (Figure 4; NOTES gap 11).
+
+        They sensed no prey and K had no target for them, so they searched at random.
+        """
+        return self.count_searching
+
+    @property
+    def s0(self) -> int:
+        """Predators that sensed no prey within the radius this step (state ``S_0``)."""
+        return self.count_s0
+
+    @property
+    def sector1(self) -> int:
+        """Predators that sensed a prey in sector 1 this step (Figure 5a)."""
+        return self.count_sector1
+
+    @property
+    def sector4(self) -> int:
+        """Predators that sensed a prey in sector 4 this step (Figure 5b)."""
+        return self.count_sector4
+
+    @property
+    def n_surrounded(self) -> int:
+        """Preys surrounded in the current trial."""
+        return self.n_preys - sum(self.free_prey)
+
+    @property
+    def n_rules(self) -> int:
+        """Rules in the shared repository, ``R_0`` included; at most ``2 ** n_sectors``.
+
+        Under ``conventional`` it is the number of distinct states any robot has met.
+        """
+        return len(self.knowledge.rules)
+
+    @property
+    def n_targets(self) -> int:
+        """Targets in the knowledge base K."""
+        return len(self.knowledge.targets)
+
+    @property
+    def epsilon(self) -> float:
+        """Exploration probability of the current trial."""
+        return self.learner.epsilon
+
+    def rule_weights(self, key: int) -> list[float]:
+        """The weight vector (eq. 3) the team acts on in state ``key``.
+
+        Under private tables it is the mean over the robots that have met the state. A state
+        nobody has met has uniform weights.
+        """
+        rules = self.knowledge.rules
+        rule = rules.get(key)
+        n = self.n_sectors
+        eps = self.learner.epsilon
+        if rule is not None and self.learner.settings.table != "private":
+            return action_weights(rules.q[rule], eps)
+        rows = [] if rule is None else [t[rule] for t in self.learner.tables if rule in t]
+        if not rows:
+            return [1.0 / n] * n
+        total = [0.0] * n
+        for row in rows:
+            for k, w in enumerate(action_weights(row, eps)):
+                total[k] += w
+        return [w / len(rows) for w in total]
+
+    def _weight(self, sector: int, action: int) -> float:
+        """Weight of action ``action`` in the rule "a prey in sector ``sector`` only".
+
+        Both are 1-based, as in the paper; nan when the model has fewer sectors.
+        """
+        if max(sector, action) > self.n_sectors:
+            return math.nan
+        key = 1 << (sector - 1)
+        cached = self._weights_cache.get(key)
+        if cached is None or cached[0] != self.steps:
+            cached = self._weights_cache[key] = (self.steps, self.rule_weights(key))
+        return cached[1][action - 1]
+
+    @property
+    def w1_a1(self) -> float:
+        """Weight of action 1 in the rule "prey in sector 1 only" (Figure 5a)."""
+        return self._weight(1, 1)
+
+    @property
+    def w1_a8(self) -> float:
+        """Weight of action 8 in the rule "prey in sector 1 only" (Figure 5a)."""
+        return self._weight(1, 8)
+
+    @property
+    def w4_a4(self) -> float:
+        """Weight of action 4 in the rule "prey in sector 4 only" (Figure 5b)."""
+        return self._weight(4, 4)
+
+    @property
+    def w4_a5(self) -> float:
+        """Weight of action 5 in the rule "prey in sector 4 only" (Figure 5b)."""
+        return self._weight(4, 5)
+
+    # -- tables ------------------------------------------------------------------------------
+    def trials_frame(self):
+        """The ``trials`` table as a pandas DataFrame, one row per finished trial."""
+        return self.datacollector.get_table_dataframe("trials")
+
+    # -- pickling ----------------------------------------------------------------------------
+    def __setstate__(self, state: dict) -> None:
+        """Re-link Mesa's position view after unpickling (it would otherwise read stale data)."""
+        self.__dict__.update(state)
+        space = self.space
+        space.agent_positions = space._agent_positions[: space._n_agents]
+        self.arena.mirror = space.agent_positions
