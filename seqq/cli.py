@@ -1,0 +1,288 @@
+"""The ``seqq`` command line.
+
+``seqq run`` runs one model (the paper's pursuit model by default) and prints a table of its
+trials; ``seqq sweep`` runs a sweep file. Every model flag comes from the model's declared
+parameter table (:mod:`seqq.params`), so ``--help`` shows each default and allowed range, and a
+bad value gets one line naming the parameter, the range and the value, with exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from seqq import __version__
+from seqq.params import Param, describe_range
+
+__all__ = ["load_model_class", "main"]
+
+DEFAULT_MODEL = "models.pursuit:PursuitModel"
+EXIT_BAD_INPUT = 2
+
+#: Short aliases the paper's users reach for first.
+ALIASES = {"n_trials": ["--trials"]}
+
+
+class UsageError(Exception):
+    """Bad input on the command line: reported in one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line and exit with status 2."""
+
+    def error(self, message: str) -> None:
+        raise UsageError(message)
+
+
+def load_model_class(spec: str) -> type:
+    """Import ``"module:Class"`` and return the class.
+
+    Raises:
+        UsageError: When the spec is malformed, the module cannot be imported or the name is
+            not a class.
+    """
+    module_name, sep, class_name = spec.partition(":")
+    if not sep or not module_name or not class_name:
+        raise UsageError(f"--model must look like 'module:Class', actual value: {spec!r}")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise UsageError(f"--model: cannot import module {module_name!r}: {exc}") from None
+    cls = getattr(module, class_name, None)
+    if not isinstance(cls, type):
+        raise UsageError(f"--model: {module_name!r} has no class {class_name!r}")
+    return cls
+
+
+def _converter(param: Param) -> Callable[[str], Any]:
+    """Turn a flag's text into the parameter's type (range checks are the model's)."""
+
+    def convert(text: str) -> Any:
+        if param.allow_none and text.lower() == "none":
+            return None
+        try:
+            if param.kind is int:
+                return int(text)
+            if param.kind is float:
+                return float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{param.name} must be {describe_range(param)}, actual value: {text!r}"
+            ) from None
+        return text
+
+    convert.__name__ = param.kind.__name__
+    return convert
+
+
+def _positive_int(flag: str) -> Callable[[str], int]:
+    def convert(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = 0
+        if value < 1:
+            raise argparse.ArgumentTypeError(
+                f"{flag} must be an integer >= 1, actual value: {text!r}"
+            )
+        return value
+
+    convert.__name__ = "int"
+    return convert
+
+
+def add_parameter_flags(parser: argparse.ArgumentParser, table: dict[str, Param]) -> None:
+    """Add one ``--flag`` per declared parameter, with its default and range in the help."""
+    group = parser.add_argument_group("model parameters")
+    for name, param in table.items():
+        flags = [f"--{name.replace('_', '-')}", *ALIASES.get(name, [])]
+        help_text = f"{param.help}; {describe_range(param)} (default: {param.default})"
+        if param.kind is bool:
+            group.add_argument(
+                *flags, dest=name, action=argparse.BooleanOptionalAction, default=None,
+                help=help_text,
+            )  # fmt: skip
+        else:
+            group.add_argument(
+                *flags, dest=name, type=_converter(param), default=None, help=help_text,
+                metavar=name.upper(),
+            )  # fmt: skip
+
+
+def _model_kwargs(args: argparse.Namespace, table: dict[str, Param]) -> dict[str, Any]:
+    return {n: getattr(args, n) for n in table if getattr(args, n, None) is not None}
+
+
+def _atomic_write(path: Path, write: Callable[[str], None]) -> None:
+    """Write through ``write(tmp_path)`` into a temporary file, then rename it into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _write_frame(frame: Any, path: Path) -> None:
+    if path.suffix == ".parquet":
+        _atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
+    else:
+        _atomic_write(path, lambda tmp: frame.to_csv(tmp, index=False))
+
+
+# -- seqq run ------------------------------------------------------------------------------
+def _run_parser(table: dict[str, Param]) -> _Parser:
+    parser = _Parser(
+        prog="seqq run",
+        description="Run one model and print its trials (steps, completed) and a summary.",
+    )
+    parser.add_argument(
+        "--model", default=DEFAULT_MODEL, help=f"model as module:Class (default: {DEFAULT_MODEL})"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=None,
+        help="folder for steps and trials data (written atomically)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--format", choices=("csv", "parquet"), default="csv",
+        help="file format for --out (default: csv)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--max-steps", type=_positive_int("--max-steps"), default=None,
+        help="stop after this many steps even if trials remain (default: run all trials)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--progress", action=argparse.BooleanOptionalAction, default=None,
+        help="show a progress bar (default: when stderr is a terminal)",
+    )  # fmt: skip
+    add_parameter_flags(parser, table)
+    return parser
+
+
+def run_command(argv: Sequence[str]) -> int:
+    """``seqq run``: build the model from flags, run it, print and optionally save the data."""
+    pre = _Parser(add_help=False)
+    pre.add_argument("--model", default=DEFAULT_MODEL)
+    known, _ = pre.parse_known_args(argv)
+    model_cls = load_model_class(known.model)
+    table = getattr(model_cls, "PARAMETERS", {})
+    args = _run_parser(table).parse_args(argv)
+    kwargs = _model_kwargs(args, table)
+    try:
+        model = model_cls(**kwargs)
+    except (TypeError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    start = time.perf_counter()
+    _drive(model, args.max_steps, progress)
+    elapsed = time.perf_counter() - start
+    _print_summary(model, elapsed)
+    if args.out is not None:
+        dc = model.datacollector
+        steps = dc.get_model_vars_dataframe().rename_axis("Step").reset_index()
+        _write_frame(steps, args.out / f"steps.{args.format}")
+        for name in dc.tables:
+            _write_frame(dc.get_table_dataframe(name), args.out / f"{name}.{args.format}")
+        print(f"wrote {args.out}/steps.{args.format} and the tables {', '.join(dc.tables)}")
+    return 0
+
+
+def _drive(model: Any, max_steps: int | None, progress: bool) -> None:
+    """Step ``model`` until it stops (or ``max_steps``), with a progress bar over trials."""
+    from tqdm import tqdm
+
+    total = getattr(model, "n_trials", None)
+    bar = tqdm(total=total, unit="trial", disable=not progress, file=sys.stderr)
+    done = 0
+    try:
+        while model.running and (max_steps is None or model.steps < max_steps):
+            model.step()
+            now = getattr(model, "trials_done", 0)
+            if now != done:
+                bar.update(now - done)
+                done = now
+    finally:
+        bar.close()
+
+
+def _print_summary(model: Any, elapsed: float) -> None:
+    dc = model.datacollector
+    if "trials" not in dc.tables:
+        print(f"{model.steps} steps in {elapsed:.2f} s")
+        return
+    trials = dc.get_table_dataframe("trials")
+    if len(trials):
+        print(trials[["trial", "steps", "completed", "surrounded"]].to_string(index=False))
+    done = int(trials["completed"].sum()) if len(trials) else 0
+    line = f"{len(trials)} trials, {done} completed"
+    if done:
+        steps = trials.loc[trials["completed"], "steps"]
+        line += f"; steps of completed trials: median {steps.median():g}, mean {steps.mean():.1f}"
+    rules = getattr(model, "n_rules", None)
+    if rules is not None:
+        line += f"; {rules} rules"
+    print(f"{line}; {model.steps} steps in {elapsed:.2f} s")
+
+
+# -- entry point ---------------------------------------------------------------------------
+def _commands() -> dict[str, tuple[str, Callable[[Sequence[str]], int]]]:
+    return {
+        "run": ("run one model and print its trials", run_command),
+        "sweep": ("run a sweep file (TOML) into a results folder", _sweep_command),
+    }
+
+
+def _sweep_command(argv: Sequence[str]) -> int:
+    from seqq.sweepfile import add_sweep_arguments, sweep_command
+
+    parser = _Parser(prog="seqq sweep", description="Run a sweep file into a results folder.")
+    add_sweep_arguments(parser)
+    return sweep_command(parser.parse_args(argv))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``seqq`` console script; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    commands = _commands()
+    usage = (
+        "usage: seqq {"
+        + ",".join(commands)
+        + "} ...\n\n"
+        + "\n".join(f"  {name:8s} {text}" for name, (text, _) in commands.items())
+    )
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage)
+        print("\nRun 'seqq COMMAND --help' for a command's options.")
+        return 0 if argv else EXIT_BAD_INPUT
+    if argv[0] == "--version":
+        print(f"seqq {__version__}")
+        return 0
+    name, rest = argv[0], argv[1:]
+    if name not in commands:
+        print(f"seqq: error: unknown command {name!r}; choose from {', '.join(commands)}",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_BAD_INPUT
+    try:
+        return commands[name][1](rest)
+    except UsageError as exc:
+        print(f"seqq {name}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print(f"seqq {name}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

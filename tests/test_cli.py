@@ -1,0 +1,80 @@
+"""The seqq command line: runs, output files, and one-line errors with exit status 2."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from seqq.cli import main
+
+
+def test_run_prints_trials_and_summary(capsys: pytest.CaptureFixture) -> None:
+    status = main(["run", "--trials", "2", "--max-trial-steps", "30", "--seed", "3"])
+    out = capsys.readouterr().out
+    assert status == 0
+    assert "trial  steps  completed" in out
+    assert "2 trials," in out and "rules" in out
+
+
+@pytest.mark.parametrize("algorithm", ["improved", "conventional"])
+def test_run_writes_steps_and_trials(tmp_path, algorithm: str, capsys) -> None:
+    out = tmp_path / "out"
+    args = ["run", "--algorithm", algorithm, "--trials", "2", "--max-trial-steps", "20"]
+    assert main([*args, "--seed", "1", "--out", str(out), "--format", "parquet"]) == 0
+    steps = pd.read_parquet(out / "steps.parquet")
+    trials = pd.read_parquet(out / "trials.parquet")
+    assert {"Step", "Searching", "S0", "Surrounded", "Rules", "Trial"} <= set(steps.columns)
+    assert list(trials["trial"]) == [1, 2]
+    assert not list(out.glob(".*tmp"))  # no temporary file left behind
+    assert main([*args, "--seed", "1", "--out", str(tmp_path / "csv")]) == 0
+    again = pd.read_csv(tmp_path / "csv" / "steps.csv")
+    pd.testing.assert_frame_equal(steps, again, check_dtype=False)
+
+
+@pytest.mark.parametrize(
+    ("argv", "pattern"),
+    [
+        (["run", "--alpha", "3"], r"alpha must be a number in \[0, 1\], actual value: 3\.0"),
+        (["run", "--alpha", "x"], r"alpha must be a number in \[0, 1\], actual value: 'x'"),
+        (["run", "--seed", "1.5"], r"seed must be an integer"),
+        (["run", "--algorithm", "best"], r"algorithm must be one of"),
+        (["run", "--bogus"], r"unrecognized arguments: --bogus"),
+        (["run", "--n-predators", "900"], r"cannot place 904 robots"),
+        (["run", "--max-steps", "0"], r"--max-steps must be an integer >= 1"),
+        (["run", "--model", "nothing"], r"--model must look like 'module:Class'"),
+        (["run", "--model", "no_such_module:X"], r"cannot import module 'no_such_module'"),
+        (["nope"], r"unknown command 'nope'"),
+    ],
+)
+def test_bad_input_is_one_line_with_status_2(argv: list[str], pattern: str, capsys) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert "Traceback" not in err
+    import re
+
+    assert re.search(pattern, err), err
+
+
+def test_help_shows_defaults_and_ranges(capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "--help"])
+    assert exc.value.code == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "--sensing-radius" in out and "(default: 1.0)" in out
+    assert "--trials" in out and "--seed" in out and "[0, 1]" in out
+
+
+def test_console_script_entry_point_runs() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "seqq.cli", "run", "--n-trials", "0"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("seqq run: error: n_trials must be an integer in [1,")
+    assert "Traceback" not in proc.stderr
