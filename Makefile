@@ -1,0 +1,41 @@
+# seqq: two commands do everything on a machine with python3, make and npm.
+#   make reproduce   reproduce the paper into results/paper (installs what it needs)
+#   make test        the whole test suite, slow and browser checks included, plus ruff
+PYTHON ?= python3
+VENV   ?= .venv
+PY      = $(VENV)/bin/python
+STAMP   = $(VENV)/.installed
+ASSETS  = .cache/solara-assets
+
+.PHONY: install reproduce test test-fast lint format app bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet -e ".[dev,viz,dask,report]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+reproduce: $(STAMP)
+	$(VENV)/bin/seqq reproduce $(ARGS)
+
+test: $(STAMP)
+	@if [ -x scripts/solara-assets ]; then scripts/solara-assets $(ASSETS); fi
+	$(PY) -m ruff check .
+	$(PY) -m pytest --slow $(ARGS)
+
+test-fast: $(STAMP)
+	$(PY) -m pytest -q $(ARGS)
+
+lint: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+format: $(STAMP)
+	$(PY) -m ruff format .
+
+app: $(STAMP)
+	$(VENV)/bin/solara run models/pursuit/app.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache
