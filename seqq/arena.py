@@ -29,6 +29,9 @@ __all__ = ["Arena", "PlacementError", "max_random_packing"]
 #: reaches before it jams (Feder 1980; about 0.547). Asking for more can never succeed.
 RSA_JAMMING_DENSITY = 0.547
 
+#: Direction components smaller than this are treated as 0 against the walls.
+AXIS_TOLERANCE = 1e-12
+
 #: A robot stops this far (in length units) before the point where it would touch a wall or
 #: come to exactly ``min_distance`` of another robot, so rounding never lets it cross.
 CONTACT_MARGIN = 1e-9
@@ -129,10 +132,11 @@ class Arena:
         A superset of the robots within ``reach``; callers filter by distance.
         """
         size = self.cell_size
-        cx0 = max(int((x - reach) / size), 0)
-        cx1 = min(int((x + reach) / size), self.nx - 1)
-        cy0 = max(int((y - reach) / size), 0)
-        cy1 = min(int((y + reach) / size), self.ny - 1)
+        nx1, ny1 = self.nx - 1, self.ny - 1
+        cx0 = min(max(int((x - reach) / size), 0), nx1)
+        cx1 = min(int((x + reach) / size), nx1)
+        cy0 = min(max(int((y - reach) / size), 0), ny1)
+        cy1 = min(int((y + reach) / size), ny1)
         cells = self.cells
         ny = self.ny
         if cx0 == cx1 and cy0 == cy1:
@@ -180,13 +184,15 @@ class Arena:
         """
         x, y = self.x[i], self.y[i]
         t = length
-        if ux > 0.0:
+        # a component below AXIS_TOLERANCE is rounding noise (cos(pi/2) is 6e-17): the move is
+        # along the wall, not into it; the clamp in move() keeps the robot inside
+        if ux > AXIS_TOLERANCE:
             t = min(t, (self.width - x) / ux)
-        elif ux < 0.0:
+        elif ux < -AXIS_TOLERANCE:
             t = min(t, -x / ux)
-        if uy > 0.0:
+        if uy > AXIS_TOLERANCE:
             t = min(t, (self.height - y) / uy)
-        elif uy < 0.0:
+        elif uy < -AXIS_TOLERANCE:
             t = min(t, -y / uy)
         d = self.min_distance
         if d > 0.0 and t > 0.0:

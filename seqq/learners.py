@@ -97,6 +97,12 @@ def settings_for(algorithm: str, **values: float | int | str) -> LearnerSettings
         raise ValueError(
             f"algorithm must be one of {', '.join(ALGORITHMS)}, actual value: {algorithm!r}"
         )
+    fixed = sorted(set(values) & set(ALGORITHMS[algorithm]))
+    if fixed:
+        raise TypeError(
+            f"{fixed[0]} is set by the algorithm {algorithm!r}; build LearnerSettings "
+            "directly, or add an entry to ALGORITHMS, for another combination"
+        )
     return replace(LearnerSettings(**values), **ALGORITHMS[algorithm])
 
 

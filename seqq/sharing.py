@@ -122,9 +122,12 @@ def wss_weights(expertise: np.ndarray, impressibility: float = 0.5) -> np.ndarra
 def wss_mix(tables: np.ndarray, expertise: np.ndarray, impressibility: float = 0.5) -> np.ndarray:
     """Eqs. (14)-(15) as the sharing step: ``Q_i <- sum_j W_ij Q_j`` with W from eq. (13).
 
-    Equal to ``wss_weights(expertise, a) @ tables`` (over the first axis) but O(n log n) in
-    time and O(n) in memory per table entry, by sorting the robots by expertise and using
-    suffix sums: ``sum_{j: e_j > e_i} (e_j - e_i) Q_j = S1_i - e_i S0_i``.
+    Equal to ``wss_weights(expertise, a) @ tables`` (over the first axis), but O(n log n) in
+    time and O(n) in memory per table entry, so it serves teams of thousands. The robots are
+    sorted by expertise and grouped into levels of equal expertise; walking down the levels,
+    ``G_k = sum_{j above k} (e_j - e_k) Q_j`` and ``Z_k = sum_{j above k} (e_j - e_k)`` grow by
+    ``(e_{k+1} - e_k)`` times the sums over the levels above. Only differences of adjacent
+    levels enter, so values that differ by rounding alone stay exact.
 
     Args:
         tables: The robots' values, shape (n, ...) (for example (n, N) for one state).
@@ -137,26 +140,26 @@ def wss_mix(tables: np.ndarray, expertise: np.ndarray, impressibility: float = 0
     q = np.asarray(tables, dtype=float)
     e = np.asarray(expertise, dtype=float)
     n = e.size
+    flat = q.reshape(n, -1)
     order = np.argsort(e, kind="stable")
-    es = e[order]
-    qs = q[order].reshape(n, -1)
-    # suffix sums over robots of strictly higher expertise
-    zero = np.zeros((1, qs.shape[1]))
-    s0 = np.concatenate([np.cumsum(qs[::-1], axis=0)[::-1], zero])
-    s1 = np.concatenate([np.cumsum((es[:, None] * qs)[::-1], axis=0)[::-1], zero])
-    c0 = np.concatenate([np.arange(n, 0, -1, dtype=float), [0.0]])
-    c1 = np.concatenate([np.cumsum(es[::-1])[::-1], [0.0]])
-    first = np.searchsorted(es, es, side="right")  # first robot strictly above each
-    gain_total = c1[first] - es * c0[first]
-    pulled = s1[first] - es[:, None] * s0[first]
-    learner = gain_total > 0.0
-    out = qs.copy()
-    out[learner] = (1.0 - impressibility) * qs[learner] + impressibility * (
-        pulled[learner] / gain_total[learner, None]
-    )
-    result = np.empty_like(out)
-    result[order] = out
-    return result.reshape(q.shape)
+    levels, start = np.unique(e[order], return_index=True)
+    bounds = [*start.tolist(), n]
+    out = flat.copy()
+    gain = np.zeros(flat.shape[1])  # G of the current level
+    total = 0.0  # Z of the current level
+    above_sum = np.zeros(flat.shape[1])  # sum of Q over the robots above the current level
+    above_count = 0
+    for k in range(len(levels) - 1, -1, -1):
+        members = order[bounds[k] : bounds[k + 1]]
+        if k < len(levels) - 1:
+            step = levels[k + 1] - levels[k]
+            gain = gain + step * above_sum
+            total = total + step * above_count
+        if total > 0.0:
+            out[members] = (1.0 - impressibility) * flat[members] + impressibility * (gain / total)
+        above_sum = above_sum + flat[members].sum(axis=0)
+        above_count += members.size
+    return out.reshape(q.shape)
 
 
 def team_weights(expertise: np.ndarray) -> np.ndarray:
