@@ -1,0 +1,520 @@
+"""Tests of seqq.batch: seeds, tables, executors, resume and failures."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import mesa
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from seqq.batch import (
+    MAX_SEED,
+    Results,
+    SweepAbortedError,
+    derive_seed,
+    load_results,
+    plan_runs,
+    run_sweep,
+)
+from tests.toy_model import CRASH_ENV, ToyModel
+
+ROOT = Path(__file__).resolve().parents[1]
+TIMING = ["started", "finished", "wall_seconds", "host", "pid"]
+GRID = {"rate": [0.3, 0.6], "label": ["a", "b"]}
+
+
+def sweep(out: Path, parameters: dict | None = None, **kwargs) -> object:
+    """A small serial sweep of the toy model, quiet unless asked."""
+    kwargs = {
+        "iterations": 2,
+        "max_steps": 40,
+        "number_processes": 1,
+        "display_progress": False,
+    } | kwargs
+    if kwargs.get("executor") is not None:
+        kwargs.pop("number_processes")
+    return run_sweep(ToyModel, GRID if parameters is None else parameters, out=out, **kwargs)
+
+
+def comparable(results: Results) -> dict[str, pd.DataFrame]:
+    """Every table of a sweep, without the columns that depend on time or place."""
+    tables = dict(results.tables)
+    tables["runs"] = results.runs.drop(columns=TIMING)
+    return tables
+
+
+def assert_same_results(a: Results, b: Results) -> None:
+    ta, tb = comparable(a), comparable(b)
+    assert ta.keys() == tb.keys()
+    for name in ta:
+        pd.testing.assert_frame_equal(ta[name], tb[name], obj=name)
+
+
+# --- seeds and run ids ------------------------------------------------------------------
+
+
+def test_paired_seeds_shared_within_a_replicate_and_distinct_across() -> None:
+    runs = list(plan_runs(ToyModel, {"rate": [0.1, 0.5, 0.9]}, iterations=4))
+    assert len(runs) == 12
+    by_replicate = {r: {run.seed for run in runs if run.replicate == r} for r in range(4)}
+    assert all(len(seeds) == 1 for seeds in by_replicate.values())
+    assert len(set.union(*by_replicate.values())) == 4
+    for run in runs:
+        assert type(run.seed) is int and 0 <= run.seed <= MAX_SEED
+
+
+def test_independent_seeds_distinct_for_every_run() -> None:
+    runs = list(
+        plan_runs(ToyModel, {"rate": [0.1, 0.5, 0.9]}, iterations=4, seed_mode="independent")
+    )
+    assert len({run.seed for run in runs}) == 12
+    assert len({run.run_id for run in runs}) == 12
+
+
+@pytest.mark.parametrize("seed_mode", ["paired", "independent"])
+def test_seed_of_a_run_does_not_depend_on_order_or_sweep_size(seed_mode: str) -> None:
+    small = plan_runs(
+        ToyModel, {"rate": [0.1, 0.5], "label": "a"}, iterations=2, seed_mode=seed_mode
+    )
+    large = plan_runs(
+        ToyModel,
+        {"label": ["b", "a"], "rate": [0.9, 0.5, 0.1]},
+        iterations=5,
+        seed_mode=seed_mode,
+    )
+    seeds = {run.run_id: run.seed for run in large}
+    for run in small:
+        assert seeds[run.run_id] == run.seed
+
+
+def test_run_ids_and_seeds_are_the_same_on_every_machine() -> None:
+    """Pinned values: sha256 of canonical JSON and numpy's SeedSequence are stable."""
+    runs = list(plan_runs(ToyModel, {"rate": 0.25, "label": "b"}, iterations=2))
+    assert [run.run_id for run in runs] == ["r0-dece48a83135b2c6", "r1-c555ecd66b494b9b"]
+    assert [run.seed for run in runs] == [4334430513956379144, 2440950710608614359]
+    assert derive_seed(12345, 3) == 2368522290562657822
+    # An int given for a float parameter is the same run.
+    assert (
+        next(plan_runs(ToyModel, {"rate": 1, "label": "b"})).run_id
+        == next(plan_runs(ToyModel, {"rate": 1.0, "label": "b"})).run_id
+    )
+
+
+def test_given_seeds_are_used_and_replicates_derive_new_ones() -> None:
+    once = list(plan_runs(ToyModel, {"seed": [5, 7]}))
+    assert [run.seed for run in once] == [5, 7]
+    thrice = list(plan_runs(ToyModel, {"seed": [5, 7]}, iterations=3))
+    assert [run.seed for run in thrice if run.replicate == 0] == [5, 7]
+    assert len({run.seed for run in thrice}) == 6
+
+
+def test_runs_with_given_seeds_match_the_model_run_by_hand(tmp_path: Path) -> None:
+    sweep(tmp_path, {"seed": [5, 7], "rate": 0.4}, iterations=1)
+    steps = load_results(tmp_path).steps
+    for seed in (5, 7):
+        model = ToyModel(rate=0.4, seed=seed)
+        while model.running and model.steps < 40:
+            model.step()
+        draws = steps.loc[steps["seed"] == seed, "draw"].tolist()
+        assert draws[-1] == model.last_draw
+        assert len(draws) == model.steps + 1
+
+
+# --- what gets written ------------------------------------------------------------------
+
+
+def test_steps_table_keeps_the_last_collected_row_unlike_batch_run(
+    tmp_path: Path,
+) -> None:
+    sweep(tmp_path, {"rate": 0.3, "seed": 11}, iterations=1, max_steps=100)
+    results = load_results(tmp_path)
+    run = results.runs.iloc[0]
+    assert run["status"] == "ok" and not run["running"]
+    assert results.steps["step"].tolist() == list(range(run["steps_run"] + 1))
+
+    rows = mesa.batch_run(
+        ToyModel,
+        {"rate": 0.3, "seed": 11},
+        max_steps=100,
+        number_processes=1,
+        data_collection_period=1,
+        display_progress=False,
+    )
+    batch_steps = [row["Step"] for row in rows]
+    assert max(batch_steps) == run["steps_run"] - 1  # mesa#2514 drops the final row
+    last = results.steps.iloc[-1]
+    model = ToyModel(rate=0.3, seed=11)
+    while model.running:
+        model.step()
+    assert (last["trial"], last["draw"]) == (model.trial, model.last_draw)
+
+
+def test_data_collection_period_keeps_multiples_and_the_last_step(
+    tmp_path: Path,
+) -> None:
+    sweep(tmp_path, {"rate": 0.0}, iterations=1, max_steps=10, data_collection_period=4)
+    results = load_results(tmp_path)
+    assert results.steps["step"].tolist() == [0, 4, 8, 10]
+
+
+def test_max_steps_is_the_number_of_steps(tmp_path: Path) -> None:
+    sweep(tmp_path, {"rate": 0.0}, iterations=1, max_steps=7)
+    run = load_results(tmp_path).runs.iloc[0]
+    assert run["steps_run"] == 7 and run["running"]
+
+
+def test_tables_carry_the_run_columns(tmp_path: Path) -> None:
+    summary = sweep(tmp_path)
+    assert (summary.total, summary.done, summary.failed) == (8, 8, 0)
+    steps, trials, runs = load_results(tmp_path)
+    lead = ["run_id", "replicate", "seed", "label", "rate"]
+    assert steps.columns.tolist() == [*lead, "step", "trial", "draw"]
+    assert trials.columns.tolist() == [*lead, "row", "trial", "length", "end_step"]
+    assert len(runs) == 8 and set(runs["status"]) == {"ok"}
+    merged = trials.merge(runs, on="run_id", suffixes=("", "_run"))
+    assert (merged["seed"] == merged["seed_run"]).all()
+    for _, group in trials.groupby("run_id"):
+        assert group["length"].cumsum().tolist() == group["end_step"].tolist()
+    assert (steps.groupby("run_id")["step"].max() == runs.set_index("run_id")["steps_run"]).all()
+
+
+def test_agent_reporters_are_written_only_when_asked(tmp_path: Path) -> None:
+    sweep(tmp_path / "plain", {"rate": 0.5}, iterations=1)
+    assert "agents" not in load_results(tmp_path / "plain").tables
+    sweep(tmp_path / "agents", {"rate": 0.5}, iterations=1, collect_agents=True)
+    results = load_results(tmp_path / "agents")
+    agents = results.tables["agents"]
+    assert len(agents) == 2 * len(results.steps)
+    assert agents.columns.tolist()[-3:] == ["step", "agent_id", "value"]
+
+
+def test_folder_layout_and_records(tmp_path: Path) -> None:
+    sweep(tmp_path, {"rate": 0.5}, iterations=2)
+    definition = json.loads((tmp_path / "sweep.json").read_text())
+    assert definition["definition"]["model"] == "tests.toy_model:ToyModel"
+    assert definition["definition"]["parameters"] == {"rate": [0.5]}
+    assert {"seqq", "mesa", "numpy", "pandas", "pyarrow", "python"} <= set(definition["versions"])
+    records = sorted((tmp_path / "runs").glob("*.json"))
+    assert len(records) == 2
+    for path in records:
+        record = json.loads(path.read_text())
+        assert record["status"] == "ok" and record["run_id"] == path.stem
+        assert record["parts"] == {
+            "steps": f"steps/{path.stem}.parquet",
+            "trials": f"trials/{path.stem}.parquet",
+        }
+        assert record["wall_seconds"] >= 0 and record["error_type"] is None
+
+
+def test_load_results_of_a_missing_folder(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError, match=r"nowhere.*does not exist"):
+        load_results(tmp_path / "nowhere")
+
+
+# --- executors --------------------------------------------------------------------------
+
+
+def test_threads_give_the_same_results_as_serial(tmp_path: Path) -> None:
+    sweep(tmp_path / "serial")
+    with ThreadPoolExecutor(2) as pool:
+        sweep(tmp_path / "threads", executor=pool)
+    assert_same_results(load_results(tmp_path / "serial"), load_results(tmp_path / "threads"))
+
+
+@pytest.mark.slow
+def test_processes_give_the_same_results_as_serial(tmp_path: Path) -> None:
+    sweep(tmp_path / "serial")
+    sweep(tmp_path / "default", number_processes=2)
+    with ProcessPoolExecutor(2, mp_context=get_context("spawn")) as pool:
+        sweep(tmp_path / "pool", executor=pool)
+    serial = load_results(tmp_path / "serial")
+    assert_same_results(serial, load_results(tmp_path / "default"))
+    assert_same_results(serial, load_results(tmp_path / "pool"))
+    assert load_results(tmp_path / "pool").runs["pid"].nunique() >= 1
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_gives_the_same_results_as_serial(tmp_path: Path) -> None:
+    pytest.importorskip("distributed", reason="the dask extra is not installed")
+    from seqq.batch import dask_executor
+
+    sweep(tmp_path / "serial")
+    with dask_executor(n_workers=2) as executor:
+        sweep(tmp_path / "dask", executor=executor)
+    dask = load_results(tmp_path / "dask")
+    assert_same_results(load_results(tmp_path / "serial"), dask)
+    assert os.getpid() not in set(dask.runs["pid"])
+
+
+# --- failures ---------------------------------------------------------------------------
+
+
+def test_a_failing_run_is_recorded_and_the_others_complete(tmp_path: Path) -> None:
+    summary = sweep(tmp_path, {"rate": 0.0, "fail_at": [None, 3]}, max_steps=5)
+    assert (summary.total, summary.done, summary.failed) == (4, 2, 2)
+    assert "2 failed" in str(summary) and "failures listed in" in str(summary)
+    steps, _, runs = load_results(tmp_path)
+    failed = runs[runs["status"] == "failed"]
+    assert failed["fail_at"].tolist() == [3, 3]
+    for _, row in failed.iterrows():
+        assert row["error_type"] == "RuntimeError"
+        assert row["error_message"] == "toy failure at step 3"
+        assert "Traceback" in row["traceback"] and "toy_model.py" in row["traceback"]
+        assert (
+            row["steps_run"] == 3
+            and not (tmp_path / "steps" / f"{row['run_id']}.parquet").exists()
+        )
+    assert set(steps["run_id"]) == set(runs.loc[runs["status"] == "ok", "run_id"])
+    assert steps.groupby("run_id")["step"].max().tolist() == [5, 5]
+
+    again = sweep(tmp_path, {"rate": 0.0, "fail_at": [None, 3]}, max_steps=5)
+    assert (again.skipped, again.done, again.failed) == (2, 2, 2)
+
+
+def test_a_model_that_does_not_collect_the_mesa_way_fails_clearly(
+    tmp_path: Path,
+) -> None:
+    class NoInitCollect(ToyModel):
+        def __init__(self, **kwargs) -> None:
+            super().__init__(**kwargs)
+            self.datacollector.model_vars = {k: [] for k in self.datacollector.model_vars}
+
+    with ThreadPoolExecutor(1) as pool:  # a local class cannot cross processes
+        run_sweep(
+            NoInitCollect, {"rate": 0.5}, out=tmp_path, executor=pool, display_progress=False
+        )
+    run = load_results(tmp_path).runs.iloc[0]
+    assert run["status"] == "failed"
+    assert "one datacollector.collect(self) at the end of __init__" in run["error_message"]
+
+
+@pytest.mark.slow
+def test_a_dead_worker_aborts_clearly_and_keeps_finished_runs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    params = {"rate": 0.0, "crash_at": [None, 3]}
+    monkeypatch.setenv(CRASH_ENV, "1")
+    # One worker runs the runs in order: the first finishes, the second kills it.
+    with (
+        ProcessPoolExecutor(1, mp_context=get_context("spawn")) as pool,
+        pytest.raises(SweepAbortedError, match=r"BrokenProcessPool.*resume") as info,
+    ):
+        sweep(tmp_path / "broken", params, max_steps=5, executor=pool)
+    summary = info.value.summary
+    assert summary.done == 1 and summary.failed >= 1
+    runs = load_results(tmp_path / "broken").runs
+    assert set(runs.loc[runs["status"] == "failed", "error_type"]) == {"BrokenProcessPool"}
+
+    monkeypatch.delenv(CRASH_ENV)
+    resumed = sweep(tmp_path / "broken", params, max_steps=5)
+    assert (resumed.skipped, resumed.done, resumed.failed) == (1, 4, 0)
+    sweep(tmp_path / "whole", params, max_steps=5)
+    assert_same_results(load_results(tmp_path / "whole"), load_results(tmp_path / "broken"))
+
+
+# --- resume -----------------------------------------------------------------------------
+
+
+def test_resume_skips_finished_runs_and_redoes_missing_ones(tmp_path: Path) -> None:
+    sweep(tmp_path)
+    before = load_results(tmp_path)
+    lost = before.runs["run_id"].iloc[3]
+    (tmp_path / "runs" / f"{lost}.json").unlink()  # killed after its parts, before its record
+    (tmp_path / "trials" / ".half.parquet.x.tmp").write_bytes(b"PAR1 half")
+    interrupted = load_results(tmp_path)
+    assert lost not in set(interrupted.steps["run_id"]) | set(interrupted.runs["run_id"])
+
+    summary = sweep(tmp_path, display_progress=True)
+    assert (summary.total, summary.skipped, summary.done, summary.failed) == (8, 7, 8, 0)
+    assert not list(tmp_path.rglob("*.tmp"))
+    assert_same_results(before, load_results(tmp_path))
+
+
+def test_reordered_values_are_the_same_sweep(tmp_path: Path) -> None:
+    sweep(tmp_path)
+    summary = sweep(tmp_path, {"label": ["b", "a"], "rate": [0.6, 0.3]})
+    assert summary.skipped == summary.total == 8
+
+
+def test_a_different_sweep_in_the_same_folder_is_refused(tmp_path: Path) -> None:
+    sweep(tmp_path)
+    with pytest.raises(ValueError, match=r"max_steps: 40 in the folder, 20 now.*new folder"):
+        sweep(tmp_path, max_steps=20)
+    with pytest.raises(ValueError, match=r"parameter 'rate': \[0.3, 0.6\] in the folder"):
+        sweep(tmp_path, {"rate": [0.3], "label": ["a", "b"]})
+
+
+@pytest.mark.slow
+def test_killed_driver_resumes_without_loss_or_duplicates(tmp_path: Path) -> None:
+    params = {"rate": [0.2, 0.4], "n_trials": 2, "sleep": 0.03}
+    settings = {"iterations": 6, "max_steps": 8}
+    script = tmp_path / "driver.py"
+    script.write_text(
+        textwrap.dedent(
+            f"""
+            import sys
+            from seqq.batch import run_sweep
+            from tests.toy_model import ToyModel
+
+            if __name__ == "__main__":
+                run_sweep(ToyModel, {params!r}, out=sys.argv[1], number_processes=2,
+                          display_progress=False, **{settings!r})
+            """
+        )
+    )
+    out = tmp_path / "killed"
+    env = os.environ | {
+        "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
+    }
+    driver = subprocess.Popen(
+        [sys.executable, str(script), str(out)], env=env, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while len(list((out / "runs").glob("*.json"))) < 3:
+            assert driver.poll() is None, "the driver ended before it could be killed"
+            assert time.monotonic() < deadline, "the driver finished no run in time"
+            time.sleep(0.01)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(driver.pid, signal.SIGKILL)  # the driver and its workers
+        driver.wait()
+
+    for path in out.rglob("*"):
+        if path.is_dir():
+            continue
+        if path.suffix == ".parquet":
+            pq.read_table(path)
+        elif path.suffix == ".json":
+            json.loads(path.read_text())
+        else:
+            assert path.name.startswith(".") and path.name.endswith(".tmp"), path
+    done_before = len(load_results(out).runs)
+    assert 3 <= done_before < 12
+
+    summary = run_sweep(
+        ToyModel, params, out=out, number_processes=1, display_progress=False, **settings
+    )
+    assert (summary.skipped, summary.done, summary.failed) == (done_before, 12, 0)
+    resumed = load_results(out)
+    assert resumed.runs["run_id"].is_unique and len(resumed.runs) == 12
+    assert not resumed.steps.duplicated(["run_id", "step"]).any()
+    run_sweep(
+        ToyModel,
+        params,
+        out=tmp_path / "whole",
+        number_processes=1,
+        display_progress=False,
+        **settings,
+    )
+    assert_same_results(load_results(tmp_path / "whole"), resumed)
+
+
+# --- validation before any run ----------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("parameters", "kwargs", "error", "match"),
+    [
+        (
+            {"speed": 1},
+            {},
+            TypeError,
+            r"unknown parameter 'speed' for ToyModel; known parameters: rate, n_trials",
+        ),
+        (
+            {"rate": [0.5, 2]},
+            {},
+            ValueError,
+            r"rate must be a number in \[0, 1\], actual value: 2.0",
+        ),
+        (
+            {"n_trials": 1.5},
+            {},
+            TypeError,
+            r"n_trials must be an integer in \[1, inf., actual value: 1.5",
+        ),
+        ({"label": "c"}, {}, ValueError, r"label must be one of 'a', 'b', actual value: 'c'"),
+        ({"rate": []}, {}, ValueError, r"parameter 'rate' is an empty iterable"),
+        ({"rate": [0.5, 0.5]}, {}, ValueError, r"lists the value 0.5 twice"),
+        (
+            {"seed": [-1]},
+            {},
+            ValueError,
+            r"seed must be an integer in \[0, 9223372036854775807\], actual value: -1",
+        ),
+        ({"seed": 1.5}, {}, TypeError, r"seed must be an integer"),
+        ({"replicate": 1}, {}, ValueError, r"parameter name 'replicate' is reserved"),
+        (
+            {},
+            {"iterations": 0},
+            ValueError,
+            r"iterations must be an integer in \[1, inf., actual value: 0",
+        ),
+        (
+            {},
+            {"max_steps": 1.5},
+            TypeError,
+            r"max_steps must be an integer in \[1, inf., actual value: 1.5",
+        ),
+        (
+            {},
+            {"data_collection_period": 0},
+            ValueError,
+            r"data_collection_period must be an integer in \[1, inf., actual value: 0",
+        ),
+        (
+            {},
+            {"seed_mode": "both"},
+            ValueError,
+            r"seed_mode must be one of 'paired', 'independent', actual value: 'both'",
+        ),
+        (
+            {},
+            {"base_seed": -3},
+            ValueError,
+            r"base_seed must be an integer in \[0, 9223372036854775807\], actual value: -3",
+        ),
+        (
+            {},
+            {"number_processes": 0},
+            ValueError,
+            r"number_processes must be an integer in \[1, inf., or None, actual value: 0",
+        ),
+        (
+            {},
+            {"executor": "pool", "number_processes": None},
+            TypeError,
+            r"executor must be a concurrent.futures.Executor",
+        ),
+    ],
+)
+def test_bad_arguments_are_refused_before_any_run(
+    tmp_path: Path, parameters: dict, kwargs: dict, error: type, match: str
+) -> None:
+    arguments = {"out": tmp_path / "out", "display_progress": False} | kwargs
+    with pytest.raises(error, match=match):
+        run_sweep(ToyModel, {"rate": 0.5} | parameters, **arguments)
+    assert not (tmp_path / "out").exists()
+
+
+def test_executor_and_number_processes_together_are_refused(tmp_path: Path) -> None:
+    with ThreadPoolExecutor(1) as pool, pytest.raises(ValueError, match="not both"):
+        run_sweep(ToyModel, {}, out=tmp_path, executor=pool, number_processes=2)
+
+
+def test_strings_and_scalars_are_single_values(tmp_path: Path) -> None:
+    assert len(list(plan_runs(ToyModel, {"label": "ab"[0], "rate": 0.5}))) == 1
+    assert len(list(plan_runs(ToyModel, {"label": ("a", "b"), "rate": range(0, 2)}))) == 4
