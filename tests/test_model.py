@@ -165,7 +165,7 @@ def test_completed_trial_has_every_prey_surrounded() -> None:
     assert trials["completed"].any()
     done = trials[trials["completed"]]
     assert (done["surrounded"] == 4).all()
-    assert (trials["epsilon"].diff().dropna() <= 0).all()
+    assert (trials["trial_epsilon"].diff().dropna() <= 0).all()
 
 
 def test_new_trial_replaces_robots_and_keeps_rules() -> None:

@@ -118,7 +118,7 @@ MODEL_REPORTERS = {
     "W4_a5": "w4_a5",
 }
 
-TRIAL_COLUMNS = ["trial", "steps", "completed", "surrounded", "epsilon", "rules", "end_step"]
+TRIAL_COLUMNS = ["trial", "steps", "completed", "surrounded", "trial_epsilon", "rules", "end_step"]
 
 
 class PursuitModel(mesa.Model):
@@ -265,7 +265,7 @@ class PursuitModel(mesa.Model):
                 "steps": self.trial_step,
                 "completed": completed,
                 "surrounded": self.n_surrounded,
-                "epsilon": self.learner.epsilon,
+                "trial_epsilon": self.learner.epsilon,
                 "rules": self.n_rules,
                 "end_step": self.steps,
             },
