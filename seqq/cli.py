@@ -241,7 +241,25 @@ def _commands() -> dict[str, tuple[str, Callable[[Sequence[str]], int]]]:
     return {
         "run": ("run one model and print its trials", run_command),
         "sweep": ("run a sweep file (TOML) into a results folder", _sweep_command),
+        "reproduce": ("reproduce the paper: sweeps, figures, report", _reproduce_command),
+        "report": ("build the report of a results folder", _report_command),
+        "app": (
+            "serve the interactive Solara app",
+            lambda argv: importlib.import_module("seqq.appcmd").app_command(argv),
+        ),
     }
+
+
+def _reproduce_command(argv: Sequence[str]) -> int:
+    from seqq.reproduce import reproduce_command
+
+    return reproduce_command(list(argv))
+
+
+def _report_command(argv: Sequence[str]) -> int:
+    from seqq.report import report_command
+
+    return report_command(list(argv))
 
 
 def _sweep_command(argv: Sequence[str]) -> int:

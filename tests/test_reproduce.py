@@ -1,0 +1,104 @@
+"""The reproduction pipeline in quick mode: every file exists, and the report's numbers agree
+with the data written in the same run."""
+
+from __future__ import annotations
+
+import re
+
+import pandas as pd
+import pytest
+
+from seqq.cli import main
+from seqq.reproduce import QUICK, SWEEPS, sweep_spec
+
+pytestmark = pytest.mark.slow
+
+FIGURES = [
+    "fig3_trajectories.png",
+    "fig3c_final_state.png",
+    "fig4_searching.png",
+    "fig4_searching_hull.png",
+    "fig5_weights.png",
+    "fig6_execution.png",
+    "fig6_learning.png",
+    "fig6_execution_hull.png",
+    "fig6_learning_hull.png",
+    "fig_ablation.png",
+]
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory: pytest.TempPathFactory):
+    out = tmp_path_factory.mktemp("paper")
+    assert main(["reproduce", "--quick", "--out", str(out), "--no-progress"]) == 0
+    return out
+
+
+def test_every_output_exists(results) -> None:
+    for name in ["report.md", "report.html", "reproduce.json", "trajectories.parquet"]:
+        assert (results / name).is_file(), name
+    for name in FIGURES:
+        path = results / "figures" / name
+        assert path.is_file() and path.stat().st_size > 10_000, name
+    for name in ["claims.csv", "execution.csv", "ablation.csv", "replicates_paper.csv"]:
+        assert (results / "tables" / name).is_file(), name
+    for sweep in SWEEPS:
+        assert (results / "data" / f"steps_{sweep}.parquet").is_file()
+        assert (results / "data" / f"trials_{sweep}.parquet").is_file()
+    html = (results / "report.html").read_text()
+    assert html.count("<img") == len(FIGURES)
+    md = (results / "report.md").read_text()
+    for name in FIGURES:
+        assert f"figures/{name}" in md
+
+
+def test_quick_mode_is_quick_and_says_so(results) -> None:
+    trials = pd.read_parquet(results / "data" / "trials_paper.parquet")
+    assert trials.groupby("run_id")["trial"].max().max() == QUICK["n_trials"]
+    assert trials["run_id"].nunique() == 2 * QUICK["replicates"]
+    assert "**Quick mode**" in (results / "report.md").read_text()
+
+
+def test_report_numbers_agree_with_the_data(results) -> None:
+    trials = pd.read_parquet(results / "data" / "trials_paper.parquet")
+    per_run = trials.groupby(["algorithm", "run_id"])["steps"].mean()
+    medians = per_run.groupby("algorithm").median()
+    table = pd.read_csv(results / "tables" / "execution.csv")
+    paper = table[table["sweep"] == "paper"].set_index("algorithm")
+    for algorithm in ("improved", "conventional"):
+        assert paper.loc[algorithm, "median"] == pytest.approx(medians[algorithm])
+        assert paper.loc[algorithm, "replicates"] == QUICK["replicates"]
+    claims = pd.read_csv(results / "tables" / "claims.csv")
+    text = claims.loc[claims["claim"].str.contains("execution time")].iloc[0]["measured"]
+    assert f"improved {medians['improved']:.1f}" in text
+    assert f"conventional {medians['conventional']:.1f}" in text
+    md = (results / "report.md").read_text()
+    assert text in md
+    assert set(claims["verdict"]) <= {"reproduced", "partly", "not reproduced"}
+    steps = pd.read_parquet(results / "data" / "steps_paper.parquet")
+    first = steps[steps["Trial"] == 1].groupby(["algorithm", "run_id"])["Searching"].mean()
+    searching = claims.loc[claims["claim"].str.contains("searching")].iloc[0]["measured"]
+    value = float(re.search(r"improved ([\d.]+)", searching).group(1))
+    assert value == pytest.approx(first["improved"].median(), abs=0.006)
+
+
+def test_settings_and_seeds_are_in_the_report(results) -> None:
+    md = (results / "report.md").read_text()
+    spec = sweep_spec("paper")
+    assert f"base seed {spec.base_seed}" in md
+    assert "Package versions: " in md and "mesa 3.3" in md
+    assert "Wall time:" in md
+    replicates = pd.read_csv(results / "tables" / "replicates_paper.csv")
+    assert replicates["seed"].nunique() == QUICK["replicates"]  # paired across algorithms
+
+
+def test_report_rebuilds_from_the_folder_alone(results, capsys) -> None:
+    before = pd.read_csv(results / "tables" / "claims.csv")
+    assert main(["report", str(results)]) == 0
+    pd.testing.assert_frame_equal(before, pd.read_csv(results / "tables" / "claims.csv"))
+
+
+def test_report_of_a_folder_without_results_is_one_line(tmp_path, capsys) -> None:
+    assert main(["report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("seqq report: error: no paper sweep in") and len(err.splitlines()) == 1
