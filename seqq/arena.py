@@ -29,6 +29,10 @@ __all__ = ["Arena", "PlacementError", "max_random_packing"]
 #: reaches before it jams (Feder 1980; about 0.547). Asking for more can never succeed.
 RSA_JAMMING_DENSITY = 0.547
 
+#: The cell list has at most max(MIN_CELL_CAP, CELLS_PER_ROBOT * n) cells.
+MIN_CELL_CAP = 4096
+CELLS_PER_ROBOT = 8
+
 #: Direction components smaller than this are treated as 0 against the walls.
 AXIS_TOLERANCE = 1e-12
 
@@ -60,7 +64,9 @@ def max_random_packing(width: float, height: float, min_distance: float) -> int:
         return 2**62
     grown = (width + min_distance) * (height + min_distance)
     disc = math.pi * (min_distance / 2.0) ** 2
-    return int(RSA_JAMMING_DENSITY * grown / disc)
+    if disc == 0.0:  # min_distance so small that its square underflows
+        return 2**62
+    return int(min(RSA_JAMMING_DENSITY * grown / disc, 2**62))
 
 
 class Arena:
@@ -84,18 +90,35 @@ class Arena:
         *,
         min_distance: float,
         cell_size: float,
+        layer_from: int | None = None,
     ) -> None:
         self.width = float(width)
         self.height = float(height)
         self.n = int(n)
         self.min_distance = float(min_distance)
-        self.cell_size = float(cell_size)
+        # A huge, sparse arena would need millions of cells; cap their number (queries stay
+        # exact at any cell size, since every candidate is filtered by distance).
+        max_cells = max(MIN_CELL_CAP, CELLS_PER_ROBOT * self.n)
+        size = max(float(cell_size), math.sqrt(self.width * self.height / max_cells))
+        while math.ceil(self.width / size) * math.ceil(self.height / size) > max_cells:
+            size *= 1.25  # a long, thin arena: square cells of the area's size are too many
+        self.cell_size = size
         self.nx = max(1, math.ceil(self.width / self.cell_size))
         self.ny = max(1, math.ceil(self.height / self.cell_size))
         self.x = [0.0] * self.n
         self.y = [0.0] * self.n
         self.cells: list[list[int]] = [[] for _ in range(self.nx * self.ny)]
         self.cell_of = [-1] * self.n
+        #: Robots ``layer_from ..`` are also kept in ``layer``, a second cell list of the same
+        #: grid, in the same order as in ``cells`` (the model puts its preys there, so that a
+        #: predator looking for preys does not scan the predators). None: no layer.
+        self.layer_from = self.n if layer_from is None else int(layer_from)
+        self.layer: list[list[int]] = [[] for _ in range(self.nx * self.ny)]
+        #: ``moves`` counts position changes; ``stamp[c]`` is its value at the last change of
+        #: cell c (a robot entering, leaving or moving within it). A result computed from the
+        #: cells of a region is still valid while no stamp there is newer (see ``changed``).
+        self.moves = 0
+        self.stamp = [0] * (self.nx * self.ny)
         #: Optional ``(n, 2)`` float array kept equal to the positions (Mesa's space array).
         self.mirror: np.ndarray | None = None
 
@@ -109,27 +132,44 @@ class Arena:
         """Put robot ``i`` at ``(x, y)`` and keep the cell list (and mirror) up to date."""
         self.x[i] = x
         self.y[i] = y
-        c = self._cell(x, y)
+        size = self.cell_size
+        cx = int(x / size)
+        cy = int(y / size)
+        ny = self.ny
+        c = (cx if cx < self.nx else self.nx - 1) * ny + (cy if cy < ny else ny - 1)
         old = self.cell_of[i]
+        self.moves = moves = self.moves + 1
+        stamp = self.stamp
         if c != old:
             if old >= 0:
                 self.cells[old].remove(i)
+                stamp[old] = moves
+                if i >= self.layer_from:
+                    self.layer[old].remove(i)
             self.cells[c].append(i)
+            if i >= self.layer_from:
+                self.layer[c].append(i)
             self.cell_of[i] = c
-        if self.mirror is not None:
-            self.mirror[i, 0] = x
-            self.mirror[i, 1] = y
+        stamp[c] = moves
+        mirror = self.mirror
+        if mirror is not None:
+            mirror[i, 0] = x
+            mirror[i, 1] = y
 
     def clear(self) -> None:
         """Take every robot off the cell list (before a new random placement)."""
         for cell in self.cells:
             cell.clear()
+        for cell in self.layer:
+            cell.clear()
         self.cell_of = [-1] * self.n
+        self.moves += 1
+        self.stamp = [self.moves] * (self.nx * self.ny)
 
-    def candidates(self, x: float, y: float, reach: float) -> list[int]:
-        """Robots in the cells that the square of half-side ``reach`` around ``(x, y)`` touches.
+    def cell_range(self, x: float, y: float, reach: float) -> tuple[int, int, int, int]:
+        """``(cx0, cx1, cy0, cy1)``: the cells that the square of half-side ``reach`` touches.
 
-        A superset of the robots within ``reach``; callers filter by distance.
+        Cell ``(cx, cy)`` is ``cells[cx * ny + cy]``. Hot loops inline the same arithmetic.
         """
         size = self.cell_size
         nx1, ny1 = self.nx - 1, self.ny - 1
@@ -137,6 +177,14 @@ class Arena:
         cx1 = min(int((x + reach) / size), nx1)
         cy0 = min(max(int((y - reach) / size), 0), ny1)
         cy1 = min(int((y + reach) / size), ny1)
+        return cx0, cx1, cy0, cy1
+
+    def candidates(self, x: float, y: float, reach: float) -> list[int]:
+        """Robots in the cells that the square of half-side ``reach`` around ``(x, y)`` touches.
+
+        A superset of the robots within ``reach``; callers filter by distance.
+        """
+        cx0, cx1, cy0, cy1 = self.cell_range(x, y, reach)
         cells = self.cells
         ny = self.ny
         if cx0 == cx1 and cy0 == cy1:
@@ -147,6 +195,20 @@ class Arena:
             for cy in range(cy0, cy1 + 1):
                 out.extend(cells[base + cy])
         return out
+
+    def changed(self, x: float, y: float, reach: float, since: int) -> bool:
+        """True when some cell that ``candidates(x, y, reach)`` reads changed after ``since``."""
+        if self.moves <= since:
+            return False
+        cx0, cx1, cy0, cy1 = self.cell_range(x, y, reach)
+        stamp = self.stamp
+        ny = self.ny
+        for cx in range(cx0, cx1 + 1):
+            base = cx * ny
+            for c in range(base + cy0, base + cy1 + 1):
+                if stamp[c] > since:
+                    return True
+        return False
 
     def neighbours(self, i: int, reach: float) -> list[int]:
         """Robots other than ``i`` whose centre lies within ``reach`` of robot ``i``."""
@@ -166,12 +228,28 @@ class Arena:
         """True when no robot other than ``exclude`` lies strictly closer than ``clearance``."""
         c2 = clearance * clearance
         xs, ys = self.x, self.y
-        for j in self.candidates(x, y, clearance):
-            if j != exclude:
-                dx = xs[j] - x
-                dy = ys[j] - y
-                if dx * dx + dy * dy < c2:
-                    return False
+        # the arithmetic of cell_range, inlined: this runs for every approach point
+        size = self.cell_size
+        nx1, ny1 = self.nx - 1, self.ny - 1
+        cx0 = int((x - clearance) / size)
+        cx0 = 0 if cx0 < 0 else (nx1 if cx0 > nx1 else cx0)
+        cx1 = int((x + clearance) / size)
+        cx1 = nx1 if cx1 > nx1 else cx1
+        cy0 = int((y - clearance) / size)
+        cy0 = 0 if cy0 < 0 else (ny1 if cy0 > ny1 else cy0)
+        cy1 = int((y + clearance) / size)
+        cy1 = ny1 if cy1 > ny1 else cy1
+        cells = self.cells
+        ny = self.ny
+        for cx in range(cx0, cx1 + 1):
+            base = cx * ny
+            for c in range(base + cy0, base + cy1 + 1):
+                for j in cells[c]:
+                    if j != exclude:
+                        dx = xs[j] - x
+                        dy = ys[j] - y
+                        if dx * dx + dy * dy < c2:
+                            return False
         return True
 
     # -- movement (NOTES gap 9) --------------------------------------------------------------
@@ -198,21 +276,56 @@ class Arena:
         if d > 0.0 and t > 0.0:
             d2 = d * d
             xs, ys = self.x, self.y
-            for j in self.candidates(x, y, t + d):
-                if j == i:
-                    continue
-                fx = x - xs[j]
-                fy = y - ys[j]
-                b = fx * ux + fy * uy
-                if b >= 0.0:
-                    continue  # moving away from j, or passing it tangentially
-                c = fx * fx + fy * fy - d2
-                disc = b * b - c
-                if disc <= 0.0:
-                    continue  # the line never comes within d of j
-                t_hit = -b - math.sqrt(disc)
-                if t_hit < t:
-                    t = t_hit
+            # the cells of candidates(x, y, t + d), inlined: this runs for every move
+            reach = t + d
+            size = self.cell_size
+            nx1, ny1 = self.nx - 1, self.ny - 1
+            cx0 = int((x - reach) / size)
+            cx0 = 0 if cx0 < 0 else (nx1 if cx0 > nx1 else cx0)
+            cx1 = int((x + reach) / size)
+            cx1 = nx1 if cx1 > nx1 else cx1
+            cy0 = int((y - reach) / size)
+            cy0 = 0 if cy0 < 0 else (ny1 if cy0 > ny1 else cy0)
+            cy1 = int((y + reach) / size)
+            cy1 = ny1 if cy1 > ny1 else cy1
+            # Only a robot within d of the segment can stop the move, and such a robot lies in
+            # the segment's bounding box grown by d (and a margin far above rounding): skip
+            # the cells of the square outside it. The result is the same; the cells are fewer.
+            grow = d + 1e-9 * (reach + self.width + self.height)
+            ex = x + t * ux
+            ey = y + t * uy
+            k = int(((x if x < ex else ex) - grow) / size)
+            if k > cx0:
+                cx0 = k
+            k = int(((x if x > ex else ex) + grow) / size)
+            if k < cx1:
+                cx1 = k
+            k = int(((y if y < ey else ey) - grow) / size)
+            if k > cy0:
+                cy0 = k
+            k = int(((y if y > ey else ey) + grow) / size)
+            if k < cy1:
+                cy1 = k
+            cells = self.cells
+            ny = self.ny
+            sqrt = math.sqrt
+            for cx in range(cx0, cx1 + 1):
+                base = cx * ny
+                for c in range(base + cy0, base + cy1 + 1):
+                    for j in cells[c]:
+                        if j == i:
+                            continue
+                        fx = x - xs[j]
+                        fy = y - ys[j]
+                        b = fx * ux + fy * uy
+                        if b >= 0.0:
+                            continue  # moving away from j, or passing it tangentially
+                        disc = b * b - (fx * fx + fy * fy - d2)
+                        if disc <= 0.0:
+                            continue  # the line never comes within d of j
+                        t_hit = -b - sqrt(disc)
+                        if t_hit < t:
+                            t = t_hit
         return max(0.0, t - CONTACT_MARGIN) if t < length else t
 
     def move(self, i: int, angle: float, length: float) -> float:

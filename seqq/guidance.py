@@ -15,6 +15,10 @@ the searchers, following the paper's "following-surrounding":
    predator in this step; when none is left it aims at the target itself.
 3. **Move.** It takes the action whose direction is closest to the aim point, for
    ``min(max_step, distance to the aim point)``.
+
+:func:`pick_target` is the rule, a scan of K. :class:`TargetPicker` gives exactly its choice,
+ties included, without scanning every target: with thousands of preys in K and tens of thousands
+of predators the scan would make a step O(N^2).
 """
 
 from __future__ import annotations
@@ -22,11 +26,15 @@ from __future__ import annotations
 import math
 
 from seqq.arena import Arena
-from seqq.knowledge import Target
+from seqq.knowledge import KnowledgeBase, Target
 
-__all__ = ["approach_point", "nearest_action", "pick_target"]
+__all__ = ["TargetPicker", "approach_point", "nearest_action", "pick_target"]
 
 TWO_PI = 2.0 * math.pi
+
+#: ``(cos, sin)`` of the approach directions ``k 2 pi / n``, per n (the same floats as computing
+#: them each time).
+_DIRECTIONS: dict[int, list[tuple[float, float]]] = {}
 
 
 def pick_target(
@@ -51,6 +59,9 @@ def approach_point(
 ) -> tuple[float, float]:
     """The free approach point around ``target`` nearest to robot ``i`` (see the module doc).
 
+    That is the point that lies in the arena, is not taken and is free, with the smallest
+    squared distance to the robot, the lowest ``k`` on ties.
+
     Args:
         arena: The arena.
         i: The moving robot.
@@ -63,24 +74,266 @@ def approach_point(
     """
     d = arena.min_distance
     x, y = arena.x[i], arena.y[i]
-    best = -1
-    best_d2 = math.inf
+    w, h = arena.width, arena.height
+    prey, tx, ty = target.prey, target.x, target.y
+    directions = _DIRECTIONS.get(n_points)
+    if directions is None:
+        directions = [
+            (math.cos(k * TWO_PI / n_points), math.sin(k * TWO_PI / n_points))
+            for k in range(n_points)
+        ]
+        _DIRECTIONS[n_points] = directions
+    # the nearest candidate first: it is usually free, and then it is the answer
+    nearest = -1
+    nearest_d2 = math.inf
     for k in range(n_points):
-        if (target.prey, k) in taken:
+        if (prey, k) in taken:
             continue
-        a = k * TWO_PI / n_points
-        px = target.x + d * math.cos(a)
-        py = target.y + d * math.sin(a)
-        if not (0.0 <= px <= arena.width and 0.0 <= py <= arena.height):
+        c, s = directions[k]
+        px = tx + d * c
+        py = ty + d * s
+        if not (0.0 <= px <= w and 0.0 <= py <= h):
             continue
         d2 = (px - x) ** 2 + (py - y) ** 2
-        if d2 < best_d2 and arena.is_free(px, py, d / 2.0, exclude=i):
-            best, best_d2 = k, d2
+        if d2 < nearest_d2:
+            nearest, nearest_d2 = k, d2
+    best = -1
+    if nearest >= 0:
+        c, s = directions[nearest]
+        if arena.is_free(tx + d * c, ty + d * s, d / 2.0, exclude=i):
+            best = nearest
+        else:
+            best_d2 = math.inf
+            for k in range(n_points):
+                if k == nearest or (prey, k) in taken:
+                    continue
+                c, s = directions[k]
+                px = tx + d * c
+                py = ty + d * s
+                if not (0.0 <= px <= w and 0.0 <= py <= h):
+                    continue
+                d2 = (px - x) ** 2 + (py - y) ** 2
+                if d2 < best_d2 and arena.is_free(px, py, d / 2.0, exclude=i):
+                    best, best_d2 = k, d2
     if best < 0:
-        return target.x, target.y
-    taken.add((target.prey, best))
-    a = best * TWO_PI / n_points
-    return target.x + d * math.cos(a), target.y + d * math.sin(a)
+        return tx, ty
+    taken.add((prey, best))
+    c, s = directions[best]
+    return tx + d * c, ty + d * s
+
+
+class TargetPicker:
+    """:func:`pick_target` over the knowledge base K, without scanning all of K.
+
+    The choice is the same, ties included: the least-claimed target, then the smallest
+    ``(t.x - x) ** 2 + (t.y - y) ** 2``, then the earliest entry of K. The picker groups the
+    targets by claim count and keeps them in a grid of about one target per cell; a pick
+    searches the least-claimed group, ring by ring around the predator, and stops when no
+    unvisited cell can hold anything as near (with a margin far above rounding). A small group
+    is scanned directly.
+
+    Its index is built from K and the claims at the first pick that needs it, and then kept up
+    to date by :meth:`observe`, :meth:`forget` and :meth:`claim`: between two calls of
+    :meth:`reset` (the model calls it at the start and the end of the predators' turn), K and
+    the claims must change only through these.
+
+    Args:
+        knowledge: The knowledge base K.
+        width: Arena width.
+        height: Arena height.
+        min_cell: Smallest cell side (the model passes its sensing radius).
+    """
+
+    #: Up to this many targets, a pick is a plain scan.
+    SMALL = 12
+
+    def __init__(
+        self, knowledge: KnowledgeBase, width: float, height: float, min_cell: float
+    ) -> None:
+        self.knowledge = knowledge
+        self.width = float(width)
+        self.height = float(height)
+        self.min_cell = float(min_cell)
+        self.reset({})
+
+    def reset(self, claims: dict[int, int]) -> None:
+        """Forget the index; ``claims`` is the claim count of this step (prey -> count)."""
+        self.claims = claims
+        self._indexed = False
+        self._level: dict[int, int] = {}  # prey -> claims, for the targets of K
+        self._cell: dict[int, int] = {}  # prey -> grid cell
+        self._groups: dict[int, set[int]] = {}  # claims -> preys
+        self._grids: dict[int, dict[int, set[int]]] = {}  # claims -> cell -> preys
+        self._order: dict[int, int] = {}  # prey -> rank of its entry in K
+
+    # -- keeping up with K and the claims ------------------------------------------------------
+    def observe(self, prey: int, x: float, y: float, step: int) -> None:
+        """Record a sighting in K (:meth:`KnowledgeBase.observe`) and in the index."""
+        new = prey not in self.knowledge
+        self.knowledge.observe(prey, x, y, step)
+        if not self._indexed:
+            return
+        cell = self._cell_of(x, y)
+        if new:
+            self._order[prey] = self._next
+            self._next += 1
+            level = self.claims.get(prey, 0)
+            self._add(prey, level, cell)
+            if level < self._low:
+                self._low = level
+        elif cell != self._cell[prey]:
+            level = self._level[prey]
+            self._remove(prey)
+            self._add(prey, level, cell)
+
+    def forget(self, prey: int) -> None:
+        """Drop ``prey`` from K (:meth:`KnowledgeBase.forget`) and from the index."""
+        self.knowledge.forget(prey)
+        if self._indexed and prey in self._level:
+            self._remove(prey)
+            del self._order[prey]
+
+    def claim(self, prey: int) -> None:
+        """One more claim on ``prey`` in this step."""
+        level = self.claims.get(prey, 0)
+        self.claims[prey] = level + 1
+        if self._indexed and prey in self._level:
+            cell = self._cell[prey]
+            self._remove(prey)
+            self._add(prey, level + 1, cell)
+
+    def _add(self, prey: int, level: int, cell: int) -> None:
+        self._level[prey] = level
+        self._cell[prey] = cell
+        group = self._groups.get(level)
+        if group is None:
+            group = self._groups[level] = set()
+            self._grids[level] = {}
+        group.add(prey)
+        grid = self._grids[level]
+        members = grid.get(cell)
+        if members is None:
+            grid[cell] = {prey}
+        else:
+            members.add(prey)
+
+    def _remove(self, prey: int) -> None:
+        level = self._level.pop(prey)
+        cell = self._cell.pop(prey)
+        self._groups[level].discard(prey)
+        members = self._grids[level][cell]
+        members.discard(prey)
+        if not members:
+            del self._grids[level][cell]
+
+    # -- picking -------------------------------------------------------------------------------
+    def pick(self, x: float, y: float) -> Target | None:
+        """The target :func:`pick_target` would choose for a predator at ``(x, y)``."""
+        targets = self.knowledge.targets
+        if self._indexed and len(targets) != len(self._level):
+            self._indexed = False  # K changed behind the picker's back: rebuild
+        if not self._indexed:
+            if len(targets) <= self.SMALL:
+                return pick_target(targets, self.claims, x, y)
+            self._build()
+        if not targets:
+            return None
+        groups = self._groups
+        low = self._low
+        while not groups.get(low):
+            low += 1
+        self._low = low
+        group = groups[low]
+        if len(group) * len(group) <= len(targets) or len(group) <= self.SMALL:
+            return targets[self._scan(group, targets, x, y)]
+        return targets[self._search(low, targets, x, y)]
+
+    def _build(self) -> None:
+        targets = self.knowledge.targets
+        area = self.width * self.height
+        side = max(self.min_cell, math.sqrt(area / max(1, len(targets))))
+        self._size = side
+        self._gx = max(1, math.ceil(self.width / side))
+        self._gy = max(1, math.ceil(self.height / side))
+        self._offsets = _offsets(self._gx, self._gy)
+        # the nearest a point of cell (qx + i, qy + j) can be to a point of cell (qx, qy), less
+        # a margin far above rounding, squared; 0 for the 3 x 3 block
+        margin = 1e-9 * (side + self.width + self.height)
+        self._floors = [
+            max(0.0, math.sqrt(b) * side - margin) ** 2 * (1.0 - 1e-9) for b, _, _ in self._offsets
+        ]
+        self.reset(self.claims)
+        for n, (prey, t) in enumerate(targets.items()):
+            self._order[prey] = n
+            self._add(prey, self.claims.get(prey, 0), self._cell_of(t.x, t.y))
+        self._next = len(targets)
+        self._low = min(self._level.values(), default=0)
+        self._indexed = True
+
+    def _cell_of(self, x: float, y: float) -> int:
+        cx = min(max(int(x / self._size), 0), self._gx - 1)
+        cy = min(max(int(y / self._size), 0), self._gy - 1)
+        return cx * self._gy + cy
+
+    def _scan(self, group: set[int], targets: dict[int, Target], x: float, y: float) -> int:
+        order = self._order
+        best = -1
+        best_d2 = math.inf
+        best_order = 0
+        for prey in group:
+            t = targets[prey]
+            d2 = (t.x - x) ** 2 + (t.y - y) ** 2
+            if d2 < best_d2 or (d2 == best_d2 and order[prey] < best_order):
+                best, best_d2, best_order = prey, d2, order[prey]
+        return best
+
+    def _search(self, level: int, targets: dict[int, Target], x: float, y: float) -> int:
+        """The nearest of the group, visiting cells by how near they can be; stop when none can."""
+        size, gx, gy = self._size, self._gx, self._gy
+        qx = min(max(int(x / size), 0), gx - 1)
+        qy = min(max(int(y / size), 0), gy - 1)
+        grid = self._grids[level]
+        order = self._order
+        floors = self._floors
+        best = -1
+        best_d2 = math.inf
+        best_order = 0
+        for k, (_, i, j) in enumerate(self._offsets):
+            if best >= 0 and floors[k] > best_d2:
+                break
+            cx = qx + i
+            cy = qy + j
+            if cx < 0 or cx >= gx or cy < 0 or cy >= gy:
+                continue
+            members = grid.get(cx * gy + cy)
+            if members is None:
+                continue
+            for prey in members:
+                t = targets[prey]
+                d2 = (t.x - x) ** 2 + (t.y - y) ** 2
+                if d2 < best_d2 or (d2 == best_d2 and order[prey] < best_order):
+                    best, best_d2, best_order = prey, d2, order[prey]
+        return best
+
+
+_OFFSETS: dict[tuple[int, int], list[tuple[int, int, int]]] = {}
+
+
+def _offsets(gx: int, gy: int) -> list[tuple[int, int, int]]:
+    """Cell offsets ``(b, i, j)`` of a ``gx`` x ``gy`` grid, by ``b``, nearest first.
+
+    ``b = max(|i| - 1, 0)^2 + max(|j| - 1, 0)^2``, in cells squared, is a lower bound of the
+    squared distance between a point of a cell and a point of the cell ``(i, j)`` away.
+    """
+    key = (gx, gy)
+    if key not in _OFFSETS:
+        cells = [
+            (max(abs(i) - 1, 0) ** 2 + max(abs(j) - 1, 0) ** 2, i, j)
+            for i in range(-gx + 1, gx)
+            for j in range(-gy + 1, gy)
+        ]
+        _OFFSETS[key] = sorted(cells)
+    return _OFFSETS[key]
 
 
 def nearest_action(heading: float, bearing: float, n_actions: int) -> int:

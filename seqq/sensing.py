@@ -32,16 +32,20 @@ Two layers:
 * The array API (:func:`sector_bits`, :func:`bits_to_key`, :func:`key_to_bits`) validates its
   arguments and raises ``ValueError``/``TypeError`` with helpful messages.
 * The scalar primitives (:func:`sector_of_angle`, :func:`sector_of`, :func:`point_mask`,
-  :func:`disc_mask`, :func:`wall_mask`, :func:`count_bits`, :func:`nth_free_sector`) are
-  hot-loop helpers. They do **not** validate: their callers do. They use only floats, ints,
+  :func:`disc_mask`, :func:`disc_mask_rays`, :func:`boundary_rays`, :func:`wall_mask`,
+  :func:`count_bits`, :func:`nth_free_sector`) are hot-loop helpers. They do **not**
+  validate: their callers do. They use only floats, ints,
   ``math`` functions and simple loops (no numpy, no Python objects, no exceptions), so they,
   together with the private helpers they call (:func:`_ray_distance`,
-  :func:`_ray_cosine`, :func:`_wall_sectors`), compile with ``numba.njit`` unchanged.
+  :func:`_segment_distance`, :func:`_ray_cosine`, :func:`_wall_sectors`), compile with
+  ``numba.njit`` unchanged (the rays of :func:`boundary_rays` are lists here; a compiled
+  caller passes arrays).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -54,8 +58,10 @@ __all__ = [
     "MAX_SECTORS",
     "TWO_PI",
     "bits_to_key",
+    "boundary_rays",
     "count_bits",
     "disc_mask",
+    "disc_mask_rays",
     "key_to_bits",
     "nth_free_sector",
     "point_mask",
@@ -158,8 +164,11 @@ def point_mask(dx: float, dy: float, radius: float, heading: float, n_sectors: i
 
 def _ray_distance(dx: float, dy: float, angle: float, length: float) -> float:
     """Distance from ``(dx, dy)`` to the segment from the origin along ``angle``."""
-    ux = math.cos(angle)
-    uy = math.sin(angle)
+    return _segment_distance(dx, dy, math.cos(angle), math.sin(angle), length)
+
+
+def _segment_distance(dx: float, dy: float, ux: float, uy: float, length: float) -> float:
+    """Distance from ``(dx, dy)`` to the segment from the origin along unit ``(ux, uy)``."""
     t = dx * ux + dy * uy
     if t <= 0.0:
         return math.hypot(dx, dy)
@@ -205,17 +214,61 @@ def disc_mask(
         return 0
     if n_sectors == 1:
         return 1
+    ray_x, ray_y = boundary_rays(heading, n_sectors)
+    return disc_mask_rays(dx, dy, body_radius, radius, heading, n_sectors, ray_x, ray_y)
+
+
+def boundary_rays(heading: float, n_sectors: int) -> tuple[list[float], list[float]]:
+    """Unit vectors of the sectors' boundary rays: ray ``k`` at ``heading + k * (TWO_PI / n)``.
+
+    Ray 0 is at ``heading`` itself. These are the floats :func:`disc_mask` uses; a caller that
+    tests many discs around one robot computes them once for :func:`disc_mask_rays`.
+
+    Returns:
+        ``(ray_x, ray_y)``, the cosines and the sines, ``n_sectors`` each.
+    """
     width = TWO_PI / n_sectors
+    ray_x = [math.cos(heading)]
+    ray_y = [math.sin(heading)]
+    for k in range(1, n_sectors):
+        angle = heading + k * width
+        ray_x.append(math.cos(angle))
+        ray_y.append(math.sin(angle))
+    return ray_x, ray_y
+
+
+def disc_mask_rays(
+    dx: float,
+    dy: float,
+    body_radius: float,
+    radius: float,
+    heading: float,
+    n_sectors: int,
+    ray_x: Sequence[float],
+    ray_y: Sequence[float],
+) -> int:
+    """:func:`disc_mask`, given the boundary rays of :func:`boundary_rays` (no validation).
+
+    Same arguments as :func:`disc_mask`, plus ``ray_x`` and ``ray_y``, the rays' unit vectors
+    for this ``heading`` and ``n_sectors``; same result.
+    """
+    d = math.hypot(dx, dy)
+    if d < body_radius:
+        return (1 << n_sectors) - 1
+    if d - radius >= body_radius:
+        return 0
+    if n_sectors == 1:
+        return 1
     own = sector_of(dx, dy, heading, n_sectors)
     own_gap = d - radius if d > radius else 0.0
-    first = _ray_distance(dx, dy, heading, radius)
+    first = _segment_distance(dx, dy, ray_x[0], ray_y[0], radius)
     start = first
     mask = 0
     for k in range(n_sectors):
         if k + 1 == n_sectors:
             end = first
         else:
-            end = _ray_distance(dx, dy, heading + (k + 1) * width, radius)
+            end = _segment_distance(dx, dy, ray_x[k + 1], ray_y[k + 1], radius)
         gap = own_gap if k == own else min(start, end)
         if gap < body_radius:
             mask |= 1 << k

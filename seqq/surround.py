@@ -22,7 +22,7 @@ import itertools
 import math
 
 from seqq.arena import Arena
-from seqq.sensing import disc_mask, sector_of, wall_mask
+from seqq.sensing import boundary_rays, disc_mask_rays, sector_of, wall_mask
 
 __all__ = ["SURROUND_RULES", "blocked_mask", "inside_hull"]
 
@@ -46,11 +46,24 @@ def blocked_mask(
         A bit mask, bit k set when sector k is blocked.
     """
     x, y = arena.x[j], arena.y[j]
-    mask = wall_mask(x, y, 0.0, arena.width, 0.0, arena.height, radius, heading, n_sectors)
+    width, height = arena.width, arena.height
+    if x >= radius and width - x >= radius and y >= radius and height - y >= radius:
+        mask = 0  # every wall is at least the radius away: wall_mask is 0
+    else:
+        mask = wall_mask(x, y, 0.0, width, 0.0, height, radius, heading, n_sectors)
+    full = (1 << n_sectors) - 1
     xs, ys = arena.x, arena.y
     if body_radius > 0.0:
+        rays = None
         for k in arena.neighbours(j, radius + body_radius):
-            mask |= disc_mask(xs[k] - x, ys[k] - y, body_radius, radius, heading, n_sectors)
+            if mask == full:
+                break
+            dx = xs[k] - x
+            dy = ys[k] - y
+            if rays is None:
+                rays = boundary_rays(heading, n_sectors)  # once per robot, not per disc
+            ray_x, ray_y = rays
+            mask |= disc_mask_rays(dx, dy, body_radius, radius, heading, n_sectors, ray_x, ray_y)
     else:
         for k in arena.neighbours(j, radius):
             mask |= 1 << sector_of(xs[k] - x, ys[k] - y, heading, n_sectors)

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from seqq.arena import Arena
-from seqq.guidance import approach_point, nearest_action, pick_target
+from seqq.guidance import TargetPicker, approach_point, nearest_action, pick_target
 from seqq.knowledge import Target
 
 
@@ -203,3 +203,57 @@ def test_nearest_action_is_within_half_a_sector_of_the_bearing(heading, bearing,
     direction = heading + (a + 0.5) * width
     diff = abs((direction - bearing + math.pi) % (2 * math.pi) - math.pi)
     assert diff <= width / 2 + 1e-9
+
+
+# --- TargetPicker: pick_target's choice without the scan -----------------------------------
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_target_picker_matches_pick_target_through_a_step(seed):
+    """Random sightings, claims and forgetting; every pick equals the scan, ties included."""
+    import random
+
+    from seqq.knowledge import KnowledgeBase
+
+    rng = random.Random(seed)
+    side = 40.0
+    kb = KnowledgeBase()
+    picker = TargetPicker(kb, side, side, 1.0)
+    for _ in range(3):  # three steps: the index is rebuilt after each reset
+        claims: dict[int, int] = {}
+        picker.reset(claims)
+        for _ in range(400):
+            r = rng.random()
+            prey = rng.randrange(120)
+            if r < 0.35:
+                # coarse coordinates make exact distance ties frequent
+                x, y = rng.randrange(41) * 1.0, rng.randrange(41) * 1.0
+                picker.observe(prey, x, y, 0)
+            elif r < 0.45:
+                picker.forget(prey)
+            elif r < 0.65:
+                picker.claim(prey)
+            else:
+                x, y = rng.uniform(0, side), rng.uniform(0, side)
+                if rng.random() < 0.3:
+                    x, y = float(rng.randrange(41)), float(rng.randrange(41))
+                expected = pick_target(kb.targets, claims, x, y)
+                got = picker.pick(x, y)
+                assert (got is None) == (expected is None)
+                if got is not None:
+                    assert got.prey == expected.prey
+                    picker.claim(got.prey)
+
+
+def test_target_picker_follows_changes_made_behind_its_back():
+    from seqq.knowledge import KnowledgeBase
+
+    kb = KnowledgeBase()
+    picker = TargetPicker(kb, 100.0, 100.0, 1.0)
+    claims: dict[int, int] = {}
+    picker.reset(claims)
+    for k in range(50):
+        picker.observe(k, float(k), float(k), 0)
+    assert picker.pick(0.0, 0.0).prey == 0
+    kb.forget(0)  # not through the picker: K's size changed, so the index is rebuilt
+    assert picker.pick(0.0, 0.0).prey == 1

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from mesa.experimental.continuous_space import ContinuousSpaceAgent
 
-from seqq.guidance import approach_point, nearest_action, pick_target
+from seqq.guidance import approach_point, nearest_action
 from seqq.sensing import nth_free_sector, sector_of
 from seqq.surround import blocked_mask
 
@@ -114,9 +114,10 @@ class Predator(Robot):
         model = self.model
         arena = model.arena
         i = self.index
-        x, y = arena.x[i], arena.y[i]
         xs, ys = arena.x, arena.y
-        r2 = model.sensing_radius**2
+        x, y = xs[i], ys[i]
+        radius = model.sensing_radius
+        r2 = radius**2
         n = model.n_sectors
         heading = self.heading
         free = model.free_prey
@@ -126,18 +127,35 @@ class Predator(Robot):
         nearest = -1
         best = math.inf
         seen = []
-        for j in arena.candidates(x, y, model.sensing_radius):
-            if j >= first_prey and free[j - first_prey]:
-                dx = xs[j] - x
-                dy = ys[j] - y
-                d2 = dx * dx + dy * dy
-                if d2 <= r2:
-                    key |= 1 << sector_of(dx, dy, heading, n)
-                    seen.append(j)
-                    if d2 < best or (d2 == best and j < nearest):
-                        best, nearest = d2, j
-                    if record:
-                        model.knowledge.targets.observe(j, xs[j], ys[j], model.steps)
+        # the preys among arena.candidates(x, y, radius), in the same order, read from the
+        # arena's prey layer (arena.cell_range, inlined: this runs twice per activation)
+        size = arena.cell_size
+        nx1, ny1 = arena.nx - 1, arena.ny - 1
+        cx0 = int((x - radius) / size)
+        cx0 = 0 if cx0 < 0 else (nx1 if cx0 > nx1 else cx0)
+        cx1 = int((x + radius) / size)
+        cx1 = nx1 if cx1 > nx1 else cx1
+        cy0 = int((y - radius) / size)
+        cy0 = 0 if cy0 < 0 else (ny1 if cy0 > ny1 else cy0)
+        cy1 = int((y + radius) / size)
+        cy1 = ny1 if cy1 > ny1 else cy1
+        layer = arena.layer
+        ny = arena.ny
+        for cx in range(cx0, cx1 + 1):
+            base = cx * ny
+            for c in range(base + cy0, base + cy1 + 1):
+                for j in layer[c]:
+                    if j >= first_prey and free[j - first_prey]:
+                        dx = xs[j] - x
+                        dy = ys[j] - y
+                        d2 = dx * dx + dy * dy
+                        if d2 <= r2:
+                            key |= 1 << sector_of(dx, dy, heading, n)
+                            seen.append(j)
+                            if d2 < best or (d2 == best and j < nearest):
+                                best, nearest = d2, j
+                            if record:
+                                model.picker.observe(j, xs[j], ys[j], model.steps)
         if first:
             self.prey = nearest
             self.seen = seen
@@ -157,7 +175,7 @@ class Predator(Robot):
             near = (t.x - arena.x[self.index]) ** 2 + (t.y - arena.y[self.index]) ** 2
             if near <= model.sensing_radius**2:
                 # it reached the stored position and the prey is gone (forgetting rule 2)
-                targets.forget(self.goal)
+                model.picker.forget(self.goal)
         if self.state == 0:
             model.count_s0 += 1
             if not (use_k and len(targets)):
@@ -167,7 +185,7 @@ class Predator(Robot):
                 model.count_sector1 += 1
             if self.state & 8:
                 model.count_sector4 += 1
-            model.claims[self.prey] = model.claims.get(self.prey, 0) + 1
+            model.picker.claim(self.prey)
 
     def act(self, u: float) -> None:
         """Step (3.4): choose an action and perform it, using one uniform number ``u``."""
@@ -180,12 +198,7 @@ class Predator(Robot):
             return
         target = None
         if model.learner.settings.knowledge_base:
-            target = pick_target(
-                model.knowledge.targets.targets,
-                model.claims,
-                model.arena.x[self.index],
-                model.arena.y[self.index],
-            )
+            target = model.picker.pick(model.arena.x[self.index], model.arena.y[self.index])
         if target is None:
             self.mode = "searching"
             self.goal = -1
@@ -194,7 +207,7 @@ class Predator(Robot):
             return
         self.mode = "guided"
         self.goal = target.prey
-        model.claims[target.prey] = model.claims.get(target.prey, 0) + 1
+        model.picker.claim(target.prey)
         ax, ay = approach_point(model.arena, self.index, target, model.taken, model.n_sectors)
         x, y = model.arena.x[self.index], model.arena.y[self.index]
         self.action = nearest_action(self.heading, math.atan2(ay - y, ax - x), model.n_sectors)
@@ -237,6 +250,11 @@ class Prey(Robot):
         super().__init__(model, index)
         self.surrounded = False
         self.state = 0
+        #: ``(x, y, heading, arena.moves, mask)`` of the last :meth:`sense`.
+        self._cache: tuple[float, float, float, int, int] | None = None
+        # the reach of blocked_mask's neighbour query
+        r, b = model.sensing_radius, model.body_radius
+        self._reach = r + b if b > 0.0 else r
 
     @property
     def number(self) -> int:
@@ -244,16 +262,34 @@ class Prey(Robot):
         return self.index - self.model.n_predators
 
     def sense(self) -> int:
-        """The prey's state: sectors blocked by a robot disc or the wall (NOTES gaps 2, 8)."""
+        """The prey's state: sectors blocked by a robot disc or the wall (NOTES gaps 2, 8).
+
+        The mask depends only on the prey's position and heading and on the robots in the
+        cells around it, so it is computed again only when one of these changed.
+        """
         model = self.model
+        arena = model.arena
+        i = self.index
+        x, y = arena.x[i], arena.y[i]
+        cache = self._cache
+        if (
+            cache is not None
+            and cache[0] == x
+            and cache[1] == y
+            and cache[2] == self.heading
+            and not arena.changed(x, y, self._reach, cache[3])
+        ):
+            self.state = cache[4]
+            return self.state
         self.state = blocked_mask(
-            model.arena,
-            self.index,
+            arena,
+            i,
             self.heading,
             model.sensing_radius,
             model.body_radius,
             model.n_sectors,
         )
+        self._cache = (x, y, self.heading, arena.moves, self.state)
         return self.state
 
     def act(self, u: float) -> None:

@@ -21,6 +21,7 @@ from mesa.experimental.continuous_space import ContinuousSpace
 
 from models.pursuit.agents import Predator, Prey
 from seqq.arena import Arena
+from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
 from seqq.learning import action_weights
@@ -213,6 +214,10 @@ class PursuitModel(mesa.Model):
             n,
             min_distance=p["min_distance"],
             cell_size=self.sensing_radius,
+            layer_from=self.n_predators,
+        )
+        self.picker = TargetPicker(
+            self.knowledge.targets, p["width"], p["height"], self.sensing_radius
         )
         self.predators = [Predator(self, i) for i in range(self.n_predators)]
         self.preys = [Prey(self, self.n_predators + j) for j in range(self.n_preys)]
@@ -322,6 +327,7 @@ class PursuitModel(mesa.Model):
         self.count_sector4 = 0
         self.claims: dict[int, int] = {}
         self.taken: set[tuple[int, int]] = set()
+        self.picker.reset(self.claims)
 
     def step(self) -> None:
         """One step: every predator in order, then every prey; then the trial bookkeeping."""
@@ -347,6 +353,7 @@ class PursuitModel(mesa.Model):
                 p.act(u[p.index])
             for p in predators:
                 p.learn()
+        self.picker.reset(self.claims)  # K changes directly from here on
         self._update_surrounded()
         for prey in self.preys:
             prey.act(u[prey.index])

@@ -1,0 +1,1 @@
+"""Benchmarks of seqq: ``python -m benchmarks.bench`` (see docs/performance.md)."""

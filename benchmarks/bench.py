@@ -1,0 +1,488 @@
+"""Speed and memory of the pursuit model, against Mesa's own boid_flockers (issue 6).
+
+Run from the repository root::
+
+    python -m benchmarks.bench            # every size, 5 repeats; writes docs/performance.md
+    python -m benchmarks.bench --quick    # a smoke run: small sizes, few steps, writes nothing
+
+Every size N runs at the paper's density: 24 robots per 100 area units (20 predators and 4
+preys in 10 x 10), so the arena's side is ``10 sqrt(N / 24)``, predators and preys stay 5:1 and
+the sensing radius is 1. Mesa's ``BoidFlockers`` runs at the same N, arena and density, with
+vision 1 and its other defaults. An agent-step is one robot (or boid) activated once; the
+figure is the time of ``model.step()``, DataCollector included, divided by the agents stepped.
+
+Method: one model per implementation and size, built with a fixed seed, warmed up, then timed
+in blocks of steps. Each repeat times one block of every implementation, in an order rotated
+from repeat to repeat, so that drift of the machine cancels in the ratios; the figure is the
+median over the repeats. Peak memory is the resident set size of a fresh process that builds
+one model and runs a fixed number of steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import types
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "IMPLEMENTATIONS",
+    "SIZES",
+    "arena_side",
+    "build",
+    "machine",
+    "main",
+    "measure",
+    "peak_memory",
+    "team",
+]
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: The team sizes of issue 6.
+SIZES = (24, 240, 2_400, 24_000)
+#: What is compared: the pursuit model's two algorithms and Mesa's boid_flockers example.
+IMPLEMENTATIONS = ("improved", "conventional", "boid_flockers")
+BASELINE = "boid_flockers"
+SEED = 2014
+#: A timed block holds about this many agent-steps (at least one model step).
+BLOCK_AGENT_STEPS = 24_000
+#: Model steps of the memory run (issue 6, target 4).
+MEMORY_STEPS = 100
+#: boid_flockers' radius query scans every agent: at 24,000 agents one step takes seconds,
+#: so its memory run is this short there.
+BOIDS_MEMORY_STEPS_LARGE = 3
+MARK_START = "<!-- bench:results -->"
+MARK_END = "<!-- /bench:results -->"
+
+
+def arena_side(n: int) -> float:
+    """Side of the square arena that holds ``n`` robots at the paper's density."""
+    return 10.0 * math.sqrt(n / 24.0)
+
+
+def team(n: int) -> tuple[int, int]:
+    """``(n_predators, n_preys)`` for ``n`` robots, 5:1 as in the paper."""
+    n_preys = max(1, round(n / 6))
+    return n - n_preys, n_preys
+
+
+def boid_flockers_class() -> type:
+    """Mesa's ``BoidFlockers``, imported even when some other example's dependency is missing.
+
+    ``mesa.examples/__init__`` imports every example, and some need optional packages
+    (networkx); boid_flockers needs none, so its package is then imported without that file.
+    """
+    try:
+        from mesa.examples.basic.boid_flockers.model import BoidFlockers
+    except ImportError:
+        import mesa
+
+        package = types.ModuleType("mesa.examples")
+        package.__path__ = [str(Path(mesa.__file__).parent / "examples")]
+        sys.modules["mesa.examples"] = package
+        from mesa.examples.basic.boid_flockers.model import BoidFlockers
+    return BoidFlockers
+
+
+def build(implementation: str, n: int, seed: int = SEED) -> Any:
+    """A model of ``n`` agents at the paper's density; see the module docstring."""
+    side = arena_side(n)
+    if implementation == BASELINE:
+        cls = boid_flockers_class()
+        return cls(population_size=n, width=side, height=side, vision=1.0, seed=seed)
+    from models.pursuit import PursuitModel
+
+    n_predators, n_preys = team(n)
+    return PursuitModel(
+        algorithm=implementation,
+        n_predators=n_predators,
+        n_preys=n_preys,
+        width=side,
+        height=side,
+        n_trials=10**6,
+        seed=seed,
+    )
+
+
+#: The clocks a block can be timed with: wall time, or this process's CPU time (steadier on a
+#: machine shared with other work; the models are single-threaded).
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+
+
+def _time_steps(model: Any, steps: int, clock: str = "wall") -> float:
+    now = CLOCKS[clock]
+    start = now()
+    for _ in range(steps):
+        model.step()
+    return now() - start
+
+
+def measure(
+    n: int,
+    implementations: Sequence[str] = IMPLEMENTATIONS,
+    *,
+    repeats: int = 5,
+    block: int = BLOCK_AGENT_STEPS,
+    warmup: int | None = None,
+    seed: int = SEED,
+    clock: str = "wall",
+) -> dict[str, dict[str, float]]:
+    """Microseconds per agent-step of each implementation at size ``n``.
+
+    Args:
+        n: Number of agents.
+        implementations: What to time.
+        repeats: Timed blocks per implementation; the median is reported.
+        block: Agent-steps per timed block (rounded to whole model steps, at least one).
+        warmup: Model steps before timing (default: about 2,400 agent-steps, at least 2).
+        seed: Seed of every model.
+        clock: ``"wall"`` or ``"cpu"`` (see :data:`CLOCKS`).
+
+    Returns:
+        ``{implementation: {"us": median, "min": best, "steps": per block, "build_s": ...}}``.
+    """
+    steps = max(1, round(block / n))
+    warmup = max(2, round(2_400 / n)) if warmup is None else warmup
+    models: dict[str, Any] = {}
+    results: dict[str, dict[str, Any]] = {}
+    for name in implementations:
+        start = time.perf_counter()
+        models[name] = build(name, n, seed)
+        built = time.perf_counter() - start
+        # boid_flockers scans every agent per query: keep its warm-up to one step at large N
+        _time_steps(models[name], 1 if name == BASELINE and n > 2_400 else warmup)
+        results[name] = {"build_s": built, "steps": steps, "samples": []}
+    order = list(implementations)
+    for r in range(repeats):
+        for name in order[r % len(order) :] + order[: r % len(order)]:
+            seconds = _time_steps(models[name], steps, clock)
+            results[name]["samples"].append(seconds / (steps * n) * 1e6)
+    for res in results.values():
+        res["us"] = statistics.median(res["samples"])
+        res["min"] = min(res["samples"])
+    return results
+
+
+def _peak_rss_mb() -> float:
+    """This process's peak resident set, MB.
+
+    Linux's ``VmHWM`` when there is one: ``ru_maxrss`` also counts the parent's memory at the
+    fork that started this process, so a child of a large process would report the parent.
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _memory_run(implementation: str, n: int, steps: int) -> None:
+    """Child of :func:`peak_memory`: build, step, print the peak RSS as JSON."""
+    from models.pursuit import PursuitModel  # noqa: F401  (the imports count as the baseline)
+
+    boid_flockers_class()
+    before = _peak_rss_mb()
+    model = build(implementation, n)
+    for _ in range(steps):
+        model.step()
+    print(json.dumps({"peak_mb": _peak_rss_mb(), "imports_mb": before}))
+
+
+def peak_memory(implementation: str, n: int, steps: int) -> dict[str, float]:
+    """Peak resident memory (MB) of a fresh process that builds one model and runs ``steps``.
+
+    Returns:
+        ``{"peak_mb": ..., "imports_mb": ...}``; the second is the process after its imports,
+        before the model is built.
+    """
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (env.get("PYTHONPATH"), str(ROOT)) if p)
+    args = [sys.executable, "-m", "benchmarks.bench", "--memory-run"]
+    done = subprocess.run(
+        [*args, implementation, str(n), str(steps)],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=env,
+        cwd=ROOT,
+    )
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def reproduce_seconds(quick: bool = True) -> float:
+    """Wall time of ``seqq reproduce`` (``--quick`` by default) in a fresh process."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (env.get("PYTHONPATH"), str(ROOT)) if p)
+    with tempfile.TemporaryDirectory() as out:
+        args = [sys.executable, "-m", "seqq.cli", "reproduce", "--out", out, "--no-progress"]
+        start = time.perf_counter()
+        subprocess.run(
+            [*args, *(["--quick"] if quick else [])],
+            check=True,
+            env=env,
+            cwd=ROOT,
+            capture_output=True,
+        )
+        return time.perf_counter() - start
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def machine() -> dict[str, str]:
+    """What the figures were measured on (no paths, no host name)."""
+    import mesa
+    import numpy
+
+    return {
+        "date": time.strftime("%Y-%m-%d"),
+        "cpus": str(os.cpu_count()),
+        "cpu": _cpu_model(),
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "mesa": mesa.__version__,
+    }
+
+
+def _row(n: int, name: str, res: dict, base: dict | None, memory: dict | None) -> list[str]:
+    us = res["us"]
+    ratio = "" if base is None or name == BASELINE else f"{base['us'] / us:.1f}x"
+    mem = "" if memory is None else f"{memory['peak_mb']:.0f}"
+    return [f"{n:,}", name, f"{1e6 / us:,.0f}", f"{us:.2f}", ratio, mem]
+
+
+HEADER = [
+    "N",
+    "implementation",
+    "agent-steps/s",
+    "us/agent-step",
+    "faster than boid_flockers",
+    "peak RSS (MB)",
+]
+
+
+def table(results: dict) -> list[list[str]]:
+    """The rows of the results table, one per size and implementation."""
+    rows = []
+    for key, per in results["sizes"].items():
+        n = int(key)
+        for name, res in per.items():
+            memory = results.get("memory", {}).get(key, {}).get(name)
+            rows.append(_row(n, name, res, per.get(BASELINE), memory))
+    return rows
+
+
+def _markdown(rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _plain(rows: list[list[str]]) -> str:
+    widths = [max(len(r[k]) for r in [HEADER, *rows]) for k in range(len(HEADER))]
+    return "\n".join("  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True))
+                     for r in [HEADER, *rows])  # fmt: skip
+
+
+def growth(results: dict, low: int = 240, high: int = 24_000) -> dict[str, float]:
+    """Cost per agent-step at ``high`` over that at ``low``, per implementation."""
+    sizes = results["sizes"]
+    if str(low) not in sizes or str(high) not in sizes:
+        return {}
+    return {
+        name: sizes[str(high)][name]["us"] / sizes[str(low)][name]["us"]
+        for name in sizes[str(high)]
+        if name in sizes[str(low)]
+    }
+
+
+def results_markdown(results: dict, before: dict | None = None) -> str:
+    """The generated part of docs/performance.md."""
+    m = results["machine"]
+    parts = [
+        f"Measured on {m['date']}: {m['cpus']} CPUs ({m['cpu']}), Python {m['python']}, "
+        f"numpy {m['numpy']}, Mesa {m['mesa']}. Median of {results['repeats']} repeats, "
+        f"seed {results['seed']}, DataCollector on, {results.get('clock', 'wall')} clock.",
+        "",
+        _markdown(table(results)),
+    ]
+    g = growth(results)
+    if g:
+        parts += ["", "Cost per agent-step at N = 24,000 over N = 240: "
+                  + ", ".join(f"{k} {v:.2f}x" for k, v in g.items()) + "."]  # fmt: skip
+    if "reproduce_quick_s" in results:
+        seconds = results["reproduce_quick_s"]
+        parts += ["", f"`seqq reproduce --quick` end to end: {seconds:.1f} s."]
+    if before is not None:
+        parts += ["", "Before this work (same harness, same machine, "
+                  f"{before['machine']['date']}):", "", _markdown(table(before))]  # fmt: skip
+        if "reproduce_quick_s" in before:
+            parts += ["", f"`seqq reproduce --quick` before: {before['reproduce_quick_s']:.1f} s."]
+    return "\n".join(parts)
+
+
+def write_doc(path: Path, block: str) -> None:
+    """Put ``block`` between the result markers of ``path`` (creating the file if needed)."""
+    text = path.read_text() if path.exists() else f"# Performance\n\n{MARK_START}\n{MARK_END}\n"
+    if MARK_START not in text:
+        text += f"\n{MARK_START}\n{MARK_END}\n"
+    head, rest = text.split(MARK_START, 1)
+    _, tail = rest.split(MARK_END, 1)
+    path.write_text(f"{head}{MARK_START}\n{block}\n{MARK_END}{tail}")
+
+
+def plot(results: dict, path: Path, before: dict | None = None) -> None:
+    """Microseconds per agent-step against N, log-log, one line per implementation."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    colors = {"improved": "C0", "conventional": "C1", "boid_flockers": "C7"}
+    for data, style, suffix in ((results, "-o", ""), (before, "--x", " (before)")):
+        if data is None:
+            continue
+        sizes = sorted(int(k) for k in data["sizes"])
+        for name in IMPLEMENTATIONS:
+            if name == BASELINE and suffix:
+                continue
+            pts = [(n, data["sizes"][str(n)][name]["us"]) for n in sizes
+                   if name in data["sizes"][str(n)]]  # fmt: skip
+            if pts:
+                xs, ys = zip(*pts, strict=True)
+                ax.plot(xs, ys, style, color=colors.get(name), label=name + suffix)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("agents N (paper density)")
+    ax.set_ylabel("microseconds per agent-step")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run(
+    sizes: Sequence[int],
+    *,
+    repeats: int,
+    block: int,
+    memory: bool,
+    memory_steps: int,
+    reproduce: bool,
+    clock: str = "wall",
+    log: Any = print,
+) -> dict:
+    """Measure every size (and optionally memory and the reproduction); return the results."""
+    results: dict[str, Any] = {"machine": machine(), "repeats": repeats, "seed": SEED}
+    results["clock"] = clock
+    results["sizes"] = {}
+    results["memory"] = {}
+    for n in sizes:
+        results["sizes"][str(n)] = per = measure(n, repeats=repeats, block=block, clock=clock)
+        log(f"N={n:,}: " + ", ".join(f"{k} {v['us']:.2f} us" for k, v in per.items()))
+        if memory:
+            results["memory"][str(n)] = mem = {}
+            for name in IMPLEMENTATIONS:
+                steps = memory_steps
+                if name == BASELINE and n > 2_400:
+                    steps = min(steps, BOIDS_MEMORY_STEPS_LARGE)
+                mem[name] = {**peak_memory(name, n, steps), "steps": steps}
+            log(f"N={n:,} peak RSS: " + ", ".join(f"{k} {v['peak_mb']:.0f} MB"
+                                                   for k, v in mem.items()))  # fmt: skip
+    if reproduce:
+        results["reproduce_quick_s"] = reproduce_seconds(quick=True)
+        log(f"seqq reproduce --quick: {results['reproduce_quick_s']:.1f} s")
+    return results
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line of the benchmark; see the module docstring."""
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.bench", description=__doc__)
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="smoke run: sizes 24 and 240, 2 repeats, small blocks, no files",
+    )
+    parser.add_argument("--sizes", type=int, nargs="+", help="team sizes (default: 24 .. 24,000)")
+    parser.add_argument("--repeats", type=int, help="timed blocks per implementation (default 5)")
+    parser.add_argument("--no-memory", action="store_true", help="skip the memory runs")
+    parser.add_argument(
+        "--clock",
+        choices=sorted(CLOCKS),
+        default="wall",
+        help="time blocks by wall time (default) or by this process's CPU time",
+    )
+    parser.add_argument(
+        "--no-reproduce", action="store_true", help="skip timing seqq reproduce --quick"
+    )
+    parser.add_argument("--json", type=Path, help="also write the raw results here")
+    parser.add_argument("--before", type=Path, help="raw results of an earlier run, to compare")
+    parser.add_argument(
+        "--doc",
+        type=Path,
+        help="markdown file to update (default with full runs: docs/performance.md)",
+    )
+    parser.add_argument(
+        "--plot", type=Path, help="plot file (default with full runs: docs/img/perf.png)"
+    )
+    parser.add_argument("--memory-run", nargs=3, metavar=("IMPL", "N", "STEPS"),
+                        help=argparse.SUPPRESS)  # fmt: skip
+    args = parser.parse_args(argv)
+    if args.memory_run:
+        name, n, steps = args.memory_run
+        _memory_run(name, int(n), int(steps))
+        return 0
+    quick = args.quick
+    sizes = args.sizes or ((24, 240) if quick else SIZES)
+    results = run(
+        sizes,
+        repeats=args.repeats or (2 if quick else 5),
+        block=2_400 if quick else BLOCK_AGENT_STEPS,
+        memory=not args.no_memory,
+        memory_steps=5 if quick else MEMORY_STEPS,
+        reproduce=not (args.no_reproduce or quick),
+        clock=args.clock,
+        log=lambda text: print(text, file=sys.stderr, flush=True),
+    )
+    before = json.loads(args.before.read_text()) if args.before else None
+    print(_plain(table(results)))
+    for name, ratio in growth(results).items():
+        print(f"growth 240 -> 24,000, {name}: {ratio:.2f}x")
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=1))
+    doc = args.doc or (None if quick else ROOT / "docs" / "performance.md")
+    if doc is not None:
+        write_doc(doc, results_markdown(results, before))
+    image = args.plot or (None if quick else ROOT / "docs" / "img" / "perf.png")
+    if image is not None:
+        plot(results, image, before)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
