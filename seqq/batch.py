@@ -28,7 +28,6 @@ import os
 import platform
 import re
 import socket
-import tempfile
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Mapping
@@ -52,6 +51,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from seqq.atomic import atomic_write, is_temp_file
 from seqq.params import Param, check_value
 
 __all__ = [
@@ -450,30 +450,11 @@ def _parquet_bytes(frame: pd.DataFrame) -> bytes:
 # The folder: atomic files, the definition, resume
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` so that ``path`` either does not exist or holds all of it."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _is_temp(path: Path) -> bool:
-    return path.name.startswith(".") and path.name.endswith(".tmp")
-
-
 def _remove_temp_files(out: Path) -> None:
     """Delete what a killed driver left half-written; nothing ever reads these."""
     for folder in [out, *(p for p in out.iterdir() if p.is_dir())]:
         for path in folder.iterdir():
-            if path.is_file() and _is_temp(path):
+            if path.is_file() and is_temp_file(path):
                 path.unlink(missing_ok=True)
 
 
@@ -538,7 +519,7 @@ def _prepare_folder(out: Path, definition: dict[str, Any]) -> None:
             "versions": _versions(),
             "created": _now(),
         }
-        _atomic_write(sweep_file, (json.dumps(content, indent=2) + "\n").encode())
+        atomic_write(sweep_file, (json.dumps(content, indent=2) + "\n").encode())
 
 
 def _read_record(path: Path) -> dict[str, Any] | None:
@@ -572,10 +553,10 @@ def _store(out: Path, outcome: _Outcome) -> None:
     parts = {}
     for name, data in outcome.parts.items():
         rel = f"{name}/{run_id}.parquet"
-        _atomic_write(out / rel, data)
+        atomic_write(out / rel, data)
         parts[name] = rel
     record["parts"] = parts
-    _atomic_write(out / RUNS / f"{run_id}.json", (json.dumps(record) + "\n").encode())
+    atomic_write(out / RUNS / f"{run_id}.json", (json.dumps(record) + "\n").encode())
 
 
 # --------------------------------------------------------------------------------------

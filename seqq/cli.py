@@ -10,15 +10,14 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from seqq import __version__
+from seqq.atomic import atomic_write
 from seqq.params import Param, describe_range
 
 __all__ = ["load_model_class", "main"]
@@ -27,7 +26,7 @@ DEFAULT_MODEL = "models.pursuit:PursuitModel"
 EXIT_BAD_INPUT = 2
 
 #: Short aliases the paper's users reach for first.
-ALIASES = {"n_trials": ["--trials"]}
+ALIASES = {"n_trials": ["--trials"], "knowledge": ["--load-knowledge"]}
 
 
 class UsageError(Exception):
@@ -120,26 +119,11 @@ def _model_kwargs(args: argparse.Namespace, table: dict[str, Param]) -> dict[str
     return {n: getattr(args, n) for n in table if getattr(args, n, None) is not None}
 
 
-def _atomic_write(path: Path, write: Callable[[str], None]) -> None:
-    """Write through ``write(tmp_path)`` into a temporary file, then rename it into place."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _write_frame(frame: Any, path: Path) -> None:
     if path.suffix == ".parquet":
-        _atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
+        atomic_write(path, frame.to_parquet(index=False))
     else:
-        _atomic_write(path, lambda tmp: frame.to_csv(tmp, index=False))
+        atomic_write(path, frame.to_csv(index=False).encode())
 
 
 # -- seqq run ------------------------------------------------------------------------------
@@ -164,6 +148,10 @@ def _run_parser(table: dict[str, Param]) -> _Parser:
         help="stop after this many steps even if trials remain (default: run all trials)",
     )  # fmt: skip
     parser.add_argument(
+        "--save-knowledge", type=Path, default=None, metavar="FILE",
+        help="after the run, save the team's knowledge to FILE (JSON, atomic; .gz compresses)",
+    )  # fmt: skip
+    parser.add_argument(
         "--progress", action=argparse.BooleanOptionalAction, default=None,
         help="show a progress bar (default: when stderr is a terminal)",
     )  # fmt: skip
@@ -180,10 +168,21 @@ def run_command(argv: Sequence[str]) -> int:
     table = getattr(model_cls, "PARAMETERS", {})
     args = _run_parser(table).parse_args(argv)
     kwargs = _model_kwargs(args, table)
+    save_to = args.save_knowledge
+    if save_to is not None and not save_to.parent.is_dir():
+        raise UsageError(f"--save-knowledge: folder {str(save_to.parent)!r} does not exist")
+    resume = kwargs.get("resume") and kwargs.get("knowledge") is not None
     try:
-        model = model_cls(**kwargs)
+        if resume and hasattr(model_cls, "from_checkpoint"):
+            # the saved parameters, then the flags given (such as a larger --trials)
+            others = {k: v for k, v in kwargs.items() if k not in ("knowledge", "resume")}
+            model = model_cls.from_checkpoint(kwargs["knowledge"], **others)
+        else:
+            model = model_cls(**kwargs)
     except (TypeError, ValueError) as exc:
         raise UsageError(str(exc)) from None
+    if save_to is not None and not hasattr(getattr(model, "knowledge", None), "save"):
+        raise UsageError(f"--save-knowledge: {known.model} has no knowledge to save")
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     start = time.perf_counter()
     _drive(model, args.max_steps, progress)
@@ -196,6 +195,14 @@ def run_command(argv: Sequence[str]) -> int:
         for name in dc.tables:
             _write_frame(dc.get_table_dataframe(name), args.out / f"{name}.{args.format}")
         print(f"wrote {args.out}/steps.{args.format} and the tables {', '.join(dc.tables)}")
+    if save_to is not None:
+        try:
+            model.knowledge.save(save_to)
+        except (OSError, ValueError) as exc:
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+            where = str(save_to)
+            raise UsageError(f"--save-knowledge: cannot write {where!r}: {reason}") from None
+        print(f"wrote the knowledge to {save_to}")
     return 0
 
 
@@ -243,6 +250,10 @@ def _commands() -> dict[str, tuple[str, Callable[[Sequence[str]], int]]]:
         "sweep": ("run a sweep file (TOML) into a results folder", _sweep_command),
         "reproduce": ("reproduce the paper: sweeps, figures, report", _reproduce_command),
         "report": ("build the report of a results folder", _report_command),
+        "bench": (
+            "benchmarks: speed, scaling and memory against Mesa's boid_flockers",
+            lambda argv: importlib.import_module("benchmarks.bench").main(argv),
+        ),
         "app": (
             "serve the interactive Solara app",
             lambda argv: importlib.import_module("seqq.appcmd").app_command(argv),
@@ -295,7 +306,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return commands[name][1](rest)
     except UsageError as exc:
-        print(f"seqq {name}: error: {exc}", file=sys.stderr)
+        # one line even when the message quotes an argument with a line break in it
+        print(f"seqq {name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"seqq {name}: interrupted", file=sys.stderr)

@@ -22,7 +22,15 @@ and dropped when it can no longer be right:
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from seqq.learners import TeamLearner
+    from seqq.persist import RunState, SavedKnowledge
 
 __all__ = ["KnowledgeBase", "RulesRepository", "SharedKnowledge", "Target"]
 
@@ -152,11 +160,53 @@ class SharedKnowledge:
         n_sectors: Number of sensing sectors (and actions).
         target_ttl: See :class:`KnowledgeBase`.
 
+    Saving (:mod:`seqq.persist`, docs/knowledge-format.md). R and K are the team's; each
+    robot's own table and expertise live in its learner. A model links them with
+    :meth:`attach`, so that :meth:`save` writes the whole of what the team learned.
+
     Attributes:
         rules: The :class:`RulesRepository`.
         targets: The :class:`KnowledgeBase`.
+        learner: The team's learner (robot tables, expertise), when attached.
+        params: The parameters the knowledge is learned under, when attached.
+        run_state: Returns the run's state at a trial boundary (else None), when attached.
+        saved: What :meth:`load` read besides R and K; None for knowledge built in memory.
     """
 
     def __init__(self, n_sectors: int = 8, target_ttl: int | None = None) -> None:
         self.rules = RulesRepository(n_sectors)
         self.targets = KnowledgeBase(target_ttl)
+        self.learner: TeamLearner | None = None
+        self.params: dict[str, Any] | None = None
+        self.run_state: Callable[[], RunState | None] | None = None
+        self.saved: SavedKnowledge | None = None
+
+    def attach(
+        self,
+        learner: TeamLearner | None,
+        params: Mapping[str, Any],
+        run_state: Callable[[], RunState | None] | None = None,
+    ) -> None:
+        """Link the team's learner, its parameters and its run state, so save() writes them."""
+        self.learner = learner
+        self.params = dict(params)
+        self.run_state = run_state
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the knowledge to ``path`` atomically (JSON; gzip when it ends in ``.gz``).
+
+        See :func:`seqq.persist.save`.
+        """
+        from seqq.persist import save
+
+        return save(self, path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> SharedKnowledge:
+        """Read a knowledge file; raises :class:`seqq.persist.KnowledgeFileError` on a bad file.
+
+        See :func:`seqq.persist.load`.
+        """
+        from seqq.persist import load
+
+        return load(path)

@@ -32,6 +32,9 @@ class Param:
         high_open: True when ``high`` itself is excluded.
         choices: The allowed values of a ``str`` parameter.
         allow_none: True when None is also allowed.
+        accepts: Other types accepted as they are, besides ``kind`` (for example
+            ``os.PathLike`` for a file, or a loaded object); the command line and sweep
+            files still give a ``kind``.
     """
 
     name: str
@@ -44,6 +47,7 @@ class Param:
     high_open: bool = False
     choices: tuple[str, ...] | None = None
     allow_none: bool = False
+    accepts: tuple[type, ...] = ()
 
 
 def describe_range(param: Param) -> str:
@@ -61,6 +65,8 @@ def describe_range(param: Param) -> str:
         high = "inf" if param.high is None else _fmt(param.high)
         noun = "an integer" if param.kind is int else "a number"
         text = f"{noun} in {left}{low}, {high}{right}"
+    if param.accepts:
+        text += "".join(f" or {t.__name__}" for t in param.accepts)
     if param.allow_none:
         text += ", or None"
     return text
@@ -88,6 +94,8 @@ def check_value(param: Param, value: Any) -> Any:
         if param.allow_none:
             return None
         raise TypeError(f"{param.name} must be {describe_range(param)}, actual value: None")
+    if param.accepts and isinstance(value, param.accepts):
+        return value
     expected = describe_range(param)
     if param.kind is bool:
         if not isinstance(value, bool | _np_bool()):

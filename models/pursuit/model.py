@@ -14,12 +14,14 @@ the placement draws one point per attempt, and every step draws one uniform numb
 from __future__ import annotations
 
 import math
+import os
 from typing import Any
 
 import mesa
 from mesa.experimental.continuous_space import ContinuousSpace
 
 from models.pursuit.agents import Predator, Prey
+from seqq import persist
 from seqq.arena import Arena
 from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
@@ -30,6 +32,13 @@ from seqq.sharing import EXPERTISE_MEASURES
 from seqq.surround import SURROUND_RULES, inside_hull
 
 __all__ = ["PARAMETERS", "PursuitModel"]
+
+#: Values of the ``step_data`` parameter.
+STEP_DATA = ("all", "last")
+#: Parameters that may differ between a saved run and the model that resumes it.
+RESUME_FREE = ("seed", "knowledge", "resume", "n_trials", "closing_step", "step_data")
+#: Settings a warm start needs unchanged: state keys and actions depend on them.
+WARM_SAME = ("n_sectors", "frame")
 
 _BIG = 1e9
 _P = Param
@@ -94,6 +103,27 @@ PARAMETERS: dict[str, Param] = {
             True,
             "after the last trial, one more step that moves nothing and repeats the final row",
         ),
+        _P(
+            "knowledge",
+            str,
+            None,
+            "knowledge file (or loaded SharedKnowledge) to warm-start the team from",
+            allow_none=True,
+            accepts=(os.PathLike, SharedKnowledge),
+        ),
+        _P(
+            "resume",
+            bool,
+            False,
+            "continue exactly the run saved in knowledge at a trial boundary",
+        ),
+        _P(
+            "step_data",
+            str,
+            "all",
+            "per-step rows kept: all (one per step) or last (only the latest row)",
+            choices=STEP_DATA,
+        ),
         _P("seed", int, None, "random seed", low=0, high=2**63 - 1, allow_none=True),
     ]
 }
@@ -120,6 +150,21 @@ MODEL_REPORTERS = {
 }
 
 TRIAL_COLUMNS = ["trial", "steps", "completed", "surrounded", "trial_epsilon", "rules", "end_step"]
+
+
+class LastRowCollector(mesa.DataCollector):
+    """A DataCollector that keeps only the latest row of the model reporters.
+
+    ``step_data="last"``: per-step memory stays constant in a long run; the tables (trials)
+    keep every row. ``mesa.batch_run`` and :mod:`seqq.batch` need one row per step, so they
+    need ``step_data="all"`` (their ``data_collection_period`` thins what they keep).
+    """
+
+    def collect(self, model: mesa.Model) -> None:
+        """Collect the current row, then drop the older ones."""
+        super().collect(model)
+        for column in self.model_vars.values():
+            del column[:-1]
 
 
 class PursuitModel(mesa.Model):
@@ -164,6 +209,19 @@ class PursuitModel(mesa.Model):
             nothing and collects the final row again, then stop (default True). This is what
             keeps ``mesa.batch_run``, which drops the last collected row (mesa#2514), from
             losing the last trial.
+        knowledge: A knowledge file (str or os.PathLike) saved by ``model.knowledge.save``, or
+            a :class:`~seqq.knowledge.SharedKnowledge` (loaded, or another model's), to
+            warm-start the team: the shared rules and each robot's table and expertise carry
+            over (docs/knowledge-format.md has the team-size rule). It needs the same
+            ``n_sectors``, ``frame`` and kind of table (set by ``algorithm``). A path keeps the
+            model picklable for sweeps. Default None: a cold start.
+        resume: With ``knowledge`` saved at a trial boundary, continue that run exactly: the
+            trial counter, random generator and trials table are restored too, and every
+            parameter but ``n_trials``, ``closing_step``, ``step_data`` and ``seed`` must
+            equal the saved one (see :meth:`from_checkpoint`). Default False.
+        step_data: ``"all"`` (default) keeps one row of the model reporters per step, which
+            ``mesa.batch_run`` and :mod:`seqq.batch` need; ``"last"`` keeps only the latest
+            row, so a long run's memory stays bounded (the trials table is always complete).
         seed: Integer seed, or None for a random one.
 
     Raises:
@@ -180,6 +238,8 @@ class PursuitModel(mesa.Model):
                 f"epsilon_min must be in [0, epsilon={p['epsilon']}], "
                 f"actual value: {p['epsilon_min']}"
             )
+        loaded = self._prepare_knowledge(p)
+        run = loaded.saved.run if loaded is not None and p["resume"] else None
         super().__init__(seed=p["seed"])
         self.params = p
         for name in (
@@ -204,6 +264,10 @@ class PursuitModel(mesa.Model):
             )},
         )  # fmt: skip
         self.learner = TeamLearner(settings, self.n_predators, self.knowledge.rules)
+        if loaded is not None:
+            persist.transfer(loaded, self.knowledge, self.learner)
+        saved_params = {k: v for k, v in p.items() if k not in ("seed", "knowledge", "resume")}
+        self.knowledge.attach(self.learner, saved_params, self._run_state)
 
         self.space = ContinuousSpace(
             [[0.0, p["width"]], [0.0, p["height"]]], torus=False, random=self.random, n_agents=n
@@ -233,12 +297,20 @@ class PursuitModel(mesa.Model):
         self._closing = False
         self._weights_cache: dict[int, tuple[int, list[float]]] = {}
         self._reset_counts()
-        self._start_trial()
-        self._count_initial_states()
+        if run is None:
+            self._start_trial()
+            self._count_initial_states()
+        else:
+            self._resume(run)
 
-        self.datacollector = mesa.DataCollector(
+        collector = mesa.DataCollector if p["step_data"] == "all" else LastRowCollector
+        self.datacollector = collector(
             model_reporters=MODEL_REPORTERS, tables={"trials": TRIAL_COLUMNS}
         )
+        if run is not None:
+            for values in zip(*(run.trials[c] for c in TRIAL_COLUMNS), strict=True):
+                row = dict(zip(TRIAL_COLUMNS, values, strict=True))
+                self.datacollector.add_table_row("trials", row)
         self.datacollector.collect(self)
 
     # -- trials ------------------------------------------------------------------------------
@@ -470,6 +542,167 @@ class PursuitModel(mesa.Model):
         """The ``trials`` table as a pandas DataFrame, one row per finished trial."""
         return self.datacollector.get_table_dataframe("trials")
 
+    # -- saving and resuming -----------------------------------------------------------------
+    @classmethod
+    def from_checkpoint(cls, path: str | os.PathLike[str], **overrides: Any) -> PursuitModel:
+        """Continue the run saved in ``path`` at a trial boundary, exactly.
+
+        The model takes the saved parameters, then ``overrides`` (typically a larger
+        ``n_trials``; only ``n_trials``, ``closing_step`` and ``step_data`` may change).
+
+        Raises:
+            KnowledgeFileError: A file that cannot be read.
+            ValueError: A file not saved at a trial boundary, or a changed parameter.
+        """
+        saved = SharedKnowledge.load(path).saved
+        return cls(**{**saved.params, **overrides, "knowledge": path, "resume": True})
+
+    @property
+    def at_trial_boundary(self) -> bool:
+        """A trial has just ended and the next has not started: a save can resume from here."""
+        return self.trial >= 1 and self.trials_done == self.trial
+
+    @staticmethod
+    def _prepare_knowledge(p: dict[str, Any]) -> SharedKnowledge | None:
+        """Read and check ``knowledge`` against the parameters, before anything is built."""
+        given = p["knowledge"]
+        if given is None:
+            if p["resume"]:
+                raise ValueError(
+                    "resume=True needs knowledge= a file saved at a trial boundary, "
+                    "actual value of knowledge: None"
+                )
+            return None
+        if isinstance(given, SharedKnowledge):
+            loaded = persist.snapshot(given)
+        elif not os.fspath(given):
+            raise ValueError("knowledge must be the path of a knowledge file, actual value: ''")
+        else:
+            loaded = SharedKnowledge.load(given)
+        saved = loaded.saved
+        source = saved.source
+        table = ALGORITHMS[p["algorithm"]]["table"]
+        if saved.table is not None and saved.table != table:
+            raise ValueError(
+                f"knowledge {source!r}: algorithm {saved.params.get('algorithm')!r} "
+                f"(table={saved.table!r}) was saved, this model has algorithm "
+                f"{p['algorithm']!r} (table={table!r}); robot tables and shared rules mean "
+                "different things under them, so the knowledge cannot transfer"
+            )
+        persist.require_same(
+            source,
+            {**saved.params, "n_sectors": loaded.rules.n_sectors},
+            p,
+            WARM_SAME,
+            "the state keys and actions depend on it",
+        )
+        if p["resume"]:
+            PursuitModel._check_resume(p, saved)
+        return loaded
+
+    @staticmethod
+    def _check_resume(p: dict[str, Any], saved: persist.SavedKnowledge) -> None:
+        run = saved.run
+        source = saved.source
+        if run is None:
+            raise ValueError(
+                f"knowledge {source!r} was not saved at a trial boundary, so resume=True "
+                "cannot continue it; it can still warm-start a team (resume=False)"
+            )
+        names = [name for name in PARAMETERS if name not in RESUME_FREE]
+        persist.require_same(
+            source,
+            saved.params,
+            p,
+            names,
+            "a run resumes only with the parameters it was saved with "
+            f"(only {', '.join(RESUME_FREE[3:])} may change)",
+        )
+        if p["n_trials"] <= run.trial:
+            raise ValueError(
+                f"n_trials must be greater than the {run.trial} trials already run in "
+                f"{source!r} to resume, actual value: {p['n_trials']}"
+            )
+        if sorted(run.trials) != sorted(TRIAL_COLUMNS):
+            raise ValueError(
+                f"knowledge {source!r}: run.trials must have the columns "
+                f"{', '.join(TRIAL_COLUMNS)}, actual columns: {', '.join(run.trials)}"
+            )
+        n = p["n_predators"] + p["n_preys"]
+        sizes = {
+            "run.x": (len(run.x), n),
+            "run.surrounded": (len(run.surrounded), p["n_preys"]),
+            "robots": (len(saved.robots), p["n_predators"]),
+        }
+        for name, (got, want) in sizes.items():
+            if got != want:
+                raise ValueError(
+                    f"knowledge {source!r}: {name} has {got} entries, this model needs {want}"
+                )
+        inside = all(
+            0.0 <= x <= p["width"] and 0.0 <= y <= p["height"]
+            for x, y in zip(run.x, run.y, strict=True)
+        )
+        if not inside:
+            raise ValueError(
+                f"knowledge {source!r}: run.x and run.y must lie in the arena "
+                f"[0, {p['width']:g}] x [0, {p['height']:g}]"
+            )
+
+    def _run_state(self) -> persist.RunState | None:
+        """The state a resumed run needs, at a trial boundary; None elsewhere."""
+        if not self.at_trial_boundary:
+            return None
+        trials = self.datacollector.tables["trials"]
+        version, internal, gauss = self.random.getstate()
+        return persist.RunState(
+            trial=self.trial,
+            trial_step=self.trial_step,
+            trials_done=self.trials_done,
+            trials_completed=self.trials_completed,
+            last_trial_steps=self.last_trial_steps,
+            steps=int(trials["end_step"][-1]),
+            epsilon=float(self.learner.epsilon),
+            x=[float(v) for v in self.arena.x],
+            y=[float(v) for v in self.arena.y],
+            heading=[float(r.heading) for r in (*self.predators, *self.preys)],
+            surrounded=[bool(prey.surrounded) for prey in self.preys],
+            counts={name: int(getattr(self, f"count_{name}")) for name in _COUNTS},
+            rng=self.rng.bit_generator.state,
+            random=[version, list(internal), gauss],
+            trials={c: [_plain(v) for v in trials[c]] for c in TRIAL_COLUMNS},
+        )
+
+    def _resume(self, run: persist.RunState) -> None:
+        """Put the model where ``run`` stood, at the end of trial ``run.trial``."""
+        arena = self.arena
+        arena.clear()
+        for i in range(arena.n):
+            arena.set_position(i, run.x[i], run.y[i])
+        if arena.n > 1 and arena.min_pair_distance() < arena.min_distance - 1e-9:
+            raise ValueError(
+                f"knowledge file: run.x and run.y put two robots closer than min_distance "
+                f"{arena.min_distance}"
+            )
+        for robot in (*self.predators, *self.preys):
+            robot.heading = run.heading[robot.index]
+        for prey, caught in zip(self.preys, run.surrounded, strict=True):
+            prey.surrounded = caught
+        self.free_prey = [not caught for caught in run.surrounded]
+        self.trial = run.trial
+        self.trial_step = run.trial_step
+        self.trials_done = run.trials_done
+        self.trials_completed = run.trials_completed
+        self.last_trial_steps = run.last_trial_steps
+        self.steps = run.steps
+        self._trial_over = True
+        self.learner.epsilon = run.epsilon
+        for name in _COUNTS:
+            setattr(self, f"count_{name}", run.counts.get(name, 0))
+        self.rng.bit_generator.state = run.rng
+        if run.random is not None:
+            self.random.setstate((run.random[0], tuple(run.random[1]), run.random[2]))
+
     # -- pickling ----------------------------------------------------------------------------
     def __setstate__(self, state: dict) -> None:
         """Re-link Mesa's position view after unpickling (it would otherwise read stale data)."""
@@ -477,3 +710,12 @@ class PursuitModel(mesa.Model):
         space = self.space
         space.agent_positions = space._agent_positions[: space._n_agents]
         self.arena.mirror = space.agent_positions
+
+
+#: The per-step counters that the first row of a resumed run shows again.
+_COUNTS = ("s0", "searching", "sector1", "sector4")
+
+
+def _plain(value: Any) -> Any:
+    """A numpy scalar as the Python value (for JSON)."""
+    return value.item() if hasattr(value, "item") else value
