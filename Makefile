@@ -37,5 +37,8 @@ format: $(STAMP)
 app: $(STAMP)
 	$(VENV)/bin/solara run models/pursuit/app.py
 
+bench: $(STAMP)
+	$(PY) -m benchmarks.bench $(ARGS)
+
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache
