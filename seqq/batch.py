@@ -824,7 +824,13 @@ def _drain(
     try:
         while True:
             for task in itertools.islice(tasks, limit - len(pending)):
-                pending[executor.submit(_run_task, task)] = task
+                try:
+                    pending[executor.submit(_run_task, task)] = task
+                except BrokenExecutor as exc:
+                    # the executor broke between two waits: that task never started (a
+                    # resume runs it); record the ones in flight, as below
+                    _collect(wait(pending).done, pending, handle)
+                    raise _BrokenError(exc) from exc
             if not pending:
                 return
             done, _ = wait(pending, return_when=FIRST_COMPLETED)

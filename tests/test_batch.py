@@ -324,6 +324,33 @@ def test_a_dead_worker_aborts_clearly_and_keeps_finished_runs(
     assert_same_results(load_results(tmp_path / "whole"), load_results(tmp_path / "broken"))
 
 
+class BreaksAfter(ThreadPoolExecutor):
+    """An executor whose submit() raises BrokenProcessPool from its n-th call on, as a process
+    pool does when a worker died between two waits of the driver."""
+
+    def __init__(self, n: int) -> None:
+        super().__init__(1)
+        self.left = n
+
+    def submit(self, fn, /, *args, **kwargs):
+        from concurrent.futures.process import BrokenProcessPool
+
+        if self.left == 0:
+            raise BrokenProcessPool("a worker died (simulated)")
+        self.left -= 1
+        return super().submit(fn, *args, **kwargs)
+
+
+def test_an_executor_that_breaks_at_submit_aborts_clearly(tmp_path: Path) -> None:
+    params = {"rate": [0.0, 0.5], "crash_at": None}
+    with BreaksAfter(2) as pool, pytest.raises(SweepAbortedError, match=r"resume") as info:
+        sweep(tmp_path, params, max_steps=5, executor=pool)
+    assert info.value.summary.done == 2  # the two submitted runs finished and were kept
+    resumed = sweep(tmp_path, params, max_steps=5)
+    assert (resumed.skipped, resumed.failed) == (2, 0)
+    assert resumed.done == resumed.total
+
+
 # --- resume -----------------------------------------------------------------------------
 
 
