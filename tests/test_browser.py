@@ -1,6 +1,7 @@
-"""The Solara app in a real headless Chromium, served on 127.0.0.1 (see ../shared/TESTING.md).
+"""The Solara app in a real headless Chromium, served on 127.0.0.1.
 
-Needs Debian's ``/usr/bin/chromium``, the ``playwright`` package and the offline Solara asset
+Needs Debian's ``chromium`` on the PATH (or ``SEQQ_CHROMIUM`` naming the executable), the
+``playwright`` package and the offline Solara asset
 cache, which the ``assets`` fixture builds with ``scripts/solara-assets`` when it is missing.
 Without Chromium the tests are skipped, unless ``SEQQ_REQUIRE_BROWSER=1`` (as in CI), when they
 fail. The server is started here and stopped here, by its own process group.
@@ -27,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 APP = ROOT / "models" / "pursuit" / "app.py"
 CACHE = ROOT / ".cache" / "solara-assets"
 ARTIFACTS = ROOT / "test-artifacts"
-CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM = Path(os.environ.get("SEQQ_CHROMIUM") or shutil.which("chromium") or "chromium")
 FLAGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
     "--disable-component-update", "--disable-sync", "--no-first-run",
