@@ -169,7 +169,7 @@ class Arena:
     def cell_range(self, x: float, y: float, reach: float) -> tuple[int, int, int, int]:
         """``(cx0, cx1, cy0, cy1)``: the cells that the square of half-side ``reach`` touches.
 
-        Cell ``(cx, cy)`` is ``cells[cx * ny + cy]``. Hot loops inline the same arithmetic.
+        Cell ``(cx, cy)`` is ``cells[cx * ny + cy]``.
         """
         size = self.cell_size
         nx1, ny1 = self.nx - 1, self.ny - 1
@@ -228,17 +228,7 @@ class Arena:
         """True when no robot other than ``exclude`` lies strictly closer than ``clearance``."""
         c2 = clearance * clearance
         xs, ys = self.x, self.y
-        # the arithmetic of cell_range, inlined: this runs for every approach point
-        size = self.cell_size
-        nx1, ny1 = self.nx - 1, self.ny - 1
-        cx0 = int((x - clearance) / size)
-        cx0 = 0 if cx0 < 0 else (nx1 if cx0 > nx1 else cx0)
-        cx1 = int((x + clearance) / size)
-        cx1 = nx1 if cx1 > nx1 else cx1
-        cy0 = int((y - clearance) / size)
-        cy0 = 0 if cy0 < 0 else (ny1 if cy0 > ny1 else cy0)
-        cy1 = int((y + clearance) / size)
-        cy1 = ny1 if cy1 > ny1 else cy1
+        cx0, cx1, cy0, cy1 = self.cell_range(x, y, clearance)
         cells = self.cells
         ny = self.ny
         for cx in range(cx0, cx1 + 1):
@@ -276,18 +266,10 @@ class Arena:
         if d > 0.0 and t > 0.0:
             d2 = d * d
             xs, ys = self.x, self.y
-            # the cells of candidates(x, y, t + d), inlined: this runs for every move
+            # the cells of candidates(x, y, t + d)
             reach = t + d
+            cx0, cx1, cy0, cy1 = self.cell_range(x, y, reach)
             size = self.cell_size
-            nx1, ny1 = self.nx - 1, self.ny - 1
-            cx0 = int((x - reach) / size)
-            cx0 = 0 if cx0 < 0 else (nx1 if cx0 > nx1 else cx0)
-            cx1 = int((x + reach) / size)
-            cx1 = nx1 if cx1 > nx1 else cx1
-            cy0 = int((y - reach) / size)
-            cy0 = 0 if cy0 < 0 else (ny1 if cy0 > ny1 else cy0)
-            cy1 = int((y + reach) / size)
-            cy1 = ny1 if cy1 > ny1 else cy1
             # Only a robot within d of the segment can stop the move, and such a robot lies in
             # the segment's bounding box grown by d (and a margin far above rounding): skip
             # the cells of the square outside it. The result is the same; the cells are fewer.

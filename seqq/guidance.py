@@ -83,43 +83,22 @@ def approach_point(
             for k in range(n_points)
         ]
         _DIRECTIONS[n_points] = directions
-    # the nearest candidate first: it is usually free, and then it is the answer
-    nearest = -1
-    nearest_d2 = math.inf
+    # the candidates nearest first (lowest k on ties); the first is usually free
+    options = []
     for k in range(n_points):
         if (prey, k) in taken:
             continue
         c, s = directions[k]
         px = tx + d * c
         py = ty + d * s
-        if not (0.0 <= px <= w and 0.0 <= py <= h):
-            continue
-        d2 = (px - x) ** 2 + (py - y) ** 2
-        if d2 < nearest_d2:
-            nearest, nearest_d2 = k, d2
-    best = -1
-    if nearest >= 0:
-        c, s = directions[nearest]
-        if arena.is_free(tx + d * c, ty + d * s, d / 2.0, exclude=i):
-            best = nearest
-        else:
-            best_d2 = math.inf
-            for k in range(n_points):
-                if k == nearest or (prey, k) in taken:
-                    continue
-                c, s = directions[k]
-                px = tx + d * c
-                py = ty + d * s
-                if not (0.0 <= px <= w and 0.0 <= py <= h):
-                    continue
-                d2 = (px - x) ** 2 + (py - y) ** 2
-                if d2 < best_d2 and arena.is_free(px, py, d / 2.0, exclude=i):
-                    best, best_d2 = k, d2
-    if best < 0:
-        return tx, ty
-    taken.add((prey, best))
-    c, s = directions[best]
-    return tx + d * c, ty + d * s
+        if 0.0 <= px <= w and 0.0 <= py <= h:
+            options.append(((px - x) ** 2 + (py - y) ** 2, k, px, py))
+    options.sort()
+    for _, k, px, py in options:
+        if arena.is_free(px, py, d / 2.0, exclude=i):
+            taken.add((prey, k))
+            return px, py
+    return tx, ty
 
 
 class TargetPicker:

@@ -207,15 +207,25 @@ def disc_mask(
     Returns:
         Bitmask with bit ``k`` set when sector ``k`` is marked.
     """
-    d = math.hypot(dx, dy)
+    trivial = _trivial_disc_mask(math.hypot(dx, dy), body_radius, radius, n_sectors)
+    if trivial >= 0:
+        return trivial  # no need for the rays
+    ray_x, ray_y = boundary_rays(heading, n_sectors)
+    return disc_mask_rays(dx, dy, body_radius, radius, heading, n_sectors, ray_x, ray_y)
+
+
+def _trivial_disc_mask(d: float, body_radius: float, radius: float, n_sectors: int) -> int:
+    """The disc's mask when it needs no boundary ray, else -1.
+
+    No ray is needed when the disc holds the robot, lies out of reach, or there is one sector.
+    """
     if d < body_radius:
         return (1 << n_sectors) - 1
     if d - radius >= body_radius:
         return 0
     if n_sectors == 1:
         return 1
-    ray_x, ray_y = boundary_rays(heading, n_sectors)
-    return disc_mask_rays(dx, dy, body_radius, radius, heading, n_sectors, ray_x, ray_y)
+    return -1
 
 
 def boundary_rays(heading: float, n_sectors: int) -> tuple[list[float], list[float]]:
@@ -253,12 +263,9 @@ def disc_mask_rays(
     for this ``heading`` and ``n_sectors``; same result.
     """
     d = math.hypot(dx, dy)
-    if d < body_radius:
-        return (1 << n_sectors) - 1
-    if d - radius >= body_radius:
-        return 0
-    if n_sectors == 1:
-        return 1
+    trivial = _trivial_disc_mask(d, body_radius, radius, n_sectors)
+    if trivial >= 0:
+        return trivial
     own = sector_of(dx, dy, heading, n_sectors)
     own_gap = d - radius if d > radius else 0.0
     first = _segment_distance(dx, dy, ray_x[0], ray_y[0], radius)

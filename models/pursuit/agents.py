@@ -128,17 +128,8 @@ class Predator(Robot):
         best = math.inf
         seen = []
         # the preys among arena.candidates(x, y, radius), in the same order, read from the
-        # arena's prey layer (arena.cell_range, inlined: this runs twice per activation)
-        size = arena.cell_size
-        nx1, ny1 = arena.nx - 1, arena.ny - 1
-        cx0 = int((x - radius) / size)
-        cx0 = 0 if cx0 < 0 else (nx1 if cx0 > nx1 else cx0)
-        cx1 = int((x + radius) / size)
-        cx1 = nx1 if cx1 > nx1 else cx1
-        cy0 = int((y - radius) / size)
-        cy0 = 0 if cy0 < 0 else (ny1 if cy0 > ny1 else cy0)
-        cy1 = int((y + radius) / size)
-        cy1 = ny1 if cy1 > ny1 else cy1
+        # arena's prey layer
+        cx0, cx1, cy0, cy1 = arena.cell_range(x, y, radius)
         layer = arena.layer
         ny = arena.ny
         for cx in range(cx0, cx1 + 1):
