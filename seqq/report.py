@@ -30,6 +30,8 @@ from seqq.stats import bootstrap_median_ratio, mann_whitney, mean_band, summariz
 __all__ = ["build_report", "report_command"]
 
 ALPHA = 0.05
+#: Figure 5's claim: the share of replicates whose rule converged to the paper's actions.
+MOST, HALF = 0.8, 0.5
 LABELS = {
     "improved": "improved (sequential, K, WSS)",
     "conventional": "conventional (independent)",
@@ -228,34 +230,45 @@ def figure4(out: Path, sweep: Sweep, suffix: str) -> str:
 
 
 def figure5(out: Path, sweep: Sweep) -> str:
-    """Predators seeing a prey in sector 1 (4) and the weights of actions 1, 8 (4, 5)."""
+    """Predators seeing a prey in sector 1 (4), and the weight its rule converges to.
+
+    The weight is the larger of actions 1 and 8 (4 and 5), drawn with the ceiling that
+    epsilon allows.
+    """
     plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.4))
     panels = [
-        ("Sector1", ("W1_a1", "W1_a8"), "sector 1"),
-        ("Sector4", ("W4_a4", "W4_a5"), "sector 4"),
+        ("Sector1", ("W1_a1", "W1_a8"), 1, "1 or 8"),
+        ("Sector4", ("W4_a4", "W4_a5"), 4, "4 or 5"),
     ]
-    for ax, (count, weights, title) in zip(axes, panels, strict=True):
+    for ax, (count, pair, sector, actions) in zip(axes, panels, strict=True):
         twin = ax.twinx()
         for algorithm in sweep.algorithms():
             rows = sweep.steps[sweep.steps["algorithm"] == algorithm]
             color = COLORS.get(algorithm)
             m, x = _matrix(rows, "run_id", "Trial", count)
-            ax.plot(x, np.nanmean(m, axis=0), color=color, alpha=0.5, label=f"{algorithm}: count")
+            ax.plot(x, np.nanmean(m, axis=0), ":", color=color, label=f"{algorithm}: predators")
             last = rows.sort_values("step").groupby(["run_id", "Trial"]).tail(1)
-            for w, style in zip(weights, ("-", "--"), strict=True):
-                m, x = _matrix(last, "run_id", "Trial", w)
-                twin.plot(x, np.nanmean(m, axis=0), style, color=color, linewidth=2,
-                          label=f"{algorithm}: {w}")  # fmt: skip
+            last = last.assign(converged=last[list(pair)].max(axis=1))
+            m, x = _matrix(last, "run_id", "Trial", "converged")
+            mean, low, high = mean_band(m, clip=(0.0, 1.0))
+            twin.plot(x, mean, "-", color=color, linewidth=2, label=f"{algorithm}: weight")
+            twin.fill_between(x, low, high, color=color, alpha=0.15)
+        eps = sweep.steps.groupby("Trial")["Epsilon"].median()
+        twin.plot(eps.index, 1 - eps + eps / 8, "--", color="grey", label="ceiling 1 - e + e/N")
         ax.set_xlabel("trial")
-        ax.set_ylabel(f"predators seeing a prey in {title} (mean per step)")
-        twin.set_ylabel("weight at the end of the trial")
-        twin.set_ylim(0, 1)
-        ax.set_title(f"rule 'prey in {title} only'")
-        lines = ax.get_legend_handles_labels()
-        lines2 = twin.get_legend_handles_labels()
-        ax.legend(lines[0] + lines2[0], lines[1] + lines2[1], fontsize=7, loc="center right")
-    fig.suptitle(f"Figure 5 ({sweep.name}): learning of partial state-action pairs")
+        ax.set_ylabel(f"predators seeing a prey in sector {sector}")
+        twin.set_ylabel(f"weight of action {actions}")
+        twin.set_ylim(0, 1.02)
+        ax.set_title(f"rule 'a prey in sector {sector} only'")
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = twin.get_legend_handles_labels()
+        twin.legend(h1 + h2, l1 + l2, fontsize=7, loc="lower right")
+    fig.suptitle(
+        f"Figure 5 ({sweep.name}): mean over replicates; the weight is the larger of the "
+        "two actions at the end of each trial"
+    )
+    fig.tight_layout()
     return _save(fig, out / "figures" / "fig5_weights.png")
 
 
@@ -413,19 +426,19 @@ def _weights_claim(sweep: Sweep) -> dict[str, str]:
     w4 = final[["W4_a4", "W4_a5"]].max(axis=1)
     ok1 = float((w1 >= 0.9 * top).mean())
     ok4 = float((w4 >= 0.9 * top).mean())
-    verdict = (
-        "reproduced"
-        if min(ok1, ok4) >= 0.5
-        else "partly"
-        if max(ok1, ok4) >= 0.5
-        else ("not reproduced")
-    )
+    if min(ok1, ok4) >= MOST:
+        verdict = "reproduced"
+    elif max(ok1, ok4) >= HALF:
+        verdict = "partly"
+    else:
+        verdict = "not reproduced"
     return {
         "claim": "the state-action weights converge, to action 1 or 8 for a prey in sector 1 and "
         "to 4 or 5 for sector 4 (Fig. 5)",
         "surround": "disc",
         "measured": f"final epsilon {eps:.3f}, so a converged weight is {top:.3f}; replicates "
-        f"whose rule converged to action 1 or 8: {ok1:.0%}, to action 4 or 5: {ok4:.0%}",
+        f"whose rule converged to action 1 or 8: {ok1:.0%}, to action 4 or 5: {ok4:.0%} "
+        f"(reproduced needs {MOST:.0%} of replicates for both, partly {HALF:.0%} for one)",
         "verdict": verdict,
     }
 
@@ -565,8 +578,10 @@ def _markdown(
         "4": "Figure 4. Searching predators (no prey sensed and no target in K; dotted: no prey "
         "sensed, S0). (a) By step within the first trial, mean over the replicates still in "
         "their first trial. (b) Mean per step in each trial.",
-        "5": "Figure 5. Predators that sense a prey in sector 1 (resp. 4), and the weights of "
-        "actions 1 and 8 (resp. 4 and 5) in the rule for a prey in that sector only.",
+        "5": "Figure 5. Predators that sense a prey in sector 1 (resp. 4), and the weight of the "
+        "action the rule for a prey in that sector only converges to: the larger of actions 1 "
+        "and 8 (resp. 4 and 5), at the end of each trial. Epsilon-greedy weights cannot exceed "
+        "the dashed ceiling.",
         "6": "Figure 6. Mean execution time per trial of each replicate (box and strip), the "
         "learning curve over trials, and the preys surrounded at the end of each trial.",
         "ablation": "Ablation. Each step adds one component, from independent learners to the "
