@@ -443,11 +443,6 @@ def _weights_claim(sweep: Sweep) -> dict[str, str]:
     }
 
 
-def ablation_table(sweep: Sweep) -> pd.DataFrame:
-    """Execution time per ablation step, with ratios to conventional."""
-    return execution_table(sweep)
-
-
 # -- the report ----------------------------------------------------------------------------
 def _md_table(frame: pd.DataFrame, floatfmt: str = "{:.3g}") -> str:
     def cell(v: Any) -> str:
@@ -510,7 +505,7 @@ def build_report(out: str | Path) -> Path:
     ablation = sweeps.get("ablation")
     if ablation is not None:
         figs["ablation"] = [figure_ablation(out, ablation)]
-        ablation_table(ablation).to_csv(out / "tables" / "ablation.csv", index=False)
+        execution_table(ablation).to_csv(out / "tables" / "ablation.csv", index=False)
 
     text = _markdown(out, sweeps, meta, figs, execution, claim_table)
     (out / "report.md").write_text(text)
