@@ -1,12 +1,17 @@
 """The Solara app, rendered without a browser (as Mesa's own tests/test_solara_viz.py does).
 
 Each test renders the page inside ``solara.AppLayout`` (the sidebar needs it), drives Mesa's
-controller and the inputs through their widgets, and checks the model the page holds.
+controller and the inputs through their widgets, and checks the model the page holds. The
+arena and the plots are SVG text: the tests parse it and compare it with the model.
 """
 
 from __future__ import annotations
 
+import pickle
+import re
+import threading
 import warnings
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
@@ -18,8 +23,8 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
     pytest.skip(f"Mesa's visualisation cannot be imported: {exc}", allow_module_level=True)
 
 import ipyvuetify as v
-import ipywidgets
 import solara
+from matplotlib.colors import to_hex
 from solara.components.datatable import DataTableWidget
 
 from models.pursuit import app
@@ -31,6 +36,8 @@ pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 @pytest.fixture
 def page():
     """Render the app around a reactive model the test can read; return (model, rc)."""
+    for switch in (app.show_circles, app.show_modes, app.show_targets):
+        switch.value = True  # outside a server, Solara's reactives are global
     model = solara.reactive(app.PursuitAppModel(**app.initial_values()))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -44,8 +51,44 @@ def _click(rc, label: str) -> None:
     rc.find(v.Btn, children=[label]).widget.click()
 
 
-def _images(rc) -> list[bytes]:
-    return [bytes(w.value) for w in rc.find(ipywidgets.Image).widgets]
+SVG = "{http://www.w3.org/2000/svg}"
+
+
+def _figures(rc) -> dict[str, ET.Element]:
+    """Every SVG on the shown page, parsed (it must be well-formed XML), by its aria-label.
+
+    The label of an arena names its step ("arena at step 2"); arenas are keyed "arena",
+    then "arena 2" (the comparison page has two).
+    """
+    found = {}
+    for widget in rc.find(solara.widgets.HTML).widgets:
+        text = widget.unsafe_innerHTML or ""
+        if "<svg" in text:
+            for figure in ET.fromstring(f"<div>{text}</div>").iter(f"{SVG}svg"):
+                label = figure.get("aria-label")
+                if label.startswith("arena at step"):
+                    label = "arena" if "arena" not in found else "arena 2"
+                found[label] = figure
+    return found
+
+
+def _marks(figure: ET.Element, name: str) -> list[ET.Element]:
+    return [e for e in figure.iter() if e.get("class") == name]
+
+
+def _at(mark: ET.Element) -> tuple[float, float]:
+    """The pixel position of a marker drawn with ``translate(x y)``."""
+    x, y = re.fullmatch(r"translate\((\S+) (\S+)\)", mark.get("transform")).groups()
+    return float(x), float(y)
+
+
+def _points(figure: ET.Element, series: str) -> list[tuple[float, float]]:
+    (line,) = [e for e in _marks(figure, "series") if e.get("data-series") == series]
+    return [tuple(map(float, p.split(","))) for p in line.get("points").split()]
+
+
+FIGURE4 = "Searching predators and surrounded preys (Figure 4)"
+TRIALS = "Execution time per trial (Figure 6; hollow: not completed)"
 
 
 def _table_lengths(rc) -> list[int]:
@@ -60,17 +103,147 @@ def _label(name: str) -> str:
 def test_step_advances_the_counter_and_the_plots(page):
     model, rc = page
     rc.find(children=["Step: 0"]).assert_single()
-    before = _images(rc)
-    assert len(before) == 3  # arena, Figure 4, execution time per trial
+    before = _figures(rc)
+    assert set(before) == {"arena", FIGURE4, TRIALS}
+    assert before["arena"].get("aria-label") == "arena at step 0"
+    assert len(_points(before[FIGURE4], "Searching")) == 1
     _click(rc, "Step")
     rc.find(children=["Step: 1"]).assert_single()
     _click(rc, "Step")
     rc.find(children=["Step: 2"]).assert_single()
     assert model.value.steps == 2
-    assert len(model.value.datacollector.model_vars["Searching"]) == 3
-    changed = [a != b for a, b in zip(_images(rc), before, strict=True)]
-    # the arena and Figure 4 are redrawn; no trial has ended, so the execution-time plot is not
-    assert sorted(changed) == [False, True, True]
+    after = _figures(rc)
+    assert after["arena"].get("aria-label") == "arena at step 2"
+    moved = [_at(m) for m in _marks(after["arena"], "predator")]
+    assert moved != [_at(m) for m in _marks(before["arena"], "predator")]
+    for name in ("Searching", "S0", "Surrounded"):  # one point per collected row
+        points = _points(after[FIGURE4], name)
+        assert len(points) == 3 == len(model.value.datacollector.model_vars[name])
+    # no trial has ended: the execution-time plot is the same
+    assert ET.tostring(after[TRIALS]) == ET.tostring(before[TRIALS])
+    assert _marks(after[TRIALS], "point") == []
+
+
+def test_the_arena_draws_every_agent_as_agent_portrayal_says(page):
+    model, rc = page
+    arena = _figures(rc)["arena"]
+    m = model.value
+    predators, preys = _marks(arena, "predator"), _marks(arena, "prey")
+    assert len(predators) == m.n_predators == 20 and len(preys) == m.n_preys == 4
+    scale = app.ARENA_PX / max(m.arena.width, m.arena.height)
+    for agent, mark in zip([*m.predators, *m.preys], predators + preys, strict=True):
+        style = app.agent_portrayal(agent)
+        d, filled = app.marker_path(style.marker, style.size)
+        assert mark.get("d") == d
+        assert mark.get("fill" if filled else "stroke") == to_hex(style.color)
+        x, y = agent.position
+        px, py = _at(mark)  # the walls are the frame: (0, 0) is at its lower left
+        assert px == pytest.approx(36 + x * scale, abs=0.06)
+        assert py == pytest.approx(10 + (m.arena.height - y) * scale, abs=0.06)
+    assert {mark.get("stroke") for mark in predators} <= {
+        to_hex(c) for c in app.MODE_COLOURS.values()
+    }
+    assert len(_marks(arena, "sensing")) == m.n_predators + m.n_preys
+    texts = [t.text for t in arena.iter(f"{SVG}text")]
+    assert {"0", "10", "tracking", "guided", "searching", "prey", "surrounded"} <= set(texts)
+
+
+def test_the_display_switches_change_the_arena(page):
+    _, rc = page
+    for label in ("sensing circles", "colour by mode"):
+        rc.find(v.Checkbox, label=label).widget.v_model = False
+    arena = _figures(rc)["arena"]
+    assert _marks(arena, "sensing") == []
+    assert {m.get("stroke") for m in _marks(arena, "predator")} == {"#ff0000"}  # the paper's
+    texts = [t.text for t in arena.iter(f"{SVG}text")]
+    assert "predator" in texts and "tracking" not in texts
+
+
+def test_a_surrounded_prey_gets_a_ring_and_a_target_of_k_a_square(page):
+    model, rc = page
+    m = model.value
+    arena = _figures(rc)["arena"]
+    assert _marks(arena, "surrounded") == [] and _marks(arena, "target") == []
+    prey = m.preys[1]
+    prey.surrounded = True
+    m.knowledge.targets.observe(prey.index, 2.5, 7.5, m.steps)
+    app.update_counter.value += 1
+    arena = _figures(rc)["arena"]
+    (ring,) = _marks(arena, "surrounded")
+    assert (float(ring.get("cx")), float(ring.get("cy"))) == _at(_marks(arena, "prey")[1])
+    (square,) = _marks(arena, "target")
+    side = float(square.get("width"))
+    centre = (float(square.get("x")) + side / 2, float(square.get("y")) + side / 2)
+    scale = app.ARENA_PX / m.arena.width
+    assert centre == pytest.approx((36 + 2.5 * scale, 10 + 2.5 * scale), abs=0.1)
+    rc.find(v.Checkbox, label="targets of K").widget.v_model = False
+    assert _marks(_figures(rc)["arena"], "target") == []
+
+
+def test_the_trials_plot_gains_a_point_when_a_trial_ends(page):
+    model, rc = page
+    model.value = app.PursuitAppModel(**{**app.initial_values(), "max_trial_steps": 3})
+    for _ in range(3):
+        _click(rc, "Step")
+    m = model.value
+    assert m.trials_done == 1
+    trials = _figures(rc)[TRIALS]
+    (point,) = _marks(trials, "point")
+    completed = bool(m.trials_frame()["completed"].iloc[0])
+    assert (point.get("fill") == "white") is not completed  # hollow: hit the step limit
+
+
+def test_play_draws_in_its_own_thread_and_a_step_waits_for_a_reader(page):
+    model, rc = page
+    assert rc.find(v.Checkbox, label="Use Threads").widget.v_model is True
+    m = model.value
+    stepped = threading.Event()
+    with app.reading(m):  # as a component drawing the page
+        worker = threading.Thread(target=lambda: (m.step(), stepped.set()))
+        worker.start()
+        assert not stepped.wait(0.5)
+    assert stepped.wait(30)
+    worker.join()
+    assert len(m.datacollector.model_vars["Searching"]) == 2
+
+
+def test_the_app_model_pickles_and_steps_on_like_the_original():
+    model = app.PursuitAppModel(**{**app.initial_values(), "seed": "11"})
+    for _ in range(3):
+        model.step()
+    copy = pickle.loads(pickle.dumps(model))
+    for _ in range(3):
+        model.step()
+        copy.step()
+    np.testing.assert_array_equal(copy.space.agent_positions, model.space.agent_positions)
+    with app.reading(copy):  # a lock of its own
+        assert app.arena_svg(copy) == app.arena_svg(model)
+
+
+def test_with_only_the_last_row_kept_figure_4_shows_it_at_its_step():
+    model = app.PursuitAppModel(**{**app.initial_values(), "step_data": "last"})
+    for _ in range(3):
+        model.step()
+    figure = ET.fromstring(app.figure4_svg(model))
+    (point,) = _points(figure, "Searching")
+    axes = next(figure.iter(f"{SVG}rect"))  # the frame: steps 0 to 10 across it
+    left, width = float(axes.get("x")), float(axes.get("width"))
+    assert point[0] == pytest.approx(left + 0.3 * width, abs=0.06)
+
+
+def test_thin_keeps_every_pixel_column_extremes():
+    rng = np.random.default_rng(3)
+    x = np.arange(10_000, dtype=float)
+    y = rng.normal(size=x.size).cumsum()
+    tx, ty = app.thin(x, y, 100)
+    assert len(tx) <= 400 and tx[0] == 0 and tx[-1] == x[-1]
+    columns = np.minimum((x / x[-1] * 100).astype(int), 99)
+    kept = np.minimum((tx / x[-1] * 100).astype(int), 99)
+    for c in range(100):
+        assert ty[kept == c].max() == y[columns == c].max()
+        assert ty[kept == c].min() == y[columns == c].min()
+    short = np.arange(50.0)
+    assert app.thin(short, short, 100)[0] is short
 
 
 def test_reset_rebuilds_the_model_with_a_changed_slider_and_algorithm(page):
@@ -120,6 +293,14 @@ def test_knowledge_table_fills_as_rules_are_added(page):
     frame = app.rules_frame(model.value)
     assert len(frame) > start
     assert _table_lengths(rc)[0] == len(frame)
+    figures = _figures(rc)
+    rules = _points(figures["Rules in the shared repository R"], "rules")
+    assert len(rules) == 61  # one point per collected row
+    assert rules[-1][1] < rules[0][1]  # more rules: higher up (SVG's y points down)
+    n = model.value.n_predators  # improved: the robots' team tables, one bar each
+    expertise = figures[f"Expertise (eq. 12, paper) in trial {model.value.trial}"]
+    assert len(_marks(expertise, "bar")) == n
+    assert len(_marks(figures["Weights of the robots' tables in R"], "bar")) == n
     assert frame.loc[0, "state S"] == "00000000" and frame.loc[0, "best action"] == "any"
     weights = [np.array(w.split(), dtype=float) for w in frame["weights W"]]
     assert all(abs(w.sum() - 1) < 0.05 for w in weights)  # rounded to 2 decimals
@@ -144,6 +325,17 @@ def test_targets_frame_lists_the_knowledge_base():
     assert frame.to_dict("records") == [
         {"target": 2, "x": 2.5, "y": 3.0, "moving m": 0, "seen at step": 4}
     ]
+
+
+def test_every_choice_parameter_is_a_select_of_its_choices(page):
+    _, rc = page
+    choices = {name: p for name, p in PARAMETERS.items() if p.choices is not None}
+    assert "algorithm" in choices
+    for name, param in choices.items():
+        spec = app.MODEL_PARAMS[name]
+        assert (spec["type"], spec["value"]) == ("Select", param.default), name
+        select = rc.find(v.Select, label=_label(name)).widget
+        assert (select.items, select.v_model) == (list(param.choices), param.default), name
 
 
 def test_every_parameter_has_an_input_with_the_paper_default():
@@ -194,6 +386,16 @@ def test_comparison_steps_both_models_on_the_same_seed(page):
     _click(rc, "Step both")
     assert [m.steps for m in current.models.values()] == [1, 1]
     assert model.value.steps == 0  # the page-0 model is not stepped
+    figures = _figures(rc)
+    assert figures["arena"].get("aria-label") == figures["arena 2"].get("aria-label")
+    assert figures["arena"].get("aria-label") == "arena at step 1"
+    both = figures["Searching predators and surrounded preys (Figure 4a vs 4b)"]
+    for name in COMPARED_SERIES:
+        assert len(_points(both, name)) == 2
+    assert "Execution time per trial (Figure 6; hollow: not completed)" in figures
+
+
+COMPARED_SERIES = [f"{a} {c}" for a in app.COMPARED for c in ("searching", "surrounded")]
 
 
 def test_knowledge_download_is_a_loadable_knowledge_file(tmp_path) -> None:

@@ -154,6 +154,12 @@ class Session:
             time.sleep(0.1)
         return n
 
+    def arena(self, step: int):
+        """The arena's SVG as the browser shows it at ``step`` (it waits for it)."""
+        arena = self.page.locator(f'svg[aria-label="arena at step {step}"]')
+        arena.wait_for(timeout=30_000)
+        return arena
+
     def assert_healthy(self) -> None:
         assert self.errors == []
         assert self.page.get_by_text("Traceback").count() == 0
@@ -169,15 +175,24 @@ def test_step_play_and_screenshot(browser, server):
             s.click("Step")
             s.wait_steps(n)
         assert s.steps() == 3
+        arena = s.arena(3)  # drawn by the browser: 20 predators and 4 preys, with a legend
+        assert arena.locator("path.predator").count() == 20
+        assert arena.locator("path.prey").count() == 4
+        assert arena.bounding_box()["width"] > 300
+        searching = s.page.locator('polyline[data-series="Searching"]').first
+        assert len(searching.get_attribute("points").split()) == 4  # steps 0 to 3
         s.click("▶")
         start, t0 = s.steps(), time.monotonic()
         s.wait_steps(start + 3, timeout=90)
         time.sleep(8)
         end, t1 = s.steps(), time.monotonic()
         s.click("❚❚")
-        paused = s.wait_steps(end)
+        time.sleep(1.5)  # the step under way, and its redraw, may still arrive
+        paused = s.steps()
         time.sleep(1.5)
-        assert s.steps() <= paused + 1  # pausing stops it
+        assert s.steps() == paused  # pausing stops it
+        assert paused <= end + 5  # at once: 1.5 s more of Play would be about 15 steps
+        s.arena(paused)  # the arena shows the step the counter shows
         rate = (end - start) / (t1 - t0)
         print(f"\nplaying at the default interval: {rate:.1f} steps/s rendered")
         ARTIFACTS.mkdir(exist_ok=True)
