@@ -359,7 +359,7 @@ def is_free(pos, cl, rl, fp, ip, x, y, clearance, exclude):
 
 @_jit
 def neighbours(pos, cl, rl, fp, ip, i, reach, out):
-    """:meth:`seqq.arena.Arena.neighbours` into ``out``; returns how many."""
+    """:meth:`seqq.arena.Arena.neighbours` into ``out`` (one entry per robot); returns how many."""
     x = pos[i, 0]
     y = pos[i, 1]
     r2 = reach * reach
@@ -375,8 +375,6 @@ def neighbours(pos, cl, rl, fp, ip, i, reach, out):
                     dx = pos[j, 0] - x
                     dy = pos[j, 1] - y
                     if dx * dx + dy * dy <= r2:
-                        if n == out.size:
-                            return -1
                         out[n] = j
                         n += 1
                 j = rl[j, 0]
@@ -1115,8 +1113,6 @@ def blocked_mask(pos, rf, cl, rl, fp, ip, j, pr, pc, near):
 def inside_hull(pos, cl, rl, fp, ip, j, near, bearings):
     """``PursuitModel._inside_predator_hull`` with :func:`seqq.surround.inside_hull`."""
     count = neighbours(pos, cl, rl, fp, ip, j, fp[F_RADIUS], near)
-    if count < 0:
-        return False, count
     x = pos[j, 0]
     y = pos[j, 1]
     m = 0
@@ -1189,7 +1185,7 @@ def prey_mask(pos, rf, cl, rl, cnt, fp, ip, j, pr, near, pc, pm):
 def update_surrounded(
     pos, rf, ri, cl, rl, ki, kh, claims, free, cnt, fp, ip, scratch, near, pr, pc, pm
 ):
-    """``PursuitModel._update_surrounded``; returns False when ``near`` was too small."""
+    """``PursuitModel._update_surrounded``."""
     first_prey = ip[I_PRED]
     full = (1 << ip[I_SECTORS]) - 1
     for p in range(ip[I_PREY]):
@@ -1197,36 +1193,30 @@ def update_surrounded(
             continue
         j = first_prey + p
         if ip[I_HULL]:
-            caught, count = inside_hull(pos, cl, rl, fp, ip, j, near, scratch[0])
+            caught, _ = inside_hull(pos, cl, rl, fp, ip, j, near, scratch[0])
         else:
-            mask, count = prey_mask(pos, rf, cl, rl, cnt, fp, ip, j, pr, near, pc, pm)
+            mask, _ = prey_mask(pos, rf, cl, rl, cnt, fp, ip, j, pr, near, pc, pm)
             ri[j, R_STATE] = mask
             caught = mask == full
-        if count < 0:
-            return False
         if caught:
             free[p] = False
             cnt[C_SURROUNDED] += 1
             k_forget(ki, kh, claims, cnt, ip, p)
-    return True
 
 
 @_jit
 def prey_act(pos, rf, ri, cl, rl, free, cnt, fp, ip, j, u, pr, near, pc, pm):
-    """``Prey.act``: flee into a free sector; returns False when ``near`` was too small."""
+    """``Prey.act``: flee into a free sector."""
     if not free[j - ip[I_PRED]]:
-        return True
+        return
     n = ip[I_SECTORS]
-    mask, count = prey_mask(pos, rf, cl, rl, cnt, fp, ip, j, pr, near, pc, pm)
-    if count < 0:
-        return False
+    mask, _ = prey_mask(pos, rf, cl, rl, cnt, fp, ip, j, pr, near, pc, pm)
     ri[j, R_STATE] = mask
     n_free = n - count_bits(mask)
     if mask == 0 or n_free == 0:
-        return True
+        return
     sector = nth_free_sector(mask, n, min(int(u * n_free), n_free - 1))
     go(pos, rf, ri, cl, rl, cnt, fp, ip, j, sector, fp[F_PREY_STEP])
-    return True
 
 
 # -- whole steps -------------------------------------------------------------------------------

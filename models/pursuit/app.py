@@ -950,7 +950,7 @@ def expertise_svg(model: PursuitModel) -> str | None:
         title=f"Expertise (eq. 12, {learner.settings.expertise}) in trial {model.trial}",
         ylabel="expertise",
         xlim=xlim,
-        size=(540, 160),
+        size=(540, 140),
         legend=False,
     )
     omega = np.asarray(learner.omega, dtype=float)
@@ -960,7 +960,7 @@ def expertise_svg(model: PursuitModel) -> str | None:
         xlabel="robot",
         ylabel="weight ω",
         xlim=xlim,
-        size=(540, 175),
+        size=(540, 150),
         legend=False,
     )
     return expertise + weights

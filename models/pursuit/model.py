@@ -463,9 +463,6 @@ class PursuitModel(mesa.Model):
 
     def step(self) -> None:
         """One step: every predator in order, then every prey; then the trial bookkeeping."""
-        if self._fast is not None:
-            self._fast_step()
-            return
         if self._closing:
             self._closing = False
             self.running = False
@@ -473,6 +470,13 @@ class PursuitModel(mesa.Model):
             return
         if self._trial_over:
             self._start_trial()
+        ended = self._agents_step() if self._fast is None else self._fast_step()
+        if ended:
+            self._end_trial()
+        self.datacollector.collect(self)
+
+    def _agents_step(self) -> bool:
+        """The step's moves by the Mesa agents; True when the trial ended with it."""
         u = self.rng.random(self.arena.n).tolist()
         self._reset_counts()
         predators = self.predators
@@ -495,25 +499,14 @@ class PursuitModel(mesa.Model):
         self._update_surrounded()
         self.knowledge.targets.expire(self.steps)
         self.trial_step += 1
-        if self.n_surrounded == self.n_preys or self.trial_step >= self.max_trial_steps:
-            self._end_trial()
-        self.datacollector.collect(self)
+        return self.n_surrounded == self.n_preys or self.trial_step >= self.max_trial_steps
 
-    def _fast_step(self) -> None:
-        """:meth:`step` under ``engine="fast"``: the same step, compiled."""
-        if self._closing:
-            self._closing = False
-            self.running = False
-            self.datacollector.collect(self)
-            return
-        if self._trial_over:
-            self._start_trial()
+    def _fast_step(self) -> bool:
+        """:meth:`_agents_step` under ``engine="fast"``: the same moves, compiled."""
         u = self.rng.random(self._fast.n)
         _, status = self._fast.run(self, u[None, :], self.steps - 1)
         self._fast_counts()
-        if status == kernel.ST_ENDED:
-            self._end_trial()
-        self.datacollector.collect(self)
+        return status == kernel.ST_ENDED
 
     def _fast_counts(self) -> None:
         cnt = self._fast.cnt
