@@ -37,6 +37,7 @@ from concurrent.futures import (
     Executor,
     Future,
     ProcessPoolExecutor,
+    ThreadPoolExecutor,
     wait,
 )
 from contextlib import contextmanager
@@ -400,8 +401,7 @@ def _tables(model: Any, task: _Task) -> dict[str, pd.DataFrame]:
         # Unlike mesa.batch_run (mesa#2514), the last collected row is always kept.
         steps = sorted(set(range(0, n, task.data_collection_period)) | {n - 1})
         frames[STEPS] = pd.DataFrame(
-            {"step": steps}
-            | {name: [col[i] for i in steps] for name, col in dc.model_vars.items()}
+            {"step": steps} | {name: _column(col, steps, n) for name, col in dc.model_vars.items()}
         )
     for name, columns in dc.tables.items():
         if not _TABLE_NAME.match(name) or name in (STEPS, RUNS, AGENTS):
@@ -422,6 +422,18 @@ def _tables(model: Any, task: _Task) -> dict[str, pd.DataFrame]:
     return frames
 
 
+def _column(values: list[Any], rows: list[int], n: int) -> Any:
+    """``values[i] for i in rows``: a numeric column as a numpy array, anything else a list.
+
+    pandas takes in an array several times faster than a list; a column of other values stays
+    a list, which pandas infers as it always did.
+    """
+    array = np.asarray(values)
+    if array.dtype.kind not in "biuf":
+        return [values[i] for i in rows]
+    return array if len(rows) == n else array[rows]
+
+
 def _with_run_columns(frame: pd.DataFrame, run: RunSpec, table: str) -> pd.DataFrame:
     added = {"run_id": run.run_id, "replicate": run.replicate, "seed": run.seed}
     # Sorted, so that parts written by calls that listed the parameters in another
@@ -433,12 +445,11 @@ def _with_run_columns(frame: pd.DataFrame, run: RunSpec, table: str) -> pd.DataF
             f"table {table!r} has a column {clash[0]!r}, which run_sweep adds to every "
             f"row (run_id, replicate, seed and the parameters); rename that column"
         )
-    # The dtype comes from the value, so that a table without rows keeps its types.
+    # The dtype comes from the value, so that a table without rows keeps its types; the
+    # column is that one-row Series taken len(frame) times.
+    take = np.zeros(len(frame), dtype=np.intp)
     head = pd.DataFrame(
-        {
-            k: pd.Series([v] * len(frame), dtype=pd.Series([v]).dtype, index=frame.index)
-            for k, v in added.items()
-        },
+        {k: pd.Series([v]).iloc[take].set_axis(frame.index) for k, v in added.items()},
         index=frame.index,
     )
     return pd.concat([head, frame], axis=1)
@@ -993,7 +1004,10 @@ def _read_parts(paths: list[Path], name: str, params: list[str]) -> pd.DataFrame
     order = {STEPS: ["step"], AGENTS: ["step", "agent_id"]}.get(name, ["row"])
     if not paths:
         return pd.DataFrame(columns=[*_run_columns(params), *order])
-    table = pa.concat_tables([pq.read_table(p) for p in paths], promote_options="permissive")
+    # pyarrow reads without the GIL: a few threads overlap the many small files
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        parts = list(pool.map(pq.read_table, paths))
+    table = pa.concat_tables(parts, promote_options="permissive")
     frame = table.to_pandas()
     return frame.sort_values(["run_id", *order], kind="stable", ignore_index=True)
 

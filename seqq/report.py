@@ -17,7 +17,7 @@ import html
 import json
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +59,7 @@ class Sweep:
     definition: dict[str, Any]
     versions: dict[str, str]
     per_run: pd.DataFrame
+    _steps_by: dict[str, pd.DataFrame] | None = field(default=None, repr=False)
 
     def values(self, name: str, default: Any) -> list[Any]:
         """The values the sweep gave parameter ``name`` (a list, even for a fixed one)."""
@@ -77,6 +78,12 @@ class Sweep:
     def algorithms(self) -> list[str]:
         """The algorithms of the sweep, in the order of its definition."""
         return self.values("algorithm", "improved")
+
+    def steps_of(self, algorithm: str) -> pd.DataFrame:
+        """The per-step rows of ``algorithm`` (split once: the table has a row per step)."""
+        if self._steps_by is None:
+            self._steps_by = dict(tuple(self.steps.groupby("algorithm", sort=False)))
+        return self._steps_by.get(algorithm, self.steps.iloc[:0])
 
 
 def _read_sweep(folder: Path) -> Sweep:
@@ -137,7 +144,7 @@ def _matrix(frame: pd.DataFrame, index: str, column: str, value: str) -> np.ndar
 def figure3(out: Path, traj: pd.DataFrame, arena: tuple[float, float]) -> list[str]:
     """Trajectories in the first trials (a, b) and a final surrounding state (c)."""
     plt = _plt()
-    algorithms = list(dict.fromkeys(traj["algorithm"]))
+    algorithms = traj["algorithm"].unique().tolist()
     fig, axes = plt.subplots(1, len(algorithms), figsize=(5.2 * len(algorithms), 5.2))
     axes = np.atleast_1d(axes)
     for ax, algorithm in zip(axes, algorithms, strict=True):
@@ -193,7 +200,7 @@ def figure3(out: Path, traj: pd.DataFrame, arena: tuple[float, float]) -> list[s
 
 def _final_snapshot(traj: pd.DataFrame) -> tuple[str, pd.DataFrame] | None:
     """The last step of the first trial in which every prey ended surrounded (improved first)."""
-    for algorithm in ["improved", *sorted(set(traj["algorithm"]) - {"improved"})]:
+    for algorithm in ["improved", *sorted(set(traj["algorithm"].unique()) - {"improved"})]:
         t = traj[traj["algorithm"] == algorithm]
         for _, rows in t.groupby("trial"):
             last = rows[rows["step"] == rows["step"].max()]
@@ -209,7 +216,7 @@ def figure4(out: Path, sweep: Sweep, suffix: str) -> str:
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.2))
     n_predators = int(sweep.value("n_predators", 20))
     for algorithm in sweep.algorithms():
-        rows = sweep.steps[sweep.steps["algorithm"] == algorithm]
+        rows = sweep.steps_of(algorithm)
         color = COLORS.get(algorithm)
         first = rows[rows["Trial"] == 1]
         for column, style in (("Searching", "-"), ("S0", ":")):
@@ -251,7 +258,7 @@ def figure5(out: Path, sweep: Sweep) -> str:
     # each run's last row of each trial, once per algorithm
     by_algorithm = {}
     for algorithm in sweep.algorithms():
-        rows = sweep.steps[sweep.steps["algorithm"] == algorithm]
+        rows = sweep.steps_of(algorithm)
         ends = rows.sort_values("step", kind="stable").groupby(["run_id", "Trial"]).tail(1)
         by_algorithm[algorithm] = rows, ends
     for ax, (count, pair, sector, actions) in zip(axes, panels, strict=True):
@@ -429,7 +436,7 @@ def claims(paper: Sweep, hull: Sweep | None) -> pd.DataFrame:
 
 def _weights_claim(sweep: Sweep) -> dict[str, str]:
     """Figure 5: does the weight of action 1 or 8 (4 or 5) of the improved rules converge?"""
-    rows = sweep.steps[sweep.steps["algorithm"] == "improved"]
+    rows = sweep.steps_of("improved")
     final = rows.sort_values("step").groupby("run_id").tail(1)
     eps = float(final["Epsilon"].median())
     top = 1.0 - eps + eps / 8.0

@@ -13,11 +13,14 @@ Who holds the truth:
   agents' attributes read and write them (:class:`FastPredator`, :class:`FastPrey`).
 - The learning state (the rules repository, the robots' own tables and reward sums, the
   knowledge base K) and the arena's cell list are held twice, as Python objects and as arrays.
-  After a kernel call the arrays are ahead; the first access to ``model.knowledge``,
-  ``model.learner`` or ``model.arena`` brings the objects up to date (:meth:`FastEngine.pull`),
-  and the next kernel call copies them back (:meth:`FastEngine.push`). So a trial costs one
-  pull and one push, however many steps it has, and whatever the caller does with the
-  objects between two steps is seen by the next one.
+  After a kernel call the arrays are ahead; the first access to ``model.knowledge`` or
+  ``model.learner`` (one part, :data:`LEARNING`: the learner writes into R) or to
+  ``model.arena`` (:data:`ARENA`) brings those objects up to date (:meth:`FastEngine.pull`),
+  and the next kernel call copies what was pulled back (:meth:`FastEngine.push`). So a trial
+  costs at most one pull and one push of each part, however many steps it has, and whatever
+  the caller does with the objects between two steps is seen by the next one. A new trial
+  places every robot anew, so it drops the arena's arrays instead of pulling them
+  (:meth:`FastEngine.replace_arena`).
 """
 
 from __future__ import annotations
@@ -35,7 +38,12 @@ from seqq.knowledge import Target
 if TYPE_CHECKING:
     from models.pursuit.model import PursuitModel
 
-__all__ = ["MODES", "FastEngine", "FastPredator", "FastPrey"]
+__all__ = ["ARENA", "LEARNING", "MODES", "FastEngine", "FastPredator", "FastPrey"]
+
+#: The parts of the state held twice: the arena's cell list (and its copies of the positions),
+ARENA = "arena"
+#: and the learning state: the rules repository R, the robots' tables and reward sums, K.
+LEARNING = "learning"
 
 #: Predator modes by their code in the engine's arrays.
 MODES = ("tracking", "guided", "searching")
@@ -120,8 +128,8 @@ class FastEngine:
         self.pr = np.zeros((n_prey, 2, s))
         self.pm = np.full((n_prey, 2), -1, dtype=np.int64)
         self._w = np.zeros(s)
-        #: True while the arrays are ahead of the Python objects.
-        self.kernel_owns = False
+        #: The parts (:data:`ARENA`, :data:`LEARNING`) whose arrays are ahead of the objects.
+        self.ahead: set[str] = set()
 
     def _index_k(self, width: float, height: float, radius: float, n_pred: int, n_prey: int):
         """The grid over K's targets and its cell offsets (see :func:`seqq.kernel.pick`).
@@ -174,15 +182,28 @@ class FastEngine:
 
     # -- Python objects <-> arrays -------------------------------------------------------------
     def push(self, model: PursuitModel) -> None:
-        """Copy the Python objects (arena cells, R, tables, K, epsilon) into the arrays."""
+        """Copy the Python objects of the parts not :attr:`ahead` into the arrays."""
+        cnt = self.cnt
+        cnt[K.C_MOVES] = 0
+        self.pm[:, 0] = -1  # the preys' cached masks may be stale
+        self.fp[K.F_EPSILON] = model._learner.epsilon
+        cnt[K.C_SURROUNDED] = model.n_preys - int(np.count_nonzero(self.free))
+        cnt[K.C_TRIAL_STEP] = model.trial_step
+        if ARENA not in self.ahead:
+            self._push_arena(model)
+        if LEARNING not in self.ahead:
+            self._push_learning(model)
+        self.ahead = {ARENA, LEARNING}
+
+    def _push_arena(self, model: PursuitModel) -> None:
         arena = model._arena
         cells = arena.cells
         order = np.fromiter((i for members in cells for i in members), np.int64, self.n)
         cell = np.repeat(np.arange(len(cells)), [len(members) for members in cells])
         K.link_all(order, cell, self.cl, self.rl, model.n_predators)
         self.ri[:, K.R_CELL] = arena.cell_of
-        self.cnt[K.C_MOVES] = 0
-        self.pm[:, 0] = -1  # the preys' cached masks may be stale
+
+    def _push_learning(self, model: PursuitModel) -> None:
         rules = model._knowledge.rules
         count = len(rules)
         self.rindex[:] = -1
@@ -216,7 +237,6 @@ class FastEngine:
             self.lf[:, 1] = learner.pos_now
             self.lf[:, 2] = learner.neg_now
             self.lf[:, 3] = learner._omega
-        self.fp[K.F_EPSILON] = learner.epsilon
         targets = model._knowledge.targets.targets
         first = model.n_predators
         self.ki[:, 0] = 0
@@ -226,23 +246,34 @@ class FastEngine:
             self.ki[p, :4] = (1, t.moving, t.seen_at, rank)
         cnt[K.C_K_NEXT] = cnt[K.C_K_SIZE] = len(targets)
         K.k_reindex(self.kf, self.ki, self.kh, self.claims, self.fp, self.ip)
-        cnt[K.C_SURROUNDED] = model.n_preys - int(np.count_nonzero(self.free))
-        cnt[K.C_TRIAL_STEP] = model.trial_step
-        self.kernel_owns = True
 
-    def pull(self, model: PursuitModel) -> None:
-        """Bring the Python objects up to date with the arrays."""
-        self.kernel_owns = False
+    def pull(self, model: PursuitModel, part: str) -> None:
+        """Bring the Python objects of ``part`` up to date with the arrays, if they are behind."""
+        if part not in self.ahead:
+            return
+        self.ahead.discard(part)
+        if part == ARENA:
+            self._pull_arena(model)
+        else:
+            self._pull_learning(model)
+
+    def replace_arena(self) -> None:
+        """The caller places every robot anew: the arena's arrays need not be pulled first."""
+        self.ahead.discard(ARENA)
+
+    def _pull_arena(self, model: PursuitModel) -> None:
         arena = model._arena
         n = self.n
         arena.x[:] = self.pos[:n, 0].tolist()
         arena.y[:] = self.pos[:n, 1].tolist()
         arena.cell_of[:] = self.ri[:, K.R_CELL].tolist()
-        first = model.n_predators
         arena.cells[:] = _lists(self.cl, self.rl, 0)
         arena.layer[:] = _lists(self.cl, self.rl, 1)
         arena.moves += 1  # every cached prey mask is stale now
         arena.stamp = [arena.moves] * len(arena.stamp)
+
+    def _pull_learning(self, model: PursuitModel) -> None:
+        first = model.n_predators
         rules = model._knowledge.rules
         count = int(self.cnt[K.C_RULES])
         rules.keys = self.rkeys[:count].tolist()
@@ -282,7 +313,7 @@ class FastEngine:
             ``(steps run, status)``; status :data:`seqq.kernel.ST_ENDED` when the last step
             ended the trial (its reporters are not in :attr:`out`).
         """
-        if not self.kernel_owns:
+        if self.ahead != {ARENA, LEARNING}:
             self.push(model)
         self.cnt[K.C_STEPS] = steps_before
         self.out = out = np.empty((len(u), K.N_OUT))
@@ -312,7 +343,9 @@ class FastEngine:
 def _lists(cl: np.ndarray, rl: np.ndarray, lst: int) -> list[list[int]]:
     """The members of every cell's list ``lst``, in order, as Python lists."""
     flat, counts = K.dump_lists(cl, rl, lst)
-    return [part.tolist() for part in np.split(flat, np.cumsum(counts)[:-1])]
+    members = flat.tolist()
+    ends = np.cumsum(counts).tolist()
+    return [members[a:b] for a, b in zip([0, *ends[:-1]], ends, strict=True)]
 
 
 def _field(array: str, column: int, kind: type, doc: str) -> property:

@@ -22,6 +22,7 @@ import numpy as np
 from mesa.experimental.continuous_space import ContinuousSpace
 
 from models.pursuit.agents import Predator, Prey
+from models.pursuit.fast import ARENA, LEARNING, FastEngine, FastPredator, FastPrey
 from seqq import kernel, persist
 from seqq.arena import Arena
 from seqq.guidance import TargetPicker
@@ -166,11 +167,15 @@ MODEL_REPORTERS = {
 TRIAL_COLUMNS = ["trial", "steps", "completed", "surrounded", "trial_epsilon", "rules", "end_step"]
 
 
-def _synced(name: str, doc: str) -> property:
-    """An attribute that, under ``engine="fast"``, is brought up to date before it is read."""
+def _synced(name: str, part: str, doc: str) -> property:
+    """An attribute that, under ``engine="fast"``, is brought up to date before it is read.
+
+    ``part``: the part of the engine's state it belongs to (see :mod:`models.pursuit.fast`).
+    """
 
     def get(self: PursuitModel) -> Any:
-        self._sync()
+        if self._fast is not None:
+            self._fast.pull(self, part)
         return getattr(self, name)
 
     def put(self: PursuitModel, value: Any) -> None:
@@ -321,8 +326,6 @@ class PursuitModel(mesa.Model):
         )
         predator, prey = Predator, Prey
         if p["engine"] == "fast":
-            from models.pursuit.fast import FastEngine, FastPredator, FastPrey
-
             self._fast = FastEngine(self)
             predator, prey = FastPredator, FastPrey
             #: Which preys are still free in this trial (shared with the fast engine).
@@ -359,14 +362,17 @@ class PursuitModel(mesa.Model):
         self.datacollector.collect(self)
 
     # -- the objects the fast engine holds as arrays too ---------------------------------------
-    def _sync(self) -> None:
-        """Under ``engine="fast"``, bring the Python objects up to date with the arrays."""
-        if self._fast is not None and self._fast.kernel_owns:
-            self._fast.pull(self)
+    knowledge = _synced(
+        "_knowledge", LEARNING, "The team's behaviours database (rules R and targets K)."
+    )
+    learner = _synced(
+        "_learner", LEARNING, "The team's learner: robot tables, expertise, epsilon."
+    )
+    arena = _synced("_arena", ARENA, "Robot positions and the cell list.")
 
-    knowledge = _synced("_knowledge", "The team's behaviours database (rules R and targets K).")
-    learner = _synced("_learner", "The team's learner: robot tables, expertise, epsilon.")
-    arena = _synced("_arena", "Robot positions and the cell list.")
+    def _learning_in_arrays(self) -> bool:
+        """True when the engine's arrays are ahead of R, the tables and K."""
+        return self._fast is not None and LEARNING in self._fast.ahead
 
     @property
     def engine(self) -> str:
@@ -379,7 +385,9 @@ class PursuitModel(mesa.Model):
         self.trial += 1
         self.trial_step = 0
         self._trial_over = False
-        self.arena.place_randomly(self.rng)
+        if self._fast is not None:
+            self._fast.replace_arena()
+        self._arena.place_randomly(self.rng)
         headings = self.rng.uniform(0.0, 2.0 * math.pi, self.arena.n)
         for robot in (*self.predators, *self.preys):
             robot.heading = float(headings[robot.index]) if self.egocentric else 0.0
@@ -636,14 +644,14 @@ class PursuitModel(mesa.Model):
 
         Under ``conventional`` it is the number of distinct states any robot has met.
         """
-        if self._fast is not None and self._fast.kernel_owns:
+        if self._learning_in_arrays():
             return int(self._fast.cnt[kernel.C_RULES])
         return len(self.knowledge.rules)
 
     @property
     def n_targets(self) -> int:
         """Targets in the knowledge base K."""
-        if self._fast is not None and self._fast.kernel_owns:
+        if self._learning_in_arrays():
             return int(self._fast.cnt[kernel.C_K_SIZE])
         return len(self.knowledge.targets)
 
@@ -683,7 +691,7 @@ class PursuitModel(mesa.Model):
         key = 1 << (sector - 1)
         cached = self._weights_cache.get(key)
         if cached is None or cached[0] != self.steps:
-            if self._fast is not None and self._fast.kernel_owns:
+            if self._learning_in_arrays():
                 weights = self._fast.weights(key)
             else:
                 weights = self.rule_weights(key)
