@@ -16,7 +16,10 @@ from __future__ import annotations
 import html
 import json
 import math
+import multiprocessing
 import re
+from concurrent.futures import Future, ProcessPoolExecutor
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -476,8 +479,21 @@ def _md_table(frame: pd.DataFrame, floatfmt: str = "{:.3g}") -> str:
     return "\n".join([head, rule, *body])
 
 
-def build_report(out: str | Path) -> Path:
+def _figure3_file(out: Path, arena: tuple[float, float]) -> list[str]:
+    """:func:`figure3` from ``out/trajectories.parquet`` (module level: a process runs it)."""
+    return figure3(out, pd.read_parquet(out / "trajectories.parquet"), arena)
+
+
+def build_report(out: str | Path, *, side_process: bool = False) -> Path:
     """Write figures, tables, data and ``report.md``/``report.html`` for the folder ``out``.
+
+    Args:
+        out: The results folder.
+        side_process: Draw Figure 3 (the trajectories, the largest figure) in a second
+            process while this one does the rest: the same files, sooner on two cores. It
+            starts a process the way :mod:`multiprocessing` does, so a script that asks for it
+            needs the ``if __name__ == "__main__":`` guard (``seqq report`` and
+            ``seqq reproduce`` use it).
 
     Returns:
         The path of ``report.md``.
@@ -488,6 +504,29 @@ def build_report(out: str | Path) -> Path:
     out = Path(out)
     if not (out / "sweeps" / "paper" / "sweep.json").is_file():
         raise FileNotFoundError(f"no paper sweep in {out}: expected {out}/sweeps/paper")
+    with ExitStack() as stack:
+        figure3_job = None
+        if side_process and (out / "trajectories.parquet").is_file():
+            side = stack.enter_context(
+                ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+            )
+            figure3_job = side.submit(_figure3_file, out, _arena_of(out))
+        return _build_report(out, figure3_job)
+
+
+def _arena_of(out: Path) -> tuple[float, float]:
+    """The paper sweep's arena, from its definition (without reading its data)."""
+    definition = json.loads((out / "sweeps" / "paper" / "sweep.json").read_text())
+    parameters = definition.get("definition", {}).get("parameters", {})
+
+    def first(name: str) -> float:
+        value = parameters.get(name, 10.0)
+        return float(value[0] if isinstance(value, list) else value)
+
+    return first("width"), first("height")
+
+
+def _build_report(out: Path, figure3_job: Future | None) -> Path:
     sweeps = {
         name: _read_sweep(out / "sweeps" / name)
         for name in ("paper", "paper_hull", "ablation")
@@ -505,10 +544,8 @@ def build_report(out: str | Path) -> Path:
         s.per_run.to_csv(out / "tables" / f"replicates_{name}.csv", index=False)
 
     figs: dict[str, list[str]] = {}
-    traj_path = out / "trajectories.parquet"
-    arena = (float(paper.value("width", 10.0)), float(paper.value("height", 10.0)))
-    if traj_path.is_file():
-        figs["3"] = figure3(out, pd.read_parquet(traj_path), arena)
+    if figure3_job is None and (out / "trajectories.parquet").is_file():
+        figs["3"] = _figure3_file(out, _arena_of(out))
     figs["4"] = [figure4(out, paper, "")]
     figs["5"] = [figure5(out, paper)]
     figs["6"] = figure6(out, paper, "")
@@ -525,6 +562,8 @@ def build_report(out: str | Path) -> Path:
         figs["ablation"] = [figure_ablation(out, ablation)]
         execution_table(ablation).to_csv(out / "tables" / "ablation.csv", index=False)
 
+    if figure3_job is not None:
+        figs = {"3": figure3_job.result(), **figs}
     text = _markdown(out, sweeps, meta, figs, execution, claim_table)
     (out / "report.md").write_text(text)
     (out / "report.html").write_text(_html(text))
@@ -571,7 +610,11 @@ def _markdown(
         "run's seed is in `tables/replicates_*.csv`.",
         f"- Wall time: {meta.get('wall_seconds', float('nan')):.0f} s "
         f"({meta.get('executor', 'unknown executor')}); per stage: "
-        + ", ".join(f"{k} {v:.0f} s" for k, v in meta.get("stage_seconds", {}).items()),
+        + ", ".join(f"{k} {v:.0f} s" for k, v in meta.get("stage_seconds", {}).items())
+        + "".join(
+            f"; {k} {v:.0f} s alongside, in a process of its own"
+            for k, v in meta.get("side_seconds", {}).items()
+        ),
         "- Epsilon starts at 0.5 and is multiplied by `epsilon_decay` after every trial, with "
         "a floor of `epsilon_min`.",
         "- Time is counted in steps: one step activates every robot once. A trial's execution "
@@ -693,7 +736,7 @@ def report_command(argv: list[str]) -> int:
     parser.add_argument("folder", type=Path, help="results folder written by seqq reproduce")
     args = parser.parse_args(argv)
     try:
-        path = build_report(args.folder)
+        path = build_report(args.folder, side_process=True)
     except FileNotFoundError as exc:
         raise UsageError(str(exc)) from None
     print(f"wrote {path} and {path.with_suffix('.html')}")

@@ -20,9 +20,10 @@ runs already done.
 from __future__ import annotations
 
 import json
+import multiprocessing
 import sys
 import time
-from concurrent.futures import Executor
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import replace
 from importlib import resources
 from pathlib import Path
@@ -106,6 +107,23 @@ def record_trajectories(model_cls: type, params: dict[str, Any], n_trials: int) 
     return frame.drop_duplicates(["trial", "step", "robot"], keep="first").reset_index(drop=True)
 
 
+def _write_trajectories(out: Path, quick: bool) -> float:
+    """Record Figure 3's trajectories of each algorithm into ``out/trajectories.parquet``.
+
+    Module level, so that a side process runs it while the sweeps run. Returns its seconds.
+    """
+    t0 = time.perf_counter()
+    paper = sweep_spec("paper", quick=quick)
+    frames = []
+    for algorithm in paper.sweep["algorithm"]:
+        params = {**paper.fixed, "algorithm": algorithm, "seed": paper.base_seed}
+        n = min(TRAJECTORY_TRIALS, params["n_trials"])
+        frame = record_trajectories(paper.model_cls, params, n)
+        frames.append(frame.assign(algorithm=algorithm))
+    pd.concat(frames, ignore_index=True).to_parquet(out / "trajectories.parquet", index=False)
+    return time.perf_counter() - t0
+
+
 def _warm_up(spec: SweepSpec) -> None:
     """Run a tiny model of the sweep first.
 
@@ -149,20 +167,25 @@ def reproduce(
     if unknown:
         raise ValueError(f"sweeps must be among {', '.join(SWEEPS)}, actual value: {unknown}")
     _warm_up(sweep_spec("paper", quick=quick))
-    for name in (n for n in SWEEPS if n == "paper" or n in sweeps):
-        spec = sweep_spec(name, quick=quick)
-        t0 = time.perf_counter()
-        if display_progress:
-            print(f"[{name}] {spec.description}", file=sys.stderr)
-        summary = spec.run(
-            out / "sweeps" / name,
-            executor=executor,
-            number_processes=number_processes,
-            display_progress=display_progress,
-        )
-        timings[name] = time.perf_counter() - t0
-        if summary.failed:
-            failed[name] = summary.failed
+    # Figure 3's two recorded runs take a side process of their own, alongside the sweeps'
+    # workers: no stage waits for them.
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as side:
+        trajectories = side.submit(_write_trajectories, out, quick)
+        for name in (n for n in SWEEPS if n == "paper" or n in sweeps):
+            spec = sweep_spec(name, quick=quick)
+            t0 = time.perf_counter()
+            if display_progress:
+                print(f"[{name}] {spec.description}", file=sys.stderr)
+            summary = spec.run(
+                out / "sweeps" / name,
+                executor=executor,
+                number_processes=number_processes,
+                display_progress=display_progress,
+            )
+            timings[name] = time.perf_counter() - t0
+            if summary.failed:
+                failed[name] = summary.failed
+        side_timings = {"trajectories": trajectories.result()}
     if failed:
         where = "; ".join(
             f"{n}: {k} (see {out / 'sweeps' / n / 'runs'})" for n, k in failed.items()
@@ -171,28 +194,19 @@ def reproduce(
             f"runs failed, so no report was built: {where}. Run the same command again to "
             "retry only the failed runs."
         )
-    t0 = time.perf_counter()
-    paper = sweep_spec("paper", quick=quick)
-    frames = []
-    for algorithm in paper.sweep["algorithm"]:
-        params = {**paper.fixed, "algorithm": algorithm, "seed": paper.base_seed}
-        n = min(TRAJECTORY_TRIALS, params["n_trials"])
-        frame = record_trajectories(paper.model_cls, params, n)
-        frames.append(frame.assign(algorithm=algorithm))
-    pd.concat(frames, ignore_index=True).to_parquet(out / "trajectories.parquet", index=False)
-    timings["trajectories"] = time.perf_counter() - t0
     meta = {
         "quick": quick,
         "sweeps": [n for n in SWEEPS if n == "paper" or n in sweeps],
         "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
         "wall_seconds": time.time() - started,
         "stage_seconds": timings,
+        "side_seconds": side_timings,
         "number_processes": number_processes,
         "executor": type(executor).__name__ if executor is not None else "local processes",
-        "trajectory_seed": paper.base_seed,
+        "trajectory_seed": sweep_spec("paper", quick=quick).base_seed,
     }
     (out / "reproduce.json").write_text(json.dumps(meta, indent=2))
-    report = build_report(out)
+    report = build_report(out, side_process=True)
     if display_progress:
         print(f"report: {report} ({meta['wall_seconds']:.0f} s)", file=sys.stderr)
     return report
