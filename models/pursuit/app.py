@@ -987,7 +987,7 @@ def RulesTable(model: PursuitModel) -> None:
                 else "."
             )
         )
-        solara.DataFrame(frame, items_per_page=15)
+        solara.DataFrame(frame, items_per_page=10)
 
 
 @solara.component
