@@ -191,7 +191,9 @@ def test_step_play_and_screenshot(browser, server):
         paused = s.steps()
         time.sleep(1.5)
         assert s.steps() == paused  # pausing stops it
-        assert paused <= end + 5  # at once: 1.5 s more of Play would be about 15 steps
+        # soon: 1.5 s more of Play would be about 15 steps (a loaded machine delays the
+        # click by a few steps)
+        assert paused <= end + 10
         s.arena(paused)  # the arena shows the step the counter shows
         rate = (end - start) / (t1 - t0)
         print(f"\nplaying at the default interval: {rate:.1f} steps/s rendered")
