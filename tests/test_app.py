@@ -29,6 +29,7 @@ from solara.components.datatable import DataTableWidget
 
 from models.pursuit import app
 from models.pursuit.model import PARAMETERS, PursuitModel
+from seqq.sharing import wss_weights
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
@@ -305,6 +306,29 @@ def test_knowledge_table_fills_as_rules_are_added(page):
     weights = [np.array(w.split(), dtype=float) for w in frame["weights W"]]
     assert all(abs(w.sum() - 1) < 0.05 for w in weights)  # rounded to 2 decimals
     assert int(frame["uses"].sum()) == sum(model.value.knowledge.rules.uses)
+
+
+def test_sharing_weights_are_eq_13_for_the_algorithms_that_share(page):
+    model, rc = page
+    rc.find(v.Tabs).widget.v_model = 1
+    m = model.value
+    while m.trial < 3 and m.steps < 3000:  # two trials ended: the robots' expertise differs
+        m.step()
+    app.update_counter.value += 1
+    figure = _figures(rc)["Sharing weights W (eq. 13)"]
+    cells = _marks(figure, "share")
+    n = m.n_predators
+    assert len(cells) == n * n
+    w = np.full((n, n), np.nan)
+    for c in cells:
+        w[int(c.get("data-i")) - 1, int(c.get("data-j")) - 1] = float(c.get("data-w"))
+    expected = wss_weights(m.learner.expertise(m.trial), m.learner.settings.impressibility)
+    np.testing.assert_array_equal(w, expected)
+    np.testing.assert_allclose(w.sum(axis=1), 1.0)
+    assert (w.diagonal() < 1.0).any()  # someone takes in a more expert robot's table
+    opacity = {(c.get("data-i"), c.get("data-j")): float(c.get("fill-opacity")) for c in cells}
+    assert opacity[("1", "1")] == pytest.approx(np.sqrt(w[0, 0]), abs=1e-3)
+    assert app.sharing_svg(PursuitModel(algorithm="conventional", seed=1)) is None
 
 
 def test_rules_frame_names_the_most_likely_action_from_one():

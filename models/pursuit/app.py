@@ -58,6 +58,7 @@ from models.pursuit.model import PARAMETERS, LastRowCollector, PursuitModel
 from seqq import persist
 from seqq.params import Param, describe_range
 from seqq.sensing import key_to_bits
+from seqq.sharing import wss_weights
 
 __all__ = [
     "MODEL_PARAMS",
@@ -78,6 +79,7 @@ __all__ = [
     "reading",
     "rules_frame",
     "rules_svg",
+    "sharing_svg",
     "targets_frame",
     "thin",
     "trials_svg",
@@ -966,6 +968,87 @@ def expertise_svg(model: PursuitModel) -> str | None:
     return expertise + weights
 
 
+def sharing_svg(model: PursuitModel) -> str | None:
+    """Eq. (13)'s sharing weights ``W`` as a heat map (None: the algorithm does not share).
+
+    Row ``i``, column ``j``: the share of robot ``j``'s table that robot ``i`` takes at a
+    sharing step with this trial's expertise; every row sums to 1. The shade is the square
+    root of the weight, so that the small shares beside the diagonal still show.
+    """
+    learner = model.learner
+    if not learner.settings.wss or learner.n == 0:
+        return None
+    e = np.asarray(learner.expertise(model.trial), dtype=float)
+    w = wss_weights(e, learner.settings.impressibility)
+    n = len(e)
+    width, height = 540.0, 300.0
+    top, left = 26.0, 70.0
+    side = height - top - 40.0
+    cell = side / n
+    body = [
+        f'<text x="{width / 2:.1f}" y="15" text-anchor="middle" {FONT}>Sharing weights W '
+        f"(eq. 13), impressibility {learner.settings.impressibility:g}, trial "
+        f"{model.trial}</text>"
+    ]
+    for i, row in enumerate(w.tolist()):
+        for j, share in enumerate(row):
+            body.append(
+                f'<rect class="share" data-i="{i + 1}" data-j="{j + 1}" data-w="{share!r}" '
+                f'x="{left + j * cell:.2f}" y="{top + i * cell:.2f}" width="{cell:.2f}" '
+                f'height="{cell:.2f}" fill="#1f77b4" '
+                f'fill-opacity="{math.sqrt(share):.3f}"><title>robot {i + 1} takes '
+                f"{share:.3f} of robot {j + 1}'s table</title></rect>"
+            )
+    body.append(
+        f'<rect x="{left:.1f}" y="{top:.1f}" width="{side:.1f}" height="{side:.1f}" '
+        'fill="none" stroke="black" stroke-width="0.8"/>'
+    )
+    for k in MaxNLocator(nbins=5, integer=True).tick_values(1, n):
+        if 1 <= k <= n:
+            c = (k - 0.5) * cell
+            body.append(
+                f'<text x="{left + c:.1f}" y="{top + side + 13:.1f}" text-anchor="middle" '
+                f'{FONT}>{k:.0f}</text><text x="{left - 5:.1f}" y="{top + c + 4:.1f}" '
+                f'text-anchor="end" {FONT}>{k:.0f}</text>'
+            )
+    body.append(
+        f'<text x="{left + side / 2:.1f}" y="{top + side + 30:.1f}" text-anchor="middle" '
+        f"{FONT}>robot j (whose table)</text>"
+    )
+    cy = top + side / 2
+    body.append(
+        f'<text x="{left - 32:.1f}" y="{cy:.1f}" text-anchor="middle" '
+        f'transform="rotate(-90 {left - 32:.1f} {cy:.1f})" {FONT}>robot i (who learns)</text>'
+    )
+    key = left + side + 30
+    body.append(
+        f'<text x="{key:.1f}" y="{top + 12:.1f}" {FONT}>shade: the weight</text>'
+        + "".join(
+            f'<rect x="{key:.1f}" y="{top + 22 + 20 * k:.1f}" width="14" height="14" '
+            f'fill="#1f77b4" fill-opacity="{math.sqrt(v):.3f}" stroke="#ccc"/>'
+            f'<text x="{key + 20:.1f}" y="{top + 33 + 20 * k:.1f}" {FONT}>{v:g}</text>'
+            for k, v in enumerate((1.0, 0.5, 0.1, 0.01))
+        )
+    )
+    return svg(width, height, body, "Sharing weights W (eq. 13)")
+
+
+@solara.component
+def SharingWeights(model: PursuitModel) -> None:
+    """Eq. (13)'s sharing weights between the robots, for the algorithms that share."""
+    update_counter.get()
+    with reading(model):
+        chart = sharing_svg(model)
+    with solara.Column(style={"overflow": "auto", "height": "100%"}):
+        if chart is None:
+            _note(
+                f"<b>Sharing weights W</b> (eq. 13): <code>{model.algorithm}</code> does not "
+                "share tables between robots (no WSS)."
+            )
+        else:
+            _html(chart)
+
+
 def _note(content: str) -> None:
     # not solara.Markdown: it loads mermaid from a CDN, which offline is an error
     solara.HTML(tag="div", unsafe_innerHTML=content, style="margin: 4px 0")
@@ -1208,6 +1291,7 @@ COMPONENTS = [
     (TargetsAndExpertise, 1),
     (RulesPlot, 1),
     (SettingsTable, 1),
+    (SharingWeights, 1),
     (CompareControls, 2),
     (CompareConventional, 2),
     (CompareSearching, 2),
