@@ -612,8 +612,7 @@ def _markdown(
         f"({meta.get('executor', 'unknown executor')}); per stage: "
         + ", ".join(f"{k} {v:.0f} s" for k, v in meta.get("stage_seconds", {}).items())
         + "".join(
-            f"; {k} {v:.0f} s alongside, in a process of its own"
-            for k, v in meta.get("side_seconds", {}).items()
+            f"; {k} {v:.0f} s alongside them" for k, v in meta.get("side_seconds", {}).items()
         ),
         "- Epsilon starts at 0.5 and is multiplied by `epsilon_decay` after every trial, with "
         "a floor of `epsilon_min`.",

@@ -20,10 +20,9 @@ runs already done.
 from __future__ import annotations
 
 import json
-import multiprocessing
 import sys
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import replace
 from importlib import resources
 from pathlib import Path
@@ -110,7 +109,7 @@ def record_trajectories(model_cls: type, params: dict[str, Any], n_trials: int) 
 def _write_trajectories(out: Path, quick: bool) -> float:
     """Record Figure 3's trajectories of each algorithm into ``out/trajectories.parquet``.
 
-    Module level, so that a side process runs it while the sweeps run. Returns its seconds.
+    A thread of this process runs it while the sweeps run. Returns its seconds.
     """
     t0 = time.perf_counter()
     paper = sweep_spec("paper", quick=quick)
@@ -167,9 +166,9 @@ def reproduce(
     if unknown:
         raise ValueError(f"sweeps must be among {', '.join(SWEEPS)}, actual value: {unknown}")
     _warm_up(sweep_spec("paper", quick=quick))
-    # Figure 3's two recorded runs take a side process of their own, alongside the sweeps'
-    # workers: no stage waits for them.
-    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as side:
+    # Figure 3's two recorded runs go alongside the sweeps, in a thread of this process, which
+    # otherwise only waits for the workers (and has everything imported already).
+    with ThreadPoolExecutor(1) as side:
         trajectories = side.submit(_write_trajectories, out, quick)
         for name in (n for n in SWEEPS if n == "paper" or n in sweeps):
             spec = sweep_spec(name, quick=quick)
