@@ -30,7 +30,7 @@ import pandas as pd
 from seqq.batch import load_results
 from seqq.stats import bootstrap_median_ratio, mann_whitney, mean_band, summarize
 
-__all__ = ["build_report", "report_command"]
+__all__ = ["build_report", "draw_figure3", "report_command"]
 
 ALPHA = 0.05
 #: Figure 5's claim: the share of replicates whose rule converged to the paper's actions.
@@ -479,12 +479,18 @@ def _md_table(frame: pd.DataFrame, floatfmt: str = "{:.3g}") -> str:
     return "\n".join([head, rule, *body])
 
 
-def _figure3_file(out: Path, arena: tuple[float, float]) -> list[str]:
-    """:func:`figure3` from ``out/trajectories.parquet`` (module level: a process runs it)."""
+def draw_figure3(out: str | Path, arena: tuple[float, float]) -> list[str]:
+    """Figure 3 from ``out/trajectories.parquet`` into ``out/figures``; the paths it drew.
+
+    ``arena``: the width and height of the paper sweep's arena.
+    """
+    out = Path(out)
     return figure3(out, pd.read_parquet(out / "trajectories.parquet"), arena)
 
 
-def build_report(out: str | Path, *, side_process: bool = False) -> Path:
+def build_report(
+    out: str | Path, *, side_process: bool = False, figure3: list[str] | None = None
+) -> Path:
     """Write figures, tables, data and ``report.md``/``report.html`` for the folder ``out``.
 
     Args:
@@ -492,8 +498,9 @@ def build_report(out: str | Path, *, side_process: bool = False) -> Path:
         side_process: Draw Figure 3 (the trajectories, the largest figure) in a second
             process while this one does the rest: the same files, sooner on two cores. It
             starts a process the way :mod:`multiprocessing` does, so a script that asks for it
-            needs the ``if __name__ == "__main__":`` guard (``seqq report`` and
-            ``seqq reproduce`` use it).
+            needs the ``if __name__ == "__main__":`` guard (``seqq report`` uses it).
+        figure3: What :func:`draw_figure3` returned, when Figure 3 was drawn already
+            (``seqq reproduce`` draws it while its sweeps run).
 
     Returns:
         The path of ``report.md``.
@@ -506,12 +513,12 @@ def build_report(out: str | Path, *, side_process: bool = False) -> Path:
         raise FileNotFoundError(f"no paper sweep in {out}: expected {out}/sweeps/paper")
     with ExitStack() as stack:
         figure3_job = None
-        if side_process and (out / "trajectories.parquet").is_file():
+        if figure3 is None and side_process and (out / "trajectories.parquet").is_file():
             side = stack.enter_context(
                 ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
             )
-            figure3_job = side.submit(_figure3_file, out, _arena_of(out))
-        return _build_report(out, figure3_job)
+            figure3_job = side.submit(draw_figure3, out, _arena_of(out))
+        return _build_report(out, figure3_job, figure3)
 
 
 def _arena_of(out: Path) -> tuple[float, float]:
@@ -526,7 +533,7 @@ def _arena_of(out: Path) -> tuple[float, float]:
     return first("width"), first("height")
 
 
-def _build_report(out: Path, figure3_job: Future | None) -> Path:
+def _build_report(out: Path, figure3_job: Future | None, figure3: list[str] | None) -> Path:
     sweeps = {
         name: _read_sweep(out / "sweeps" / name)
         for name in ("paper", "paper_hull", "ablation")
@@ -544,8 +551,10 @@ def _build_report(out: Path, figure3_job: Future | None) -> Path:
         s.per_run.to_csv(out / "tables" / f"replicates_{name}.csv", index=False)
 
     figs: dict[str, list[str]] = {}
-    if figure3_job is None and (out / "trajectories.parquet").is_file():
-        figs["3"] = _figure3_file(out, _arena_of(out))
+    if figure3 is not None:
+        figs["3"] = figure3
+    elif figure3_job is None and (out / "trajectories.parquet").is_file():
+        figs["3"] = draw_figure3(out, _arena_of(out))
     figs["4"] = [figure4(out, paper, "")]
     figs["5"] = [figure5(out, paper)]
     figs["6"] = figure6(out, paper, "")

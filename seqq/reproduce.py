@@ -106,11 +106,14 @@ def record_trajectories(model_cls: type, params: dict[str, Any], n_trials: int) 
     return frame.drop_duplicates(["trial", "step", "robot"], keep="first").reset_index(drop=True)
 
 
-def _write_trajectories(out: Path, quick: bool) -> float:
-    """Record Figure 3's trajectories of each algorithm into ``out/trajectories.parquet``.
+def _write_trajectories(out: Path, quick: bool) -> tuple[float, list[str]]:
+    """Record Figure 3's trajectories into ``out/trajectories.parquet``; draw Figure 3.
 
-    A thread of this process runs it while the sweeps run. Returns its seconds.
+    A thread of this process runs it while the sweeps run. Returns its seconds and the paths of
+    Figure 3 (:func:`seqq.report.draw_figure3`).
     """
+    from seqq.report import draw_figure3
+
     t0 = time.perf_counter()
     paper = sweep_spec("paper", quick=quick)
     frames = []
@@ -120,7 +123,10 @@ def _write_trajectories(out: Path, quick: bool) -> float:
         frame = record_trajectories(paper.model_cls, params, n)
         frames.append(frame.assign(algorithm=algorithm))
     pd.concat(frames, ignore_index=True).to_parquet(out / "trajectories.parquet", index=False)
-    return time.perf_counter() - t0
+    # the arena as the report reads it from the sweep (sweep.json may not exist yet)
+    arena = (float(paper.fixed.get("width", 10.0)), float(paper.fixed.get("height", 10.0)))
+    figure3 = draw_figure3(out, arena)
+    return time.perf_counter() - t0, figure3
 
 
 def _warm_up(spec: SweepSpec) -> None:
@@ -184,7 +190,8 @@ def reproduce(
             timings[name] = time.perf_counter() - t0
             if summary.failed:
                 failed[name] = summary.failed
-        side_timings = {"trajectories": trajectories.result()}
+        seconds, figure3 = trajectories.result()
+        side_timings = {"trajectories and Figure 3": seconds}
     if failed:
         where = "; ".join(
             f"{n}: {k} (see {out / 'sweeps' / n / 'runs'})" for n, k in failed.items()
@@ -205,7 +212,7 @@ def reproduce(
         "trajectory_seed": sweep_spec("paper", quick=quick).base_seed,
     }
     (out / "reproduce.json").write_text(json.dumps(meta, indent=2))
-    report = build_report(out, side_process=True)
+    report = build_report(out, figure3=figure3)
     if display_progress:
         print(f"report: {report} ({meta['wall_seconds']:.0f} s)", file=sys.stderr)
     return report
