@@ -18,7 +18,7 @@ import json
 import math
 import multiprocessing
 import re
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -545,11 +545,41 @@ def _build_report(out: Path, figure3_job: Future | None, figure3: list[str] | No
     meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
     (out / "tables").mkdir(exist_ok=True)
     (out / "data").mkdir(exist_ok=True)
-    for name, s in sweeps.items():
-        s.steps.to_parquet(out / "data" / f"steps_{name}.parquet", index=False)
-        s.trials.to_parquet(out / "data" / f"trials_{name}.parquet", index=False)
-        s.per_run.to_csv(out / "tables" / f"replicates_{name}.csv", index=False)
+    with ThreadPoolExecutor(1) as writer:
+        # the data files are written while the figures are drawn (pyarrow encodes and
+        # compresses without holding the GIL)
+        saved = [writer.submit(_save_data, out, name, s) for name, s in sweeps.items()]
+        figs = _figures(out, sweeps, figure3_job, figure3)
+        execution = pd.concat([execution_table(s) for s in (paper, hull) if s is not None])
+        execution.to_csv(out / "tables" / "execution.csv", index=False)
+        claim_table = claims(paper, hull)
+        claim_table.to_csv(out / "tables" / "claims.csv", index=False)
+        ablation = sweeps.get("ablation")
+        if ablation is not None:
+            execution_table(ablation).to_csv(out / "tables" / "ablation.csv", index=False)
+        for job in saved:
+            job.result()
+    text = _markdown(out, sweeps, meta, figs, execution, claim_table)
+    (out / "report.md").write_text(text)
+    (out / "report.html").write_text(_html(text))
+    return out / "report.md"
 
+
+def _save_data(out: Path, name: str, sweep: Sweep) -> None:
+    sweep.steps.to_parquet(out / "data" / f"steps_{name}.parquet", index=False)
+    sweep.trials.to_parquet(out / "data" / f"trials_{name}.parquet", index=False)
+    sweep.per_run.to_csv(out / "tables" / f"replicates_{name}.csv", index=False)
+
+
+def _figures(
+    out: Path,
+    sweeps: dict[str, Sweep],
+    figure3_job: Future | None,
+    figure3: list[str] | None,
+) -> dict[str, list[str]]:
+    """Draw the report's figures; their paths by figure."""
+    paper = sweeps["paper"]
+    hull = sweeps.get("paper_hull")
     figs: dict[str, list[str]] = {}
     if figure3 is not None:
         figs["3"] = figure3
@@ -561,22 +591,12 @@ def _build_report(out: Path, figure3_job: Future | None, figure3: list[str] | No
     if hull is not None:
         figs["4"].append(figure4(out, hull, "_hull"))
         figs["6"] += figure6(out, hull, "_hull")
-
-    execution = pd.concat([execution_table(s) for s in (paper, hull) if s is not None])
-    execution.to_csv(out / "tables" / "execution.csv", index=False)
-    claim_table = claims(paper, hull)
-    claim_table.to_csv(out / "tables" / "claims.csv", index=False)
     ablation = sweeps.get("ablation")
     if ablation is not None:
         figs["ablation"] = [figure_ablation(out, ablation)]
-        execution_table(ablation).to_csv(out / "tables" / "ablation.csv", index=False)
-
     if figure3_job is not None:
         figs = {"3": figure3_job.result(), **figs}
-    text = _markdown(out, sweeps, meta, figs, execution, claim_table)
-    (out / "report.md").write_text(text)
-    (out / "report.html").write_text(_html(text))
-    return out / "report.md"
+    return figs
 
 
 #: What the optional sweeps add, for the report's note when they were not run.
