@@ -4,7 +4,8 @@ Needs Debian's ``chromium`` on the PATH (or ``SEQQ_CHROMIUM`` naming the executa
 ``playwright`` package and the offline Solara asset
 cache, which the ``assets`` fixture builds with ``scripts/solara-assets`` when it is missing.
 Without Chromium the tests are skipped, unless ``SEQQ_REQUIRE_BROWSER=1`` (as in CI), when they
-fail. The server is started here and stopped here, by its own process group.
+fail. The server is ``benchmarks.app_fps.serve``, the one the speed benchmark measures; it
+is always stopped, by its own process group.
 """
 
 from __future__ import annotations
@@ -12,27 +13,22 @@ from __future__ import annotations
 import os
 import re
 import shutil
-import signal
-import socket
 import subprocess
-import sys
 import time
-import urllib.request
 from pathlib import Path
 
 import pytest
 
+from benchmarks import app_fps
+from benchmarks.app_fps import FLAGS, serve
+
 pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parents[1]
-APP = ROOT / "models" / "pursuit" / "app.py"
-CACHE = ROOT / ".cache" / "solara-assets"
+APP = app_fps.APP
+CACHE = app_fps.CACHE
 ARTIFACTS = ROOT / "test-artifacts"
-CHROMIUM = Path(os.environ.get("SEQQ_CHROMIUM") or shutil.which("chromium") or "chromium")
-FLAGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-    "--disable-component-update", "--disable-sync", "--no-first-run",
-]  # fmt: skip
+CHROMIUM = Path(app_fps.CHROMIUM)
 STEP_TEXT = re.compile(r"^Step: (\d+)$")
 
 
@@ -54,62 +50,18 @@ def assets() -> Path:
     return CACHE
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
-def server(assets: Path, tmp_path_factory: pytest.TempPathFactory):
-    """``solara run`` on a free port; yields the URL; always stopped by its process group."""
+def server(assets: Path):
+    """``solara run`` on a free port; yields the URL; always stopped by its process group.
+
+    The same server as ``benchmarks/app_fps.py`` measures (``--production``: no reloading
+    when files change under the server).
+    """
     pytest.importorskip("solara", reason="the app needs the viz extra: pip install -e .[viz]")
     if not CHROMIUM.exists():
         _missing(f"{CHROMIUM} is missing (apt-get install -y chromium)")
-    port = _free_port()
-    env = {
-        **os.environ,
-        "SOLARA_ASSETS_PROXY_CACHE_DIR": str(assets),
-        "SOLARA_TELEMETRY_MIXPANEL_ENABLE": "False",
-        "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])),
-    }
-    log = tmp_path_factory.mktemp("solara") / "server.log"
-    # --production: no reloading when files change under the server (others edit this tree)
-    command = [sys.executable, "-m", "solara", "run", str(APP), "--host", "127.0.0.1",
-               "--port", str(port), "--no-open", "--production"]  # fmt: skip
-    with open(log, "wb") as out:
-        proc = subprocess.Popen(command, cwd=ROOT, env=env, stdout=out,
-                                stderr=subprocess.STDOUT, start_new_session=True)  # fmt: skip
-    url = f"http://127.0.0.1:{port}/"
-    try:
-        deadline = time.monotonic() + 90
-        while True:
-            if proc.poll() is not None:
-                pytest.fail(f"solara exited with {proc.returncode}:\n{log.read_text()[-3000:]}")
-            try:
-                with urllib.request.urlopen(url, timeout=5) as response:
-                    if response.status == 200:
-                        break
-            except OSError:
-                pass
-            if time.monotonic() > deadline:
-                pytest.fail(f"solara did not answer on {url}:\n{log.read_text()[-3000:]}")
-            time.sleep(0.5)
+    with serve(APP, assets) as url:
         yield url
-    finally:
-        _stop(proc)
-
-
-def _stop(proc: subprocess.Popen) -> None:
-    """Stop the server's process group (it was started in a session of its own)."""
-    if proc.poll() is not None:
-        return
-    os.killpg(proc.pid, signal.SIGTERM)
-    try:
-        proc.wait(timeout=15)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=15)
 
 
 @pytest.fixture(scope="module")
