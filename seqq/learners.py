@@ -228,19 +228,12 @@ class TeamLearner:
         column = {rule: k for k, rule in enumerate(rules)}
         stack = np.zeros((self.n, len(rules), self.n_actions))
         has = np.zeros((self.n, len(rules)), dtype=bool)
-        robots: list[int] = []
-        columns: list[int] = []
-        rows: list[list[float]] = []
         for i, table in enumerate(self.tables):
             for rule, row in table.items():
                 k = column.get(rule)
                 if k is not None:
-                    robots.append(i)
-                    columns.append(k)
-                    rows.append(row)
-        if rows:  # one assignment: a row at a time costs more than all the rest
-            stack[robots, columns] = rows
-            has[robots, columns] = True
+                    stack[i, k] = row
+                    has[i, k] = True
         return stack, has
 
     def _share(self, e: np.ndarray) -> tuple[list[int], np.ndarray] | None:
@@ -262,9 +255,9 @@ class TeamLearner:
         mixed = mixed.reshape(shape)
         gets = has | np.any(mixed != 0.0, axis=2)
         rows = mixed.tolist()
-        # robot by robot, each table's rules in the order of ``known``, as rule by rule did
-        for i, k in zip(*(a.tolist() for a in np.nonzero(gets)), strict=True):
-            self.tables[i][known[k]] = rows[i][k]
+        for k, rule in enumerate(known):
+            for i in np.flatnonzero(gets[:, k]).tolist():
+                self.tables[i][rule] = rows[i][k]
         return known, np.where(gets[:, :, None], mixed, 0.0)
 
     def _refresh_team(self, shared: tuple[list[int], np.ndarray] | None = None) -> None:
