@@ -9,13 +9,19 @@ the same trajectories, rules, Q-values and DataCollector rows (``tests/test_fast
 it). Three things make that exact:
 
 - The sensing primitives of :mod:`seqq.sensing` are compiled from their own source, with
-  ``math.hypot`` bound to :func:`cpython_hypot`, a copy of CPython's algorithm (numba's
-  ``hypot`` is libm's, which differs in the last bit about once in 200 calls).
+  ``math.hypot`` bound to (an inlined) :func:`cpython_hypot`, a copy of CPython's algorithm
+  (numba's ``hypot`` is libm's, which differs in the last bit about once in 200 calls).
 - ``a ** 2`` in the Python code is ``pow(a, 2.0)`` of the C library; numba would turn a
   constant exponent into ``a * a``, which rounds differently about once in 1,000 calls, so the
   exponent ``two`` comes in at run time.
 - Python's ``min``/``max`` of two floats are spelled out (:func:`_min`, :func:`_max`), so that
   signed zeros come out as in CPython.
+
+Speed comes from leaving out what the results do not need: reference counts (``_nrt=False``),
+arguments (the phases get the arrays as one pointer to a :data:`World`), searches that the
+knowledge base K does not need (see :func:`pick`), calls of ``pow`` where the plain square
+gives the same order (:data:`NEAR_TIE`), and calls of ``fmod``, ``frexp`` and ``ldexp`` whose
+results are exact in the cases met (:func:`_mod_two_pi`, :func:`_hypot`).
 
 The robots' cell lists are linked lists that keep the order of Python's lists (append at the
 end, remove in place), because the order in which a predator meets preys decides the order of
@@ -29,10 +35,12 @@ from __future__ import annotations
 import hashlib
 import math
 import types as pytypes
+from collections import namedtuple
 from pathlib import Path
 
 import numba
 import numpy as np
+from llvmlite import ir
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
@@ -42,19 +50,28 @@ __all__ = ["cpython_hypot", "run_steps"]
 
 TWO_PI = 2.0 * math.pi
 AXIS_TOLERANCE = 1e-12
+#: Plain squared distances ``dx * dx + dy * dy`` closer than this (relative) may order two
+#: points otherwise than Python's ``dx ** 2 + dy ** 2``; further apart, both forms agree.
+NEAR_TIE = 1e-12
+#: How many predators ahead :func:`rule_weights` fetches their rows.
+AHEAD = 8
 CONTACT_MARGIN = 1e-9
 _DBL_MIN = 2.2250738585072014e-308
 _SPLIT = 134217729.0  # 2 ** 27 + 1, Veltkamp's splitter
 
 
 def _drop_stale_cache() -> None:
-    """Delete this module's compiled cache when :mod:`seqq.sensing` changed since it was built.
+    """Delete the compiled cache when this module or :mod:`seqq.sensing` changed since.
 
-    numba checks only the source file of the function it caches; the kernel compiles the
-    sensing primitives into itself, so their file must count too.
+    numba checks only the source file of the function it caches. The kernel compiles the
+    sensing primitives into itself, so their file must count for its functions; and it
+    compiles them with its own bindings (:func:`_compile_sensing`), cached under
+    ``sensing.*``, so this file must count for theirs.
     """
     folder = Path(__file__).with_name("__pycache__")
-    digest = hashlib.sha256(Path(sensing.__file__).read_bytes()).hexdigest()
+    hasher = hashlib.sha256(Path(sensing.__file__).read_bytes())
+    hasher.update(Path(__file__).read_bytes())
+    digest = hasher.hexdigest()
     stamp = folder / "kernel.sensing.sha256"
     try:
         if stamp.read_text() == digest:
@@ -62,8 +79,9 @@ def _drop_stale_cache() -> None:
     except OSError:
         pass
     try:
-        for path in folder.glob("kernel.*.nb[ic]"):
-            path.unlink()
+        for pattern in ("kernel.*.nb[ic]", "sensing.*.nb[ic]"):
+            for path in folder.glob(pattern):
+                path.unlink()
         folder.mkdir(exist_ok=True)
         stamp.write_text(digest)
     except OSError:
@@ -71,12 +89,16 @@ def _drop_stale_cache() -> None:
 
 
 _drop_stale_cache()
-_jit = numba.njit(cache=True, nogil=True)
-#: The smallest helpers are inlined into their callers. The entry points hand
-#: :func:`unmanaged` arrays down, so a call costs no atomic reference counting (a call with k
-#: arrays would otherwise cost 2k atomic operations). Inlining everything would remove the
-#: calls too, but makes numba compile for minutes.
-_inline = numba.njit(cache=True, nogil=True, inline="always")
+#: The kernel's functions are compiled without numba's reference counting (``_nrt=False``):
+#: every array they touch belongs to the caller, who holds it for the call, so the counts would
+#: only cost a call of ``NRT_incref``/``NRT_decref`` at each use of an array (up to 40% of
+#: the time of a step). Only the functions that allocate keep it (:data:`_jit_nrt`); it has to be
+#: asked for explicitly, since callees inherit the caller's setting.
+_jit = numba.njit(cache=True, nogil=True, _nrt=False)
+_jit_nrt = numba.njit(cache=True, nogil=True, _nrt=True)
+#: The smallest helpers are inlined into their callers. Inlining everything would remove the
+#: remaining calls too, but makes numba compile for minutes.
+_inline = numba.njit(cache=True, nogil=True, inline="always", _nrt=False)
 
 # -- column layout, shared with models.pursuit.fast -------------------------------------------
 # fp (float parameters)
@@ -91,7 +113,12 @@ N_IP = 16
 # cnt (counters)
 C_S0, C_SEARCHING, C_SECTOR1, C_SECTOR4, C_RULES, C_K_NEXT, C_K_SIZE = range(7)
 C_STEPS, C_TRIAL_STEP, C_HASH_USED, C_ROWS_USED, C_SURROUNDED, C_MOVES = range(7, 13)
-N_CNT = 13
+#: No claim level below this one holds a target of K (see :func:`pick`).
+C_K_LOW = 13
+#: The claim level whose targets the grid of K holds (-1: none), the grid's coarsening and
+#: how many targets it held when it was built (see :func:`k_grid`).
+C_K_GRID, C_K_COARSE, C_K_BUILT = 14, 15, 16
+N_CNT = 17
 # cl (per cell): heads and tails of the two lists, and the cell's stamp (seqq.arena)
 L_STAMP = 4
 # rf (robot floats), ri (robot ints)
@@ -112,30 +139,60 @@ N_OUT = 12
 ST_LIMIT, ST_ENDED, ST_GROW = 0, 1, 2
 
 
-# -- arrays without reference counts ------------------------------------------------------------
-@intrinsic
-def unmanaged(typingctx, arr):
-    """A view of ``arr`` that no reference count tracks (its owner keeps it alive).
+# -- the arrays, by reference -------------------------------------------------------------------
+#: The arrays of :func:`run_steps`, which hands them to the phases of a step by one pointer
+#: (:func:`_by_ref`): a call with k arrays would otherwise copy 7 to 9 words for each.
+World = namedtuple(
+    "World",
+    "pos rf ri cl rl kf ki kh kfl free claims taken rindex rkeys rq ruses hkey hslot slot_key "
+    "rows lf dirs cnt fp ip near pr pc pm scratch",
+)
 
-    Passing such views to the inlined helpers compiles to plain loads and stores; the entry
-    points call it on every array they are given, which the caller holds for the call.
-    """
-    if not isinstance(arr, types.Array):
+
+@intrinsic
+def _by_ref(typingctx, value):
+    """A pointer to ``value``, which is stored in the caller's frame (alive for its call)."""
+
+    def codegen(context, builder, signature, args):
+        model = context.data_model_manager[value]
+        data = model.as_data(builder, args[0])
+        ptr = cgutils.alloca_once(builder, data.type)
+        builder.store(data, ptr)
+        return ptr
+
+    return types.CPointer(value)(value), codegen
+
+
+@intrinsic
+def _deref(typingctx, ptr):
+    """The value ``ptr`` points to (from :func:`_by_ref`)."""
+    if not isinstance(ptr, types.CPointer):
         return None
 
     def codegen(context, builder, signature, args):
-        src = context.make_array(arr)(context, builder, value=args[0])
-        dst = context.make_array(arr)(context, builder)
-        dst.meminfo = cgutils.get_null_value(dst.meminfo.type)
-        dst.parent = cgutils.get_null_value(dst.parent.type)
-        dst.nitems = src.nitems
-        dst.itemsize = src.itemsize
-        dst.data = src.data
-        dst.shape = src.shape
-        dst.strides = src.strides
-        return dst._getvalue()
+        return context.data_model_manager[ptr.dtype].load_from_data_pointer(builder, args[0])
 
-    return arr(arr), codegen
+    return ptr.dtype(ptr), codegen
+
+
+@intrinsic
+def _prefetch(typingctx, arr, index):
+    """Ask the CPU to bring ``arr[index]`` into the cache (a hint: no effect on results)."""
+    if not isinstance(arr, types.Array) or arr.ndim != 1:
+        return None
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(arr)(context, builder, value=args[0])
+        ptr = cgutils.get_item_pointer(context, builder, arr, ary, [args[1]], wraparound=False)
+        byte_ptr = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [byte_ptr, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
+        # a read, to be kept in every cache level, of data
+        builder.call(fn, [builder.bitcast(ptr, byte_ptr), i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+
+    return types.none(arr, index), codegen
 
 
 # -- CPython's float semantics -----------------------------------------------------------------
@@ -152,12 +209,36 @@ def _two_prod(a: float, b: float) -> tuple[float, float]:
     return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
 
 
-@_jit
-def cpython_hypot(dx: float, dy: float) -> float:
-    """``math.hypot(dx, dy)`` as CPython 3.11 computes it (``vector_norm``).
+@intrinsic
+def _float_bits(typingctx, x):
+    """The IEEE 754 bits of the float64 ``x``, as an int64."""
+    if not isinstance(x, types.Float) or x.bitwidth != 64:
+        return None
 
-    Equal to it bit for bit for normal floats (tested); with subnormal arguments (below
-    2.2e-308) the last bit may differ, which distances in an arena never meet.
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return types.int64(x), codegen
+
+
+@intrinsic
+def _bits_float(typingctx, bits):
+    """The float64 whose IEEE 754 bits are the int64 ``bits``."""
+    if not isinstance(bits, types.Integer) or bits.bitwidth != 64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(bits), codegen
+
+
+@_inline
+def _hypot(dx, dy):
+    """:func:`cpython_hypot`, inlined where it is called.
+
+    ``frexp`` and ``ldexp`` are calls into the C library; for the normal floats of distances
+    their results are read from and written into the bits of the floats instead, exactly.
     """
     x = abs(dx)
     y = abs(dy)
@@ -168,10 +249,14 @@ def cpython_hypot(dx: float, dy: float) -> float:
         return math.nan
     if top == 0.0:
         return top
-    _, exp = math.frexp(top)
-    if exp < -1023:
-        return _DBL_MIN * cpython_hypot(dx / _DBL_MIN, dy / _DBL_MIN)
-    scale = math.ldexp(1.0, -exp)
+    biased = (_float_bits(top) >> 52) & 0x7FF
+    if 0 < biased <= 2044:  # top and 2 ** -exp normal, with exp = frexp(top)[1] = biased - 1022
+        scale = _bits_float((2045 - biased) << 52)  # ldexp(1.0, -exp)
+    else:
+        _, exp = math.frexp(top)
+        if exp < -1023:
+            return _DBL_MIN * cpython_hypot(dx / _DBL_MIN, dy / _DBL_MIN)
+        scale = math.ldexp(1.0, -exp)
     csum = 1.0
     frac1 = 0.0
     frac2 = 0.0
@@ -192,6 +277,16 @@ def cpython_hypot(dx: float, dy: float) -> float:
     return h / scale
 
 
+@_jit
+def cpython_hypot(dx: float, dy: float) -> float:
+    """``math.hypot(dx, dy)`` as CPython 3.11 computes it (``vector_norm``).
+
+    Equal to it bit for bit for normal floats (tested); with subnormal arguments (below
+    2.2e-308) the last bit may differ, which distances in an arena never meet.
+    """
+    return _hypot(dx, dy)
+
+
 @numba.njit(cache=True, inline="always")
 def _min(a: float, b: float) -> float:
     """Python's ``min(a, b)``."""
@@ -204,16 +299,51 @@ def _max(a: float, b: float) -> float:
     return b if b > a else a
 
 
+@_inline
+def _mod_two_pi(x):
+    """Python's ``x % TWO_PI``, without a call of ``fmod`` when ``|x| < 2 TWO_PI``.
+
+    There ``fmod(x, TWO_PI)`` is ``x``, or ``x -+ TWO_PI``, which is exact (Sterbenz); Python
+    then adds ``TWO_PI`` to a negative remainder and turns a zero one into ``+0.0``.
+    """
+    if -TWO_PI < x < TWO_PI:
+        r = x
+    elif TWO_PI <= x < 2.0 * TWO_PI:
+        r = x - TWO_PI
+    elif -2.0 * TWO_PI < x <= -TWO_PI:
+        r = x + TWO_PI
+    else:
+        return x % TWO_PI
+    if r < 0.0:
+        return r + TWO_PI
+    if r == 0.0:
+        return 0.0
+    return r
+
+
 # -- the sensing primitives, compiled from seqq.sensing's own source ----------------------------
+@_inline
+def _sector_of_angle(angle, heading, n_sectors):
+    """:func:`seqq.sensing.sector_of_angle`, with :func:`_mod_two_pi` for its ``% TWO_PI``.
+
+    The one primitive not compiled from its source: the others call this copy instead.
+    """
+    rel = _mod_two_pi(angle - heading)
+    k = int(rel / (TWO_PI / n_sectors))
+    if k == n_sectors:
+        k = 0
+    return k
+
+
 def _compile_sensing() -> dict:
     cmath = pytypes.ModuleType("cpython_math")
     for name in ("atan2", "cos", "sin", "sqrt", "pi", "inf", "nan", "isinf", "isnan"):
         setattr(cmath, name, getattr(math, name))
-    cmath.hypot = cpython_hypot
+    cmath.hypot = _hypot
     space = dict(vars(sensing))
     space["math"] = cmath
+    space["sector_of_angle"] = _sector_of_angle
     names = (
-        "sector_of_angle",
         "sector_of",
         "_segment_distance",
         "_trivial_disc_mask",
@@ -228,7 +358,7 @@ def _compile_sensing() -> dict:
         fn = getattr(sensing, name)
         copy = pytypes.FunctionType(fn.__code__, space, fn.__name__, fn.__defaults__)
         copy.__qualname__ = fn.__qualname__
-        space[name] = numba.njit(cache=True)(copy)
+        space[name] = numba.njit(cache=True, _nrt=False)(copy)
     return space
 
 
@@ -293,7 +423,7 @@ def link_all(order, cell, cl, rl, n_pred):
             _append(cl, rl, c, i, 1)
 
 
-@_jit
+@_jit_nrt
 def dump_lists(cl, rl, lst):
     """Every cell's list ``lst`` in order: ``(members, counts)``, cell after cell."""
     members = np.empty(rl.shape[0], dtype=np.int64)
@@ -310,8 +440,10 @@ def dump_lists(cl, rl, lst):
 
 
 @_jit
-def set_position(pos, ri, cl, rl, cnt, fp, ip, i, x, y):
+def set_position(world, i, x, y):
     """:meth:`seqq.arena.Arena.set_position`."""
+    w = _deref(world)
+    pos, ri, cl, rl, cnt, fp, ip = w.pos, w.ri, w.cl, w.rl, w.cnt, w.fp, w.ip
     pos[i, 0] = x
     pos[i, 1] = y
     size = fp[F_CELL]
@@ -338,8 +470,10 @@ def set_position(pos, ri, cl, rl, cnt, fp, ip, i, x, y):
 
 
 @_jit
-def is_free(pos, cl, rl, fp, ip, x, y, clearance, exclude):
+def is_free(world, x, y, clearance, exclude):
     """:meth:`seqq.arena.Arena.is_free`."""
+    w = _deref(world)
+    pos, cl, rl, fp, ip = w.pos, w.cl, w.rl, w.fp, w.ip
     c2 = clearance * clearance
     ny = ip[I_NY]
     cx0, cx1, cy0, cy1 = cell_range(x, y, clearance, fp[F_CELL], ip[I_NX], ny)
@@ -358,8 +492,10 @@ def is_free(pos, cl, rl, fp, ip, x, y, clearance, exclude):
 
 
 @_jit
-def neighbours(pos, cl, rl, fp, ip, i, reach, out):
+def neighbours(world, i, reach, out):
     """:meth:`seqq.arena.Arena.neighbours` into ``out`` (one entry per robot); returns how many."""
+    w = _deref(world)
+    pos, cl, rl, fp, ip = w.pos, w.cl, w.rl, w.fp, w.ip
     x = pos[i, 0]
     y = pos[i, 1]
     r2 = reach * reach
@@ -382,8 +518,10 @@ def neighbours(pos, cl, rl, fp, ip, i, reach, out):
 
 
 @_jit
-def free_travel(pos, cl, rl, fp, ip, i, ux, uy, length):
+def free_travel(world, i, ux, uy, length):
     """:meth:`seqq.arena.Arena.free_travel`."""
+    w = _deref(world)
+    pos, cl, rl, fp, ip = w.pos, w.cl, w.rl, w.fp, w.ip
     x = pos[i, 0]
     y = pos[i, 1]
     width = fp[F_WIDTH]
@@ -404,19 +542,25 @@ def free_travel(pos, cl, rl, fp, ip, i, ux, uy, length):
         size = fp[F_CELL]
         ny = ip[I_NY]
         cx0, cx1, cy0, cy1 = cell_range(x, y, reach, size, ip[I_NX], ny)
-        grow = d + 1e-9 * (reach + width + height)
+        margin = 1e-9 * (reach + width + height)
+        grow = d + margin
         ex = x + t * ux
         ey = y + t * uy
-        k = int(((x if x < ex else ex) - grow) / size)
+        # A robot that can be hit lies ahead ((q - p) . u > 0) within d of the path, or
+        # within d of its end: in the box of the band p + a u + b (-uy, ux), 0 <= a <= t,
+        # |b| <= d, and of the disc round the end, grown by the margin.
+        sx = grow * abs(uy) + margin
+        sy = grow * abs(ux) + margin
+        k = int(_min(x - sx, ex - grow) / size)
         if k > cx0:
             cx0 = k
-        k = int(((x if x > ex else ex) + grow) / size)
+        k = int(_max(x + sx, ex + grow) / size)
         if k < cx1:
             cx1 = k
-        k = int(((y if y < ey else ey) - grow) / size)
+        k = int(_min(y - sy, ey - grow) / size)
         if k > cy0:
             cy0 = k
-        k = int(((y if y > ey else ey) + grow) / size)
+        k = int(_max(y + sy, ey + grow) / size)
         if k < cy1:
             cy1 = k
         for cx in range(cx0, cx1 + 1):
@@ -441,36 +585,59 @@ def free_travel(pos, cl, rl, fp, ip, i, ux, uy, length):
 
 
 @_jit
-def move(pos, ri, cl, rl, cnt, fp, ip, i, angle, length):
+def move(world, i, angle, length):
     """:meth:`seqq.arena.Arena.move`."""
+    w = _deref(world)
+    pos, fp = w.pos, w.fp
     ux = math.cos(angle)
     uy = math.sin(angle)
-    t = free_travel(pos, cl, rl, fp, ip, i, ux, uy, length)
+    t = free_travel(world, i, ux, uy, length)
     if t > 0.0:
         nx = _min(_max(pos[i, 0] + t * ux, 0.0), fp[F_WIDTH])
         ny = _min(_max(pos[i, 1] + t * uy, 0.0), fp[F_HEIGHT])
-        set_position(pos, ri, cl, rl, cnt, fp, ip, i, nx, ny)
+        set_position(world, i, nx, ny)
 
 
 @_jit
-def go(pos, rf, ri, cl, rl, cnt, fp, ip, i, action, length):
+def go(world, i, action, length):
     """``Robot._go``: move along the centre of sector ``action`` and face that way."""
+    w = _deref(world)
+    rf, fp, ip = w.rf, w.fp, w.ip
     angle = rf[i, R_HEADING] + (action + 0.5) * fp[F_SECTOR_WIDTH]
-    move(pos, ri, cl, rl, cnt, fp, ip, i, angle, length)
+    move(world, i, angle, length)
     if ip[I_EGO]:
-        rf[i, R_HEADING] = angle % TWO_PI
+        rf[i, R_HEADING] = _mod_two_pi(angle)
 
 
 # -- the knowledge base K and the rules repository R ------------------------------------------
-# K is indexed two ways, so that choosing a target does not scan it: a grid of its targets by
-# position (heads kh[0:G]) and a list per claim count (heads kh[G:G+L], counts kh[G+L:G+2L]);
-# kh[G+2L:] holds the grid's cell offsets, nearest first, and kfl their distance floors.
+# K is indexed two ways, so that choosing a target does not scan it: a list per claim count
+# (heads kh[G:G+L], counts kh[G+L:G+2L]) and a grid by position (heads kh[0:G]) of the targets
+# of one claim level, cnt[C_K_GRID]: only the least-claimed targets are ever searched, and
+# they are a small part of K once the predators have claimed K's targets a few times over.
+# The grid's cells are c x c cells of the finest grid, which has about one prey per cell, with
+# c = cnt[C_K_COARSE] chosen for about one target per cell. kh[G+2L:] holds the finest grid's
+# cell offsets, nearest first, and kfl their distance floors (times c ** 2 for coarser ones).
 @_inline
-def _k_cell(fp, ip, x, y):
-    size = fp[F_KCELL]
-    cx = min(max(int(x / size), 0), ip[I_KGX] - 1)
-    cy = min(max(int(y / size), 0), ip[I_KGY] - 1)
-    return cx * ip[I_KGY] + cy
+def _k_dims(ip, coarse):
+    """``(columns, rows)`` of the grid of K when its cells are ``coarse`` cells wide."""
+    return (ip[I_KGX] + coarse - 1) // coarse, (ip[I_KGY] + coarse - 1) // coarse
+
+
+@_inline
+def _k_cell(cnt, fp, ip, x, y):
+    coarse = cnt[C_K_COARSE]
+    gx, gy = _k_dims(ip, coarse)
+    size = fp[F_KCELL] * coarse
+    cx = min(max(int(x / size), 0), gx - 1)
+    cy = min(max(int(y / size), 0), gy - 1)
+    return cx * gy + cy
+
+
+@_inline
+def _k_grid_add(kf, ki, kh, cnt, fp, ip, p):
+    cell = _k_cell(cnt, fp, ip, kf[p, 0], kf[p, 1])
+    ki[p, K_CELL] = cell
+    _k_link(ki, kh, p, cell, K_GNEXT, K_GPREV)
 
 
 @_inline
@@ -518,11 +685,15 @@ def k_level_remove(ki, kh, ip, p, level):
 
 
 @_inline
-def claim(ki, kh, claims, ip, p):
+def claim(kf, ki, kh, claims, cnt, fp, ip, p):
     """One more claim on prey number ``p`` in this step (``TargetPicker.claim``)."""
     level = claims[p]
     claims[p] = level + 1
     if ki[p, K_IN]:
+        if level == cnt[C_K_GRID]:
+            _k_unlink(ki, kh, p, ki[p, K_CELL], K_GNEXT, K_GPREV)
+        elif level + 1 == cnt[C_K_GRID]:
+            _k_grid_add(kf, ki, kh, cnt, fp, ip, p)
         k_level_remove(ki, kh, ip, p, level)
         k_level_add(ki, kh, ip, p, level + 1)
 
@@ -540,16 +711,33 @@ def k_relevel(ki, kh, ip):
 
 @_jit
 def k_reindex(kf, ki, kh, claims, fp, ip):
-    """Build the index of K from scratch (after a push, or when the claims are reset)."""
+    """Build the claim lists of K from scratch (after a push).
+
+    The grid is left to :func:`pick`, which builds it when it needs it: every step starts
+    without one (:func:`run_steps`).
+    """
     heads, _, levels = _k_levels(ip)
     kh[: heads + 2 * levels] = -1
     kh[heads + levels : heads + 2 * levels] = 0
     for p in range(ip[I_PREY]):
         if ki[p, K_IN]:
-            cell = _k_cell(fp, ip, kf[p, 0], kf[p, 1])
-            ki[p, K_CELL] = cell
-            _k_link(ki, kh, p, cell, K_GNEXT, K_GPREV)
             k_level_add(ki, kh, ip, p, claims[p])
+
+
+@_inline
+def k_grid(kf, ki, kh, cnt, fp, ip, level, group):
+    """Grid the ``group`` targets of claim level ``level``, about one per cell."""
+    coarse = max(1, int(math.sqrt(ip[I_KGX] * ip[I_KGY] / group)))
+    gx, gy = _k_dims(ip, coarse)
+    kh[: gx * gy] = -1
+    cnt[C_K_GRID] = level
+    cnt[C_K_COARSE] = coarse
+    cnt[C_K_BUILT] = group
+    heads, _, _ = _k_levels(ip)
+    p = kh[heads + level]
+    while p >= 0:
+        _k_grid_add(kf, ki, kh, cnt, fp, ip, p)
+        p = ki[p, K_LNEXT]
 
 
 @_inline
@@ -564,20 +752,23 @@ def k_observe(kf, ki, kh, claims, cnt, fp, ip, p, x, y, step):
         ki[p, K_ORDER] = cnt[C_K_NEXT]
         cnt[C_K_NEXT] += 1
         cnt[C_K_SIZE] += 1
-        cell = _k_cell(fp, ip, x, y)
-        ki[p, K_CELL] = cell
-        _k_link(ki, kh, p, cell, K_GNEXT, K_GPREV)
-        k_level_add(ki, kh, ip, p, claims[p])
+        level = claims[p]
+        k_level_add(ki, kh, ip, p, level)
+        if level < cnt[C_K_LOW]:
+            cnt[C_K_LOW] = level
+        if level == cnt[C_K_GRID]:
+            _k_grid_add(kf, ki, kh, cnt, fp, ip, p)
     else:
         ki[p, K_MOVING] = 1 if (kf[p, 0] != x or kf[p, 1] != y) else 0
         kf[p, 0] = x
         kf[p, 1] = y
         ki[p, K_SEEN] = step
-        cell = _k_cell(fp, ip, x, y)
-        if cell != ki[p, K_CELL]:
-            _k_unlink(ki, kh, p, ki[p, K_CELL], K_GNEXT, K_GPREV)
-            ki[p, K_CELL] = cell
-            _k_link(ki, kh, p, cell, K_GNEXT, K_GPREV)
+        if claims[p] == cnt[C_K_GRID]:
+            cell = _k_cell(cnt, fp, ip, x, y)
+            if cell != ki[p, K_CELL]:
+                _k_unlink(ki, kh, p, ki[p, K_CELL], K_GNEXT, K_GPREV)
+                ki[p, K_CELL] = cell
+                _k_link(ki, kh, p, cell, K_GNEXT, K_GPREV)
 
 
 @_inline
@@ -586,7 +777,8 @@ def k_forget(ki, kh, claims, cnt, ip, p):
     if ki[p, K_IN]:
         ki[p, K_IN] = 0
         cnt[C_K_SIZE] -= 1
-        _k_unlink(ki, kh, p, ki[p, K_CELL], K_GNEXT, K_GPREV)
+        if claims[p] == cnt[C_K_GRID]:
+            _k_unlink(ki, kh, p, ki[p, K_CELL], K_GNEXT, K_GPREV)
         k_level_remove(ki, kh, ip, p, claims[p])
 
 
@@ -691,7 +883,7 @@ def sample_action(q, epsilon, u):
     return first
 
 
-@_jit
+@_inline
 def _add_weights(total, q, epsilon):
     """``total += action_weights(q, epsilon)`` (:func:`seqq.learning.action_weights`)."""
     n = q.size
@@ -707,8 +899,14 @@ def _add_weights(total, q, epsilon):
 
 
 @_jit
-def rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, key, out):
-    """:meth:`models.pursuit.model.PursuitModel.rule_weights` into ``out``."""
+def rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, key, out, slots):
+    """:meth:`models.pursuit.model.PursuitModel.rule_weights` into ``out``.
+
+    Under private tables every predator's row of the rule is looked up, at a place in the
+    hash and in the rows that the previous one does not hint at: the lookups (into ``slots``,
+    one entry per predator) and the reads of the rows are each fetched :data:`AHEAD`
+    predators in advance, so that their cache misses overlap.
+    """
     n = ip[I_SECTORS]
     eps = fp[F_EPSILON]
     rule = rindex[key]
@@ -718,8 +916,21 @@ def rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, key, out):
         return
     count = 0
     if rule >= 0:
-        for i in range(ip[I_PRED]):
-            slot = find_row(hkey, hslot, ip[I_MAX_RULES], i, rule)
+        n_pred = ip[I_PRED]
+        max_rules = ip[I_MAX_RULES]
+        mask = hkey.size - 1
+        for i in range(n_pred):
+            if i + AHEAD < n_pred:
+                h = _hash((i + AHEAD) * max_rules + rule, mask)
+                _prefetch(hkey, h)
+                _prefetch(hslot, h)
+            slots[i] = find_row(hkey, hslot, max_rules, i, rule)
+        for i in range(n_pred):
+            if i + AHEAD < n_pred and slots[i + AHEAD] >= 0:
+                ahead = rows[slots[i + AHEAD]]
+                _prefetch(ahead, 0)
+                _prefetch(ahead, n - 1)
+            slot = slots[i]
             if slot >= 0:
                 _add_weights(out, rows[slot], eps)
                 count += 1
@@ -733,8 +944,11 @@ def rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, key, out):
 
 # -- the predators (models.pursuit.agents.Predator) --------------------------------------------
 @_jit
-def observe(pos, rf, cl, rl, kf, ki, kh, claims, free, cnt, fp, ip, i, record, goal):
+def observe(world, i, record, goal):
     """``Predator._observe``: returns ``(key, nearest, best_d2, goal_seen)``."""
+    w = _deref(world)
+    pos, rf, cl, rl, kf, ki, kh, claims = w.pos, w.rf, w.cl, w.rl, w.kf, w.ki, w.kh, w.claims
+    free, cnt, fp, ip = w.free, w.cnt, w.fp, w.ip
     x = pos[i, 0]
     y = pos[i, 1]
     r2 = fp[F_R2]
@@ -773,13 +987,14 @@ def observe(pos, rf, cl, rl, kf, ki, kh, claims, free, cnt, fp, ip, i, record, g
 
 
 @_jit
-def sense(pos, rf, ri, cl, rl, kf, ki, kh, free, claims, rindex, rkeys, rq, ruses, cnt, fp, ip, i):
+def sense(world, i):
     """``Predator.sense``: steps (3.1)-(3.3)."""
+    w = _deref(world)
+    pos, rf, ri, kf, ki, kh, claims = w.pos, w.rf, w.ri, w.kf, w.ki, w.kh, w.claims
+    rindex, rkeys, rq, ruses, cnt, fp, ip = w.rindex, w.rkeys, w.rq, w.ruses, w.cnt, w.fp, w.ip
     use_k = ip[I_USE_K] != 0
     goal = ri[i, R_GOAL]
-    key, nearest, best, goal_seen = observe(
-        pos, rf, cl, rl, kf, ki, kh, claims, free, cnt, fp, ip, i, use_k, goal
-    )
+    key, nearest, best, goal_seen = observe(world, i, use_k, goal)
     ri[i, R_STATE] = key
     ri[i, R_PREY] = nearest
     rf[i, R_DIST] = math.sqrt(best) if nearest >= 0 else 0.0
@@ -787,9 +1002,14 @@ def sense(pos, rf, ri, cl, rl, kf, ki, kh, free, claims, rindex, rkeys, rq, ruse
     first_prey = ip[I_PRED]
     if use_k and goal >= 0 and not goal_seen and ki[goal - first_prey, 0]:
         g = goal - first_prey
-        two = fp[F_TWO]
-        near = math.pow(kf[g, 0] - pos[i, 0], two) + math.pow(kf[g, 1] - pos[i, 1], two)
-        if near <= fp[F_R2]:
+        dx = kf[g, 0] - pos[i, 0]
+        dy = kf[g, 1] - pos[i, 1]
+        d2 = dx * dx + dy * dy
+        r2 = fp[F_R2]
+        # Python's dx ** 2 + dy ** 2 <= r2, settled by the plain square unless it is near r2
+        if d2 < r2 * (1.0 - NEAR_TIE) or (
+            d2 <= r2 * (1.0 + NEAR_TIE) and _pow_d2(fp[F_TWO], dx, dy) <= r2
+        ):
             k_forget(ki, kh, claims, cnt, ip, g)
     if key == 0:
         cnt[C_S0] += 1
@@ -800,62 +1020,92 @@ def sense(pos, rf, ri, cl, rl, kf, ki, kh, free, claims, rindex, rkeys, rq, ruse
             cnt[C_SECTOR1] += 1
         if key & 8:
             cnt[C_SECTOR4] += 1
-        claim(ki, kh, claims, ip, nearest - first_prey)
+        claim(kf, ki, kh, claims, cnt, fp, ip, nearest - first_prey)
 
 
 @_inline
-def _nearer(kf, ki, two, x, y, p, best, best_d2, best_order):
-    """``(best, best_d2, best_order)`` after comparing target ``p`` (of the same claims)."""
+def _pow_d2(two, dx, dy):
+    """Python's ``dx ** 2 + dy ** 2``."""
+    return math.pow(dx, two) + math.pow(dy, two)
+
+
+@_inline
+def _nearer(kf, ki, two, x, y, p, best, best_d2, best_q, best_order):
+    """``(best, best_d2, best_q, best_order)`` after comparing target ``p`` (same claims).
+
+    ``best_d2`` is the best target's plain ``dx * dx + dy * dy``, ``best_q`` its pow form
+    (:func:`_pow_d2`), or -1 while not needed: both are within 1e-15 of the exact square, so
+    plain squares further apart than :data:`NEAR_TIE` order two targets as the pow forms do.
+    """
     dx = kf[p, 0] - x
     dy = kf[p, 1] - y
-    if best >= 0 and dx * dx + dy * dy > best_d2 * (1.0 + 1e-12):
-        return best, best_d2, best_order  # plainly farther: no need for the pow form
-    d2 = math.pow(dx, two) + math.pow(dy, two)
+    d2 = dx * dx + dy * dy
     order = ki[p, K_ORDER]
-    if best < 0 or d2 < best_d2 or (d2 == best_d2 and order < best_order):
-        return p, d2, order
-    return best, best_d2, best_order
+    if best < 0 or d2 < best_d2 * (1.0 - NEAR_TIE):
+        return p, d2, -1.0, order
+    if d2 > best_d2 * (1.0 + NEAR_TIE):
+        return best, best_d2, best_q, best_order
+    q = _pow_d2(two, dx, dy)
+    if best_q < 0.0:
+        best_q = _pow_d2(two, kf[best, 0] - x, kf[best, 1] - y)
+    if q < best_q or (q == best_q and order < best_order):
+        return p, d2, q, order
+    return best, best_d2, best_q, best_order
 
 
 @_jit
-def pick(kf, ki, kh, kfl, claims, fp, ip, x, y, total):
+def pick(world, x, y):
     """:func:`seqq.guidance.pick_target`: the least-claimed target, the nearest, the oldest.
 
     The same choice as a scan of K, found as :class:`seqq.guidance.TargetPicker` finds it:
-    the targets of the lowest claim level are scanned when they are few; otherwise the grid of
-    K is searched nearest cell first, and the search stops when no unvisited cell can hold a
-    target as near (``kfl``: lower bounds of the distance to each cell offset, with a margin
-    far above rounding). The distance is Python's ``(t.x - x) ** 2 + (t.y - y) ** 2``, two
-    calls of ``pow``; a target whose plain ``dx * dx + dy * dy`` exceeds the best so far by
-    far more than the two forms can differ is passed over without them. ``total`` is the
-    number of targets in K.
+    the targets of the lowest claim level are scanned when they are few; otherwise they are
+    gridded (:func:`k_grid`, unless the grid holds them already), the grid is searched
+    nearest cell first, and the search stops when no unvisited cell can hold a target as near
+    (``kfl``: lower bounds of the distance to each cell offset, with a margin far above
+    rounding). The distance is Python's ``(t.x - x) ** 2 + (t.y - y) ** 2``, two calls of
+    ``pow``, needed only to settle near ties of the plain squares (:func:`_nearer`).
+
+    The lowest claimed level is looked for from ``cnt[C_K_LOW]`` up, not from 0: there are
+    as many levels as predators, and when K holds few targets they climb high within a step.
+    K is not empty, so a level at or above it holds a target.
     """
-    size = ip[I_PREY]
-    heads, counts, levels = _k_levels(ip)
-    level = 0
-    while level < levels and kh[counts + level] == 0:
-        level += 1
-    if level == levels:
+    w = _deref(world)
+    kf, ki, kh, kfl, cnt, fp, ip = w.kf, w.ki, w.kh, w.kfl, w.cnt, w.fp, w.ip
+    if cnt[C_K_SIZE] == 0:
         return -1
+    heads, counts, levels = _k_levels(ip)
+    level = cnt[C_K_LOW]
+    while kh[counts + level] == 0:
+        level += 1
+    cnt[C_K_LOW] = level
     two = fp[F_TWO]
     best = -1
     best_d2 = 0.0
+    best_q = -1.0
     best_order = 0
     group = kh[counts + level]
-    if group <= 12 or group * group <= total or size <= 12:
+    gridded = cnt[C_K_GRID] == level
+    # a scan costs a look at each target; a search of a grid built for `built` targets, about
+    # built / group cells
+    if group <= 12 or (gridded and group * group <= cnt[C_K_BUILT]):
         p = kh[heads + level]
         while p >= 0:
-            best, best_d2, best_order = _nearer(kf, ki, two, x, y, p, best, best_d2, best_order)
+            best, best_d2, best_q, best_order = _nearer(
+                kf, ki, two, x, y, p, best, best_d2, best_q, best_order
+            )
             p = ki[p, K_LNEXT]
         return best
-    gx = ip[I_KGX]
-    gy = ip[I_KGY]
-    cell = fp[F_KCELL]
-    qx = min(max(int(x / cell), 0), gx - 1)
-    qy = min(max(int(y / cell), 0), gy - 1)
+    if not gridded:
+        k_grid(kf, ki, kh, cnt, fp, ip, level, group)
+    coarse = cnt[C_K_COARSE]
+    gx, gy = _k_dims(ip, coarse)
+    size = fp[F_KCELL] * coarse
+    floor = float(coarse * coarse)
+    qx = min(max(int(x / size), 0), gx - 1)
+    qy = min(max(int(y / size), 0), gy - 1)
     offsets = heads + 2 * levels
     for k in range(ip[I_KM]):
-        if best >= 0 and kfl[k] > best_d2:
+        if best >= 0 and floor * kfl[k] > best_d2:
             break
         cx = qx + kh[offsets + 2 * k]
         cy = qy + kh[offsets + 2 * k + 1]
@@ -863,17 +1113,23 @@ def pick(kf, ki, kh, kfl, claims, fp, ip, x, y, total):
             continue
         p = kh[cx * gy + cy]
         while p >= 0:
-            if claims[p] == level:
-                best, best_d2, best_order = _nearer(
-                    kf, ki, two, x, y, p, best, best_d2, best_order
-                )
+            best, best_d2, best_q, best_order = _nearer(
+                kf, ki, two, x, y, p, best, best_d2, best_q, best_order
+            )
             p = ki[p, K_GNEXT]
     return best
 
 
 @_jit
-def approach_point(pos, cl, rl, kf, taken, dirs, fp, ip, i, p, scratch, ks):
-    """:func:`seqq.guidance.approach_point` for prey number ``p``."""
+def approach_point(world, i, p, ks):
+    """:func:`seqq.guidance.approach_point` for prey number ``p``.
+
+    The points are sorted by ``(key, k)`` with Python's key ``(px - x) ** 2 + (py - y) ** 2``
+    as :mod:`seqq.guidance` sorts them: first by the plain squares, which give the same order
+    but for near ties (:data:`NEAR_TIE`), and then each run of near ties by its pow forms.
+    """
+    w = _deref(world)
+    pos, kf, taken, dirs, fp, ip, scratch = w.pos, w.kf, w.taken, w.dirs, w.fp, w.ip, w.scratch
     d = fp[F_MIN_DIST]
     two = fp[F_TWO]
     x = pos[i, 0]
@@ -893,8 +1149,10 @@ def approach_point(pos, cl, rl, kf, taken, dirs, fp, ip, i, p, scratch, ks):
         px = tx + d * dirs[k, 0]
         py = ty + d * dirs[k, 1]
         if 0.0 <= px <= w and 0.0 <= py <= h:
-            key = math.pow(px - x, two) + math.pow(py - y, two)
-            # insertion by (key, k); k only grows, so ties keep their order
+            ex = px - x
+            ey = py - y
+            key = ex * ex + ey * ey
+            # insertion by key; k only grows, so ties keep their order
             at = m
             while at > 0 and keys[at - 1] > key:
                 keys[at] = keys[at - 1]
@@ -907,41 +1165,45 @@ def approach_point(pos, cl, rl, kf, taken, dirs, fp, ip, i, p, scratch, ks):
             pxs[at] = px
             pys[at] = py
             m += 1
+    a = 0
+    while a < m:
+        b = a + 1
+        while b < m and keys[b] * (1.0 - NEAR_TIE) <= keys[b - 1]:
+            b += 1
+        if b - a > 1:
+            for c in range(a, b):
+                keys[c] = _pow_d2(two, pxs[c] - x, pys[c] - y)
+            for c in range(a + 1, b):
+                key = keys[c]
+                k = ks[c]
+                px = pxs[c]
+                py = pys[c]
+                at = c
+                while at > a and (keys[at - 1] > key or (keys[at - 1] == key and ks[at - 1] > k)):
+                    keys[at] = keys[at - 1]
+                    ks[at] = ks[at - 1]
+                    pxs[at] = pxs[at - 1]
+                    pys[at] = pys[at - 1]
+                    at -= 1
+                keys[at] = key
+                ks[at] = k
+                pxs[at] = px
+                pys[at] = py
+        a = b
     for a in range(m):
-        if is_free(pos, cl, rl, fp, ip, pxs[a], pys[a], d / 2.0, i):
+        if is_free(world, pxs[a], pys[a], d / 2.0, i):
             taken[p, ks[a]] = 1
             return pxs[a], pys[a]
     return tx, ty
 
 
 @_jit
-def act(
-    pos,
-    rf,
-    ri,
-    cl,
-    rl,
-    kf,
-    ki,
-    kh,
-    kfl,
-    claims,
-    taken,
-    rq,
-    ruses,
-    hkey,
-    hslot,
-    rows,
-    dirs,
-    cnt,
-    fp,
-    ip,
-    i,
-    u,
-    scratch,
-    near,
-):
+def act(world, i, u):
     """``Predator.act``: step (3.4)."""
+    w = _deref(world)
+    pos, rf, ri, kf, ki, kh, claims, rq = w.pos, w.rf, w.ri, w.kf, w.ki, w.kh, w.claims, w.rq
+    ruses, hkey, hslot, rows, cnt, fp, ip = w.ruses, w.hkey, w.hslot, w.rows, w.cnt, w.fp, w.ip
+    near = w.near
     n = ip[I_SECTORS]
     if ri[i, R_STATE] != 0:
         ri[i, R_MODE] = TRACKING
@@ -955,76 +1217,44 @@ def act(
             q = rq[rule]
         action = sample_action(q, fp[F_EPSILON], u)
         ri[i, R_ACTION] = action
-        go(pos, rf, ri, cl, rl, cnt, fp, ip, i, action, fp[F_MAX_STEP])
+        go(world, i, action, fp[F_MAX_STEP])
         return
     x = pos[i, 0]
     y = pos[i, 1]
-    target = pick(kf, ki, kh, kfl, claims, fp, ip, x, y, cnt[C_K_SIZE]) if ip[I_USE_K] else -1
+    target = pick(world, x, y) if ip[I_USE_K] else -1
     if target < 0:
         ri[i, R_MODE] = SEARCHING
         ri[i, R_GOAL] = -1
         action = min(int(u * n), n - 1)
         ri[i, R_ACTION] = action
-        go(pos, rf, ri, cl, rl, cnt, fp, ip, i, action, fp[F_MAX_STEP])
+        go(world, i, action, fp[F_MAX_STEP])
         return
     ri[i, R_MODE] = GUIDED
     ri[i, R_GOAL] = target + ip[I_PRED]
-    claim(ki, kh, claims, ip, target)
-    ax, ay = approach_point(pos, cl, rl, kf, taken, dirs, fp, ip, i, target, scratch, near)
+    claim(kf, ki, kh, claims, cnt, fp, ip, target)
+    ax, ay = approach_point(world, i, target, near)
     # nearest_action (seqq.guidance)
     width = TWO_PI / n
-    rel = (math.atan2(ay - y, ax - x) - rf[i, R_HEADING]) % TWO_PI
+    rel = _mod_two_pi(math.atan2(ay - y, ax - x) - rf[i, R_HEADING])
     action = int(rel / width) % n
     ri[i, R_ACTION] = action
-    go(
-        pos,
-        rf,
-        ri,
-        cl,
-        rl,
-        cnt,
-        fp,
-        ip,
-        i,
-        action,
-        _min(fp[F_MAX_STEP], cpython_hypot(ax - x, ay - y)),
-    )
+    go(world, i, action, _min(fp[F_MAX_STEP], _hypot(ax - x, ay - y)))
 
 
 @_jit
-def learn(
-    pos,
-    rf,
-    ri,
-    cl,
-    rl,
-    kf,
-    ki,
-    kh,
-    claims,
-    free,
-    rindex,
-    rkeys,
-    rq,
-    ruses,
-    hkey,
-    hslot,
-    slot_key,
-    rows,
-    lf,
-    cnt,
-    fp,
-    ip,
-    i,
-):
+def learn(world, i):
     """``Predator.learn`` and :meth:`seqq.learners.TeamLearner.learn`: step (3.5)."""
+    w = _deref(world)
+    pos, rf, ri, rindex, rkeys, rq, ruses = w.pos, w.rf, w.ri, w.rindex, w.rkeys, w.rq, w.ruses
+    hkey, hslot, slot_key, rows, lf, cnt = w.hkey, w.hslot, w.slot_key, w.rows, w.lf, w.cnt
+    fp, ip = w.fp, w.ip
     if ri[i, R_STATE] == 0:
         rf[i, R_REWARD] = 0.0
         return
-    key, _, _, _ = observe(pos, rf, cl, rl, kf, ki, kh, claims, free, cnt, fp, ip, i, False, -1)
+    key, _, _, _ = observe(world, i, False, -1)
     next_rule = lookup(rindex, rkeys, rq, ruses, cnt, key)
     j = ri[i, R_PREY]
-    now = cpython_hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
+    now = _hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
     dist = rf[i, R_DIST]
     if now < dist:
         reward = fp[F_R_APPROACH]
@@ -1066,8 +1296,10 @@ def learn(
 
 # -- the preys (models.pursuit.agents.Prey) and the surround rules -----------------------------
 @_jit
-def blocked_mask(pos, rf, cl, rl, fp, ip, j, pr, pc, near):
+def blocked_mask(world, j):
     """:func:`seqq.surround.blocked_mask` for robot ``j``."""
+    w = _deref(world)
+    pos, rf, fp, ip, pr, pc, near = w.pos, w.rf, w.fp, w.ip, w.pr, w.pc, w.near
     x = pos[j, 0]
     y = pos[j, 1]
     width = fp[F_WIDTH]
@@ -1082,7 +1314,7 @@ def blocked_mask(pos, rf, cl, rl, fp, ip, j, pr, pc, near):
         mask = wall_mask(x, y, 0.0, width, 0.0, height, radius, heading, n)
     full = (1 << n) - 1
     if body > 0.0:
-        count = neighbours(pos, cl, rl, fp, ip, j, radius + body, near)
+        count = neighbours(world, j, radius + body, near)
         p = j - ip[I_PRED]
         rays = pr[p]  # this prey's boundary rays, kept while its heading stays (pc[p, 3])
         for a in range(count):
@@ -1102,17 +1334,19 @@ def blocked_mask(pos, rf, cl, rl, fp, ip, j, pr, pc, near):
                 pos[k, 0] - x, pos[k, 1] - y, body, radius, heading, n, rays[0], rays[1]
             )
     else:
-        count = neighbours(pos, cl, rl, fp, ip, j, radius, near)
+        count = neighbours(world, j, radius, near)
         for a in range(count):
             k = near[a]
             mask |= 1 << sector_of(pos[k, 0] - x, pos[k, 1] - y, heading, n)
     return mask, count
 
 
-@_jit
-def inside_hull(pos, cl, rl, fp, ip, j, near, bearings):
+@_jit_nrt
+def inside_hull(world, j, bearings):
     """``PursuitModel._inside_predator_hull`` with :func:`seqq.surround.inside_hull`."""
-    count = neighbours(pos, cl, rl, fp, ip, j, fp[F_RADIUS], near)
+    w = _deref(world)
+    pos, fp, ip, near = w.pos, w.fp, w.ip, w.near
+    count = neighbours(world, j, fp[F_RADIUS], near)
     x = pos[j, 0]
     y = pos[j, 1]
     m = 0
@@ -1135,8 +1369,10 @@ def inside_hull(pos, cl, rl, fp, ip, j, near, bearings):
 
 
 @_jit
-def changed(cl, cnt, fp, ip, x, y, reach, since):
+def changed(world, x, y, reach, since):
     """:meth:`seqq.arena.Arena.changed`."""
+    w = _deref(world)
+    cl, cnt, fp, ip = w.cl, w.cnt, w.fp, w.ip
     if cnt[C_MOVES] <= since:
         return False
     ny = ip[I_NY]
@@ -1150,12 +1386,14 @@ def changed(cl, cnt, fp, ip, x, y, reach, since):
 
 
 @_jit
-def prey_mask(pos, rf, cl, rl, cnt, fp, ip, j, pr, near, pc, pm):
+def prey_mask(world, j):
     """``Prey.sense``: :func:`blocked_mask`, computed again only when something near moved.
 
     ``pc[p]`` holds the prey's ``(x, y, heading)`` and ``pm[p]`` the move count and the
     mask of its last computation (move count -1: none).
     """
+    w = _deref(world)
+    pos, rf, cnt, fp, ip, pc, pm = w.pos, w.rf, w.cnt, w.fp, w.ip, w.pc, w.pm
     p = j - ip[I_PRED]
     x = pos[j, 0]
     y = pos[j, 1]
@@ -1168,10 +1406,10 @@ def prey_mask(pos, rf, cl, rl, cnt, fp, ip, j, pr, near, pc, pm):
         and pc[p, 0] == x
         and pc[p, 1] == y
         and pc[p, 2] == heading
-        and not changed(cl, cnt, fp, ip, x, y, reach, since)
+        and not changed(world, x, y, reach, since)
     ):
         return pm[p, 1], 0
-    mask, count = blocked_mask(pos, rf, cl, rl, fp, ip, j, pr, pc, near)
+    mask, count = blocked_mask(world, j)
     if count >= 0:
         pc[p, 0] = x
         pc[p, 1] = y
@@ -1182,10 +1420,11 @@ def prey_mask(pos, rf, cl, rl, cnt, fp, ip, j, pr, near, pc, pm):
 
 
 @_jit
-def update_surrounded(
-    pos, rf, ri, cl, rl, ki, kh, claims, free, cnt, fp, ip, scratch, near, pr, pc, pm
-):
+def update_surrounded(world):
     """``PursuitModel._update_surrounded``."""
+    w = _deref(world)
+    ri, ki, kh, claims, free, cnt, ip = w.ri, w.ki, w.kh, w.claims, w.free, w.cnt, w.ip
+    scratch = w.scratch
     first_prey = ip[I_PRED]
     full = (1 << ip[I_SECTORS]) - 1
     for p in range(ip[I_PREY]):
@@ -1193,9 +1432,9 @@ def update_surrounded(
             continue
         j = first_prey + p
         if ip[I_HULL]:
-            caught, _ = inside_hull(pos, cl, rl, fp, ip, j, near, scratch[0])
+            caught, _ = inside_hull(world, j, scratch[0])
         else:
-            mask, _ = prey_mask(pos, rf, cl, rl, cnt, fp, ip, j, pr, near, pc, pm)
+            mask, _ = prey_mask(world, j)
             ri[j, R_STATE] = mask
             caught = mask == full
         if caught:
@@ -1205,18 +1444,20 @@ def update_surrounded(
 
 
 @_jit
-def prey_act(pos, rf, ri, cl, rl, free, cnt, fp, ip, j, u, pr, near, pc, pm):
+def prey_act(world, j, u):
     """``Prey.act``: flee into a free sector."""
+    w = _deref(world)
+    ri, free, fp, ip = w.ri, w.free, w.fp, w.ip
     if not free[j - ip[I_PRED]]:
         return
     n = ip[I_SECTORS]
-    mask, _ = prey_mask(pos, rf, cl, rl, cnt, fp, ip, j, pr, near, pc, pm)
+    mask, _ = prey_mask(world, j)
     ri[j, R_STATE] = mask
     n_free = n - count_bits(mask)
     if mask == 0 or n_free == 0:
         return
     sector = nth_free_sector(mask, n, min(int(u * n_free), n_free - 1))
-    go(pos, rf, ri, cl, rl, cnt, fp, ip, j, sector, fp[F_PREY_STEP])
+    go(world, j, sector, fp[F_PREY_STEP])
 
 
 # -- whole steps -------------------------------------------------------------------------------
@@ -1232,43 +1473,10 @@ def run_steps(
     tables need more room before the next step, :data:`ST_LIMIT` otherwise. ``near`` is a
     scratch buffer of at least one entry per robot.
     """
-    uniforms, pos, rf, ri, cl, rl = (
-        unmanaged(uniforms),
-        unmanaged(pos),
-        unmanaged(rf),
-        unmanaged(ri),
-        unmanaged(cl),
-        unmanaged(rl),
-    )
-    kf, ki, kh, kfl, free, claims, taken = (
-        unmanaged(kf),
-        unmanaged(ki),
-        unmanaged(kh),
-        unmanaged(kfl),
-        unmanaged(free),
-        unmanaged(claims),
-        unmanaged(taken),
-    )
-    rindex, rkeys, rq, ruses = unmanaged(rindex), unmanaged(rkeys), unmanaged(rq), unmanaged(ruses)
-    hkey, hslot, slot_key, rows, lf = (
-        unmanaged(hkey),
-        unmanaged(hslot),
-        unmanaged(slot_key),
-        unmanaged(rows),
-        unmanaged(lf),
-    )
-    dirs, cnt, fp, ip, near, pr, pc, pm, out = (
-        unmanaged(dirs),
-        unmanaged(cnt),
-        unmanaged(fp),
-        unmanaged(ip),
-        unmanaged(near),
-        unmanaged(pr),
-        unmanaged(pc),
-        unmanaged(pm),
-        unmanaged(out),
-    )
-    scratch = unmanaged(scratch)
+    world = _by_ref(
+        World(pos, rf, ri, cl, rl, kf, ki, kh, kfl, free, claims, taken, rindex, rkeys, rq, ruses,
+              hkey, hslot, slot_key, rows, lf, dirs, cnt, fp, ip, near, pr, pc, pm, scratch)
+    )  # fmt: skip
     n_pred = ip[I_PRED]
     n_prey = ip[I_PREY]
     n = n_pred + n_prey
@@ -1292,6 +1500,8 @@ def run_steps(
         claims[:] = 0
         taken[:, :] = 0
         k_relevel(ki, kh, ip)
+        cnt[C_K_LOW] = 0
+        cnt[C_K_GRID] = -1
         for k in range(3 * n_pred):
             # sequential: sense, act, learn for each predator in turn; else each phase for all
             if sequential:
@@ -1301,22 +1511,18 @@ def run_steps(
                 phase = k // n_pred
                 i = k % n_pred
             if phase == 0:
-                sense(pos, rf, ri, cl, rl, kf, ki, kh, free, claims, rindex, rkeys, rq, ruses,
-                      cnt, fp, ip, i)  # fmt: skip
+                sense(world, i)
             elif phase == 1:
-                act(pos, rf, ri, cl, rl, kf, ki, kh, kfl, claims, taken, rq, ruses, hkey, hslot,
-                    rows, dirs, cnt, fp, ip, i, u[i], scratch, near)  # fmt: skip
+                act(world, i, u[i])
             else:
-                learn(pos, rf, ri, cl, rl, kf, ki, kh, claims, free, rindex, rkeys, rq, ruses,
-                      hkey, hslot, slot_key, rows, lf, cnt, fp, ip, i)  # fmt: skip
+                learn(world, i)
         for phase in range(3):
             # the surround rule, the preys' flight, the surround rule again
             if phase == 1:
                 for j in range(n_pred, n):
-                    prey_act(pos, rf, ri, cl, rl, free, cnt, fp, ip, j, u[j], pr, near, pc, pm)
+                    prey_act(world, j, u[j])
             else:
-                update_surrounded(pos, rf, ri, cl, rl, ki, kh, claims, free, cnt, fp, ip,
-                                  scratch, near, pr, pc, pm)  # fmt: skip
+                update_surrounded(world)
         if ttl >= 0:
             step = cnt[C_STEPS]
             for p in range(n_prey):
@@ -1334,12 +1540,12 @@ def run_steps(
         row[O_TARGETS] = cnt[C_K_SIZE]
         row[O_SECTOR1] = cnt[C_SECTOR1]
         row[O_SECTOR4] = cnt[C_SECTOR4]
-        report_weights(rindex, rq, hkey, hslot, rows, fp, ip, weights, row)
+        report_weights(rindex, rq, hkey, hslot, rows, fp, ip, weights, near, row)
     return uniforms.shape[0], ST_LIMIT
 
 
 @_jit
-def report_weights(rindex, rq, hkey, hslot, rows, fp, ip, weights, row):
+def report_weights(rindex, rq, hkey, hslot, rows, fp, ip, weights, slots, row):
     """The Figure 5 reporters W1_a1, W1_a8, W4_a4 and W4_a5 into ``row``."""
     n = ip[I_SECTORS]
     columns = (O_W1_A1, O_W1_A8, O_W4_A4, O_W4_A5)
@@ -1353,12 +1559,13 @@ def report_weights(rindex, rq, hkey, hslot, rows, fp, ip, weights, row):
             row[columns[c]] = math.nan
             continue
         if sector != done:
-            rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, 1 << (sector - 1), weights)
+            rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, 1 << (sector - 1), weights, slots)
             done = sector
         row[columns[c]] = weights[action - 1]
 
 
-@_jit
+@_jit_nrt
 def weights_of(rindex, rq, hkey, hslot, rows, fp, ip, key, out):
     """:func:`rule_weights`, for callers outside the kernel."""
-    rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, key, out)
+    slots = np.empty(ip[I_PRED], dtype=np.int64)
+    rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, key, out, slots)
