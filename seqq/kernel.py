@@ -1120,6 +1120,21 @@ def pick(world, x, y):
     return best
 
 
+@_inline
+def _insert(keys, ks, pxs, pys, lo, at, key, k, px, py):
+    """Put ``(key, k, px, py)`` into the sorted rows ``lo .. at - 1``, ordered by ``(key, k)``."""
+    while at > lo and (keys[at - 1] > key or (keys[at - 1] == key and ks[at - 1] > k)):
+        keys[at] = keys[at - 1]
+        ks[at] = ks[at - 1]
+        pxs[at] = pxs[at - 1]
+        pys[at] = pys[at - 1]
+        at -= 1
+    keys[at] = key
+    ks[at] = k
+    pxs[at] = px
+    pys[at] = py
+
+
 @_jit
 def approach_point(world, i, p, ks):
     """:func:`seqq.guidance.approach_point` for prey number ``p``.
@@ -1151,19 +1166,7 @@ def approach_point(world, i, p, ks):
         if 0.0 <= px <= w and 0.0 <= py <= h:
             ex = px - x
             ey = py - y
-            key = ex * ex + ey * ey
-            # insertion by key; k only grows, so ties keep their order
-            at = m
-            while at > 0 and keys[at - 1] > key:
-                keys[at] = keys[at - 1]
-                ks[at] = ks[at - 1]
-                pxs[at] = pxs[at - 1]
-                pys[at] = pys[at - 1]
-                at -= 1
-            keys[at] = key
-            ks[at] = k
-            pxs[at] = px
-            pys[at] = py
+            _insert(keys, ks, pxs, pys, 0, m, ex * ex + ey * ey, k, px, py)
             m += 1
     a = 0
     while a < m:
@@ -1174,21 +1177,7 @@ def approach_point(world, i, p, ks):
             for c in range(a, b):
                 keys[c] = _pow_d2(two, pxs[c] - x, pys[c] - y)
             for c in range(a + 1, b):
-                key = keys[c]
-                k = ks[c]
-                px = pxs[c]
-                py = pys[c]
-                at = c
-                while at > a and (keys[at - 1] > key or (keys[at - 1] == key and ks[at - 1] > k)):
-                    keys[at] = keys[at - 1]
-                    ks[at] = ks[at - 1]
-                    pxs[at] = pxs[at - 1]
-                    pys[at] = pys[at - 1]
-                    at -= 1
-                keys[at] = key
-                ks[at] = k
-                pxs[at] = px
-                pys[at] = py
+                _insert(keys, ks, pxs, pys, a, c, keys[c], ks[c], pxs[c], pys[c])
         a = b
     for a in range(m):
         if is_free(world, pxs[a], pys[a], d / 2.0, i):

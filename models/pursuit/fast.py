@@ -14,9 +14,10 @@ Who holds the truth:
 - The learning state (the rules repository, the robots' own tables and reward sums, the
   knowledge base K) and the arena's cell list are held twice, as Python objects and as arrays.
   After a kernel call the arrays are ahead; the first access to ``model.knowledge`` or
-  ``model.learner`` (one part, :data:`LEARNING`: the learner writes into R) or to
-  ``model.arena`` (:data:`ARENA`) brings those objects up to date (:meth:`FastEngine.pull`),
-  and the next kernel call copies what was pulled back (:meth:`FastEngine.push`). So a trial
+  ``model.learner`` (one part, :data:`~models.pursuit.model.LEARNING`: the learner writes
+  into R) or to ``model.arena`` (:data:`~models.pursuit.model.ARENA`) brings those objects up
+  to date (:meth:`FastEngine.pull`), and the next kernel call copies what was pulled back
+  (:meth:`FastEngine.push`). So a trial
   costs at most one pull and one push of each part, however many steps it has, and whatever
   the caller does with the objects between two steps is seen by the next one. A new trial
   places every robot anew, so it drops the arena's arrays instead of pulling them
@@ -31,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from models.pursuit.agents import Predator, Prey
+from models.pursuit.model import ARENA, LEARNING
 from seqq import kernel as K  # noqa: N812 (the kernel's layout constants read as K.X)
 from seqq.guidance import cell_offsets
 from seqq.knowledge import Target
@@ -38,12 +40,7 @@ from seqq.knowledge import Target
 if TYPE_CHECKING:
     from models.pursuit.model import PursuitModel
 
-__all__ = ["ARENA", "LEARNING", "MODES", "FastEngine", "FastPredator", "FastPrey"]
-
-#: The parts of the state held twice: the arena's cell list (and its copies of the positions),
-ARENA = "arena"
-#: and the learning state: the rules repository R, the robots' tables and reward sums, K.
-LEARNING = "learning"
+__all__ = ["MODES", "FastEngine", "FastPredator", "FastPrey"]
 
 #: Predator modes by their code in the engine's arrays.
 MODES = ("tracking", "guided", "searching")

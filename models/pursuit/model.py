@@ -22,7 +22,6 @@ import numpy as np
 from mesa.experimental.continuous_space import ContinuousSpace
 
 from models.pursuit.agents import Predator, Prey
-from models.pursuit.fast import ARENA, LEARNING, FastEngine, FastPredator, FastPrey
 from seqq import kernel, persist
 from seqq.arena import Arena
 from seqq.guidance import TargetPicker
@@ -165,6 +164,13 @@ MODEL_REPORTERS = {
 }
 
 TRIAL_COLUMNS = ["trial", "steps", "completed", "surrounded", "trial_epsilon", "rules", "end_step"]
+
+
+#: The parts of the state that ``engine="fast"`` holds twice, as arrays and as Python objects
+#: (:mod:`models.pursuit.fast`): the arena's cell list (and its copies of the positions),
+ARENA = "arena"
+#: and the learning state: the rules repository R, the robots' tables and reward sums, K.
+LEARNING = "learning"
 
 
 def _synced(name: str, part: str, doc: str) -> property:
@@ -326,6 +332,9 @@ class PursuitModel(mesa.Model):
         )
         predator, prey = Predator, Prey
         if p["engine"] == "fast":
+            # imported here: `python -m models.pursuit.fast` (the compile step) finds it unloaded
+            from models.pursuit.fast import FastEngine, FastPredator, FastPrey
+
             self._fast = FastEngine(self)
             predator, prey = FastPredator, FastPrey
             #: Which preys are still free in this trial (shared with the fast engine).
