@@ -30,7 +30,7 @@ import pandas as pd
 from seqq.batch import load_results
 from seqq.stats import bootstrap_median_ratio, mann_whitney, mean_band, summarize
 
-__all__ = ["build_report", "draw_figure3", "report_command"]
+__all__ = ["arena_of", "build_report", "draw_figure3", "report_command"]
 
 ALPHA = 0.05
 #: Figure 5's claim: the share of replicates whose rule converged to the paper's actions.
@@ -524,7 +524,11 @@ def build_report(
 def _arena_of(out: Path) -> tuple[float, float]:
     """The paper sweep's arena, from its definition (without reading its data)."""
     definition = json.loads((out / "sweeps" / "paper" / "sweep.json").read_text())
-    parameters = definition.get("definition", {}).get("parameters", {})
+    return arena_of(definition.get("definition", {}).get("parameters", {}))
+
+
+def arena_of(parameters: dict[str, Any]) -> tuple[float, float]:
+    """The arena's ``(width, height)`` of a sweep's parameters (the first value if swept)."""
 
     def first(name: str) -> float:
         value = parameters.get(name, 10.0)

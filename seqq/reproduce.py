@@ -112,7 +112,7 @@ def _write_trajectories(out: Path, quick: bool) -> tuple[float, list[str]]:
     A thread of this process runs it while the sweeps run. Returns its seconds and the paths of
     Figure 3 (:func:`seqq.report.draw_figure3`).
     """
-    from seqq.report import draw_figure3
+    from seqq.report import arena_of, draw_figure3
 
     t0 = time.perf_counter()
     paper = sweep_spec("paper", quick=quick)
@@ -123,9 +123,8 @@ def _write_trajectories(out: Path, quick: bool) -> tuple[float, list[str]]:
         frame = record_trajectories(paper.model_cls, params, n)
         frames.append(frame.assign(algorithm=algorithm))
     pd.concat(frames, ignore_index=True).to_parquet(out / "trajectories.parquet", index=False)
-    # the arena as the report reads it from the sweep (sweep.json may not exist yet)
-    arena = (float(paper.fixed.get("width", 10.0)), float(paper.fixed.get("height", 10.0)))
-    figure3 = draw_figure3(out, arena)
+    # from the spec, as the report reads it from sweep.json (which may not be written yet)
+    figure3 = draw_figure3(out, arena_of(paper.parameters))
     return time.perf_counter() - t0, figure3
 
 
