@@ -615,8 +615,10 @@ def go(world, i, action, length):
 # of one claim level, cnt[C_K_GRID]: only the least-claimed targets are ever searched, and
 # they are a small part of K once the predators have claimed K's targets a few times over.
 # The grid's cells are c x c cells of the finest grid, which has about one prey per cell, with
-# c = cnt[C_K_COARSE] chosen for about one target per cell. kh[G+2L:] holds the finest grid's
-# cell offsets, nearest first, and kfl their distance floors (times c ** 2 for coarser ones).
+# c = cnt[C_K_COARSE] chosen for about one target per cell when it is built (for cnt[C_K_BUILT]
+# targets; pick builds it again when the level holds four times fewer or more). kh[G+2L:]
+# holds the finest grid's cell offsets, nearest first, and kfl their distance floors (times
+# c ** 2 for coarser ones).
 @_inline
 def _k_dims(ip, coarse):
     """``(columns, rows)`` of the grid of K when its cells are ``coarse`` cells wide."""
@@ -1059,7 +1061,8 @@ def pick(world, x, y):
 
     The same choice as a scan of K, found as :class:`seqq.guidance.TargetPicker` finds it:
     the targets of the lowest claim level are scanned when they are few; otherwise they are
-    gridded (:func:`k_grid`, unless the grid holds them already), the grid is searched
+    gridded (:func:`k_grid`, unless the grid holds them already, built for a group within
+    four times of this one's size), the grid is searched
     nearest cell first, and the search stops when no unvisited cell can hold a target as near
     (``kfl``: lower bounds of the distance to each cell offset, with a margin far above
     rounding). The distance is Python's ``(t.x - x) ** 2 + (t.y - y) ** 2``, two calls of
@@ -1084,10 +1087,7 @@ def pick(world, x, y):
     best_q = -1.0
     best_order = 0
     group = kh[counts + level]
-    gridded = cnt[C_K_GRID] == level
-    # a scan costs a look at each target; a search of a grid built for `built` targets, about
-    # built / group cells
-    if group <= 12 or (gridded and group * group <= cnt[C_K_BUILT]):
+    if group <= 12:
         p = kh[heads + level]
         while p >= 0:
             best, best_d2, best_q, best_order = _nearer(
@@ -1095,7 +1095,11 @@ def pick(world, x, y):
             )
             p = ki[p, K_LNEXT]
         return best
-    if not gridded:
+    built = cnt[C_K_BUILT]
+    if cnt[C_K_GRID] != level or 4 * group <= built or group >= 4 * built:
+        # a grid for this level, built anew once claims have thinned it (or filled it)
+        # fourfold: a search then visits a few cells however few targets are left, and the
+        # rebuilds cost one look at each target per fourfold change
         k_grid(kf, ki, kh, cnt, fp, ip, level, group)
     coarse = cnt[C_K_COARSE]
     gx, gy = _k_dims(ip, coarse)

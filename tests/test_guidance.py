@@ -257,3 +257,30 @@ def test_target_picker_follows_changes_made_behind_its_back():
     assert picker.pick(0.0, 0.0).prey == 0
     kb.forget(0)  # not through the picker: K's size changed, so the index is rebuilt
     assert picker.pick(0.0, 0.0).prey == 1
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_target_picker_matches_pick_target_as_claims_thin_a_large_group(seed):
+    """A thousand targets claimed down to none, twice: the grid search picks as the scan does."""
+    import random
+
+    from seqq.knowledge import KnowledgeBase
+
+    rng = random.Random(seed)
+    side = 100.0
+    kb = KnowledgeBase()
+    picker = TargetPicker(kb, side, side, 1.0)
+    claims: dict[int, int] = {}
+    picker.reset(claims)
+    for prey in range(1000):
+        picker.observe(prey, rng.uniform(0, side), rng.uniform(0, side), 0)
+    for k in range(2100):  # past two claim levels: every group thins from 1,000 to none
+        if k % 97 == 0:  # a sighting now and then moves a target, or adds one
+            prey = rng.randrange(1050)
+            picker.observe(prey, rng.uniform(0, side), rng.uniform(0, side), 0)
+        # predators near the corner where the last free targets lie far away
+        x, y = rng.uniform(0, side / 10), rng.uniform(0, side / 10)
+        expected = pick_target(kb.targets, claims, x, y)
+        got = picker.pick(x, y)
+        assert got.prey == expected.prey
+        picker.claim(got.prey)
