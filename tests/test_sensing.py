@@ -396,7 +396,7 @@ def test_scaling_points_beyond_the_radius_clears_them(
     for px, py in points:
         dx, dy = px - origin[0], py - origin[1]
         d = math.hypot(dx, dy)
-        if d == 0.0:
+        if d < 1e-9:  # no direction to scale along (a subnormal d overflows the scale)
             dx, dy, d = 1.0, 0.0, 1.0
         scale = factor * (radius + body_radius) / d
         far.append((origin[0] + dx * scale, origin[1] + dy * scale))
