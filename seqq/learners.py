@@ -29,6 +29,7 @@ compares. A new variant is one more entry there.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -38,7 +39,7 @@ from seqq.learning import epsilon_at, q_update, sample_action
 from seqq.sharing import expertise as expertise_values
 from seqq.sharing import team_weights, wss_mix
 
-__all__ = ["ALGORITHMS", "LearnerSettings", "TeamLearner", "settings_for"]
+__all__ = ["ALGORITHMS", "DictTables", "LearnerSettings", "TeamLearner", "settings_for"]
 
 TABLES = ("private", "shared", "team")
 
@@ -199,18 +200,24 @@ class TeamLearner:
             current_neg=np.asarray(self.neg_now),
         )
 
-    def end_trial(self, trial: int) -> None:
-        """After ``trial`` (1-based): share on schedule, refresh team weights, decay epsilon."""
+    def end_trial(self, trial: int, tables: DictTables | None = None) -> None:
+        """After ``trial`` (1-based): share on schedule, refresh team weights, decay epsilon.
+
+        Args:
+            trial: The trial that ended.
+            tables: Where the robots' own tables and the rules' values are read and written;
+                by default :attr:`tables` and R (:class:`DictTables`). ``engine="fast"``
+                passes its arrays (:class:`models.pursuit.fast.ArrayTables`).
+        """
         s = self.settings
         if self.own and self.n:
             e = self.expertise(trial)
-            shared = None
-            if s.wss and trial % s.share_every == 0:
-                shared = self._share(e)
+            mix = s.wss and trial % s.share_every == 0
             if s.table == "team":
                 self.omega = team_weights(e)
                 self._omega = self.omega.tolist()
-                self._refresh_team(shared)
+            if mix or s.table == "team":
+                self._share(e, mix, DictTables(self) if tables is None else tables)
         self.reward_past += np.asarray(self.reward_now)
         self.pos_past += np.asarray(self.pos_now)
         self.neg_past += np.asarray(self.neg_now)
@@ -219,64 +226,101 @@ class TeamLearner:
         self.neg_now = [0.0] * self.n
         self.epsilon = epsilon_at(trial + 1, s.epsilon, s.epsilon_decay, s.epsilon_min)
 
-    def _stack(self, rules: list[int]) -> tuple[np.ndarray, np.ndarray]:
-        """Every robot's row of each of ``rules``: ``(stack, has)``, shapes (n, R, N), (n, R).
+    def _share(self, e: np.ndarray, mix: bool, tables: DictTables) -> None:
+        """Eqs. (13)-(15) when ``mix``, then (``table="team"``) ``Q_R = sum_j omega_j Q_j``.
 
-        A robot without the rule has zeros there. One pass over the tables, however many
-        rules there are.
+        The sharing step mixes every rule any robot has with :func:`~seqq.sharing.wss_mix`,
+        a block of rules at a time (:data:`SHARE_BLOCK`); it works column by column, so this
+        is the same, bit for bit, as mixing each rule's table on its own, and its memory stays
+        bounded however large the team. A robot gets a mixed row when it had the rule or the
+        row is not all zeros. The shared rules' values are then recomputed exactly from the
+        tables as they are after the mixing.
         """
-        column = {rule: k for k, rule in enumerate(rules)}
-        stack = np.zeros((self.n, len(rules), self.n_actions))
-        has = np.zeros((self.n, len(rules)), dtype=bool)
-        for i, table in enumerate(self.tables):
+        team = self.settings.table == "team"
+        n_rules = tables.n_rules
+        size = max(1, SHARE_BLOCK // max(1, self.n * self.n_actions))
+        done = set()
+        rules = tables.known() if mix else list(range(1, n_rules))
+        for block, stack, has in tables.blocks(rules, size):
+            if mix:
+                mixed = wss_mix(stack.reshape(self.n, -1), e, self.settings.impressibility)
+                mixed = mixed.reshape(stack.shape)
+                gets = has | np.any(mixed != 0.0, axis=2)
+                tables.put(block, mixed, gets)
+                stack = np.where(gets[:, :, None], mixed, 0.0)
+            if team:
+                for k, rule in enumerate(block):
+                    if 0 < rule < n_rules:
+                        tables.set_values(rule, self.omega @ np.ascontiguousarray(stack[:, k]))
+                        done.add(rule)
+        if team:
+            zeros = np.zeros((self.n, self.n_actions))
+            for rule in range(1, n_rules):
+                if rule not in done:
+                    tables.set_values(rule, self.omega @ zeros)
+
+
+#: How many floats the sharing step of :meth:`TeamLearner.end_trial` stacks at once.
+SHARE_BLOCK = 1 << 21
+
+
+class DictTables:
+    """The robots' own tables and R's values, as :meth:`TeamLearner.end_trial` reaches them.
+
+    This one is the learner's own :attr:`TeamLearner.tables` and its rules repository. Another
+    store (``engine="fast"``'s arrays) gives the same interface: :attr:`n_rules`,
+    :meth:`known`, :meth:`blocks`, :meth:`put` and :meth:`set_values`.
+    """
+
+    def __init__(self, learner: TeamLearner) -> None:
+        self.learner = learner
+        #: Rules in R, ``R_0`` included.
+        self.n_rules = len(learner.rules)
+
+    def known(self) -> list[int]:
+        """Every rule some robot has, in increasing order."""
+        return sorted({rule for t in self.learner.tables for rule in t})
+
+    def blocks(
+        self, rules: list[int], size: int
+    ) -> Iterator[tuple[list[int], np.ndarray, np.ndarray]]:
+        """``(block, stack, has)`` for each ``size`` rules of ``rules`` in turn.
+
+        ``stack[i, k]`` is robot i's row of rule ``block[k]`` (zeros if it has none) and
+        ``has[i, k]`` whether it has one; shapes (n, len(block), actions) and (n, len(block)).
+        One pass over the tables, however many blocks.
+        """
+        learner = self.learner
+        where = {rule: divmod(k, size) for k, rule in enumerate(rules)}
+        found: list[tuple[list[int], list[int], list[list[float]]]] = [
+            ([], [], []) for _ in range(0, len(rules), size)
+        ]
+        for i, table in enumerate(learner.tables):
             for rule, row in table.items():
-                k = column.get(rule)
-                if k is not None:
-                    stack[i, k] = row
-                    has[i, k] = True
-        return stack, has
+                at = where.get(rule)
+                if at is not None:
+                    robots, columns, rows = found[at[0]]
+                    robots.append(i)
+                    columns.append(at[1])
+                    rows.append(row)
+        for b, (robots, columns, rows) in enumerate(found):
+            block = rules[b * size : (b + 1) * size]
+            stack = np.zeros((learner.n, len(block), learner.n_actions))
+            has = np.zeros((learner.n, len(block)), dtype=bool)
+            if rows:
+                stack[robots, columns] = rows
+                has[robots, columns] = True
+            yield block, stack, has
 
-    def _share(self, e: np.ndarray) -> tuple[list[int], np.ndarray] | None:
-        """Eqs. (13)-(15): the WSS sharing step over every rule any robot has.
+    def put(self, block: list[int], mixed: np.ndarray, gets: np.ndarray) -> None:
+        """Robot i's row of rule ``block[k]`` becomes ``mixed[i, k]`` where ``gets[i, k]``."""
+        columns, robots = np.nonzero(gets.T)
+        tables = self.learner.tables
+        for k, i, row in zip(
+            columns.tolist(), robots.tolist(), mixed[robots, columns].tolist(), strict=True
+        ):
+            tables[i][block[k]] = row
 
-        One :func:`~seqq.sharing.wss_mix` over all rules at once; it works column by column,
-        so this is the same, bit for bit, as mixing each rule's table on its own.
-
-        Returns:
-            The rules mixed and the tables' rows of them afterwards, as :meth:`_stack` would
-            give them (None when no robot has a rule).
-        """
-        known = sorted({rule for t in self.tables for rule in t})
-        if not known:
-            return None
-        stack, has = self._stack(known)
-        shape = stack.shape
-        mixed = wss_mix(stack.reshape(self.n, -1), e, self.settings.impressibility)
-        mixed = mixed.reshape(shape)
-        gets = has | np.any(mixed != 0.0, axis=2)
-        rows = mixed.tolist()
-        for k, rule in enumerate(known):
-            for i in np.flatnonzero(gets[:, k]).tolist():
-                self.tables[i][rule] = rows[i][k]
-        return known, np.where(gets[:, :, None], mixed, 0.0)
-
-    def _refresh_team(self, shared: tuple[list[int], np.ndarray] | None = None) -> None:
-        """Recompute the shared rules' values exactly, ``Q_R = sum_j omega_j Q_j``.
-
-        ``shared`` is what :meth:`_share` returned, when it ran just before: the tables' rows
-        of the rules it mixed, so they need not be gathered again.
-        """
-        rules = list(range(1, len(self.rules)))
-        if not rules:
-            return
-        if shared is None:
-            stack, _ = self._stack(rules)
-            column = {rule: k for k, rule in enumerate(rules)}
-        else:
-            known, stack = shared
-            column = {rule: k for k, rule in enumerate(known)}
-        zeros = np.zeros((self.n, self.n_actions))
-        for rule in rules:
-            k = column.get(rule)
-            rows = zeros if k is None else np.ascontiguousarray(stack[:, k])
-            self.rules.q[rule] = (self.omega @ rows).tolist()
+    def set_values(self, rule: int, values: np.ndarray) -> None:
+        """The shared rule ``rule``'s action values in R."""
+        self.learner.rules.q[rule] = values.tolist()

@@ -15,7 +15,7 @@ from models.pursuit.model import PursuitModel
 from seqq import kernel
 from seqq.knowledge import RulesRepository
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
-from seqq.sharing import wss_mix
+from seqq.sharing import team_weights, wss_mix
 from tests.test_robustness import FUZZ, valid_parameters
 
 
@@ -153,6 +153,17 @@ def test_larger_teams_equal(n: int, algorithm: str) -> None:
     assert_same(a, b)
 
 
+@pytest.mark.parametrize("block", [8, 40])
+def test_sharing_in_blocks_equal(block: int, monkeypatch) -> None:
+    """The sharing step a few rules at a time: the arrays' blocks give the dicts' run."""
+    monkeypatch.setattr("seqq.learners.SHARE_BLOCK", block * 20)  # 20 predators: 1 or 5 rules
+    a, b = _pair(algorithm="improved", seed=8, n_trials=4, max_trial_steps=60)
+    a.run_model()
+    b.run_model()
+    assert_same(a, b)
+    assert len(a.knowledge.rules) > 5  # so there were several blocks
+
+
 def test_mixed_calls_and_limits() -> None:
     """step(), advance(limit) and reading the knowledge in between keep the runs equal."""
     a, b = _pair(seed=21, n_trials=3, max_trial_steps=90)
@@ -248,8 +259,11 @@ def test_hypot_on_many_values() -> None:
         )
 
 
-def test_batched_sharing_equals_rule_by_rule() -> None:
-    """TeamLearner mixes all rules in one wss_mix; it equals mixing each rule alone."""
+@pytest.mark.parametrize("block", [None, 8, 80])
+def test_batched_sharing_equals_rule_by_rule(block, monkeypatch) -> None:
+    """The sharing step mixes a block of rules per wss_mix; it equals mixing each rule alone."""
+    if block is not None:
+        monkeypatch.setattr("seqq.learners.SHARE_BLOCK", block)  # 8: one rule per block
     rng = np.random.default_rng(5)
     rules = RulesRepository(8)
     for key in range(1, 40):
@@ -259,13 +273,18 @@ def test_batched_sharing_equals_rule_by_rule() -> None:
         for rule in rng.choice(np.arange(1, 40), size=15, replace=False).tolist():
             table[rule] = rng.normal(size=8).tolist()
     e = rng.normal(size=12).round(1)
+    learner.reward_now = e.tolist()  # trial 1: the expertise is the trial's reward
     expected = []
     known = sorted({r for t in learner.tables for r in t})
     for rule in known:
         stack = np.array([t.get(rule, [0.0] * 8) for t in learner.tables])
         expected.append(wss_mix(stack, e, 0.5))
-    learner._share(e)
+    learner.end_trial(1)
+    omega = team_weights(e)
     for k, rule in enumerate(known):
         for i, table in enumerate(learner.tables):
             if rule in table:
                 assert table[rule] == expected[k][i].tolist()
+            else:  # only a robot that had no row and gets none: the team's most expert
+                assert not expected[k][i].any()
+        assert rules.q[rule] == (omega @ expected[k]).tolist()

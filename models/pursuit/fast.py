@@ -27,6 +27,7 @@ Who holds the truth:
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -40,7 +41,7 @@ from seqq.knowledge import Target
 if TYPE_CHECKING:
     from models.pursuit.model import PursuitModel
 
-__all__ = ["MODES", "FastEngine", "FastPredator", "FastPrey"]
+__all__ = ["MODES", "ArrayTables", "FastEngine", "FastPredator", "FastPrey"]
 
 #: Predator modes by their code in the engine's arrays.
 MODES = ("tracking", "guided", "searching")
@@ -302,6 +303,30 @@ class FastEngine:
                 int(self.ki[p, 2]),
             )
 
+    # -- trials on the arrays -------------------------------------------------------------------
+    def end_trial(self, model: PursuitModel, trial: int) -> None:
+        """``model.learner.end_trial(trial)`` with the learning state left in the arrays.
+
+        The learner's own code runs (expertise, sharing, team weights, epsilon), reaching the
+        tables and R's values through :class:`ArrayTables`; only its reward sums of the trial
+        are brought over, and back.
+        """
+        learner = model._learner
+        lf = self.lf
+        learner.reward_now = lf[:, 0].tolist()
+        learner.pos_now = lf[:, 1].tolist()
+        learner.neg_now = lf[:, 2].tolist()
+        learner.end_trial(trial, ArrayTables(self) if learner.own else None)
+        lf[:, :3] = 0.0
+        lf[:, 3] = learner._omega
+        self.fp[K.F_EPSILON] = learner.epsilon
+
+    def clear_targets(self) -> None:
+        """``model.knowledge.targets.clear()`` on the arrays."""
+        self.ki[:, K.K_IN] = 0
+        self.cnt[K.C_K_NEXT] = self.cnt[K.C_K_SIZE] = 0
+        K.k_reindex(self.kf, self.ki, self.kh, self.claims, self.fp, self.ip)
+
     # -- running --------------------------------------------------------------------------------
     def run(self, model: PursuitModel, u: np.ndarray, steps_before: int) -> tuple[int, int]:
         """Run up to ``len(u)`` steps (row ``t`` of ``u``: the uniforms of step ``t``).
@@ -335,6 +360,77 @@ class FastEngine:
             self._w,
         )  # fmt: skip
         return self._w.tolist()
+
+
+class ArrayTables:
+    """The robots' own tables and R's values in the engine's arrays, for the sharing step.
+
+    The interface of :class:`seqq.learners.DictTables`, over the rows of :class:`FastEngine`
+    (one row per robot and rule met, ``slot_key = robot * 2 ** n_sectors + rule``). New rows go
+    after the others, rule by rule, as the learner's dicts would get them.
+    """
+
+    def __init__(self, engine: FastEngine) -> None:
+        self.engine = engine
+        used = int(engine.cnt[K.C_ROWS_USED])
+        keys = engine.slot_key[:used]
+        self.robot = keys // engine.max_rules
+        self.rule = keys % engine.max_rules
+        self.n_rules = int(engine.cnt[K.C_RULES])
+
+    def known(self) -> list[int]:
+        """:meth:`seqq.learners.DictTables.known`."""
+        return np.unique(self.rule).tolist()
+
+    def blocks(
+        self, rules: list[int], size: int
+    ) -> Iterator[tuple[list[int], np.ndarray, np.ndarray]]:
+        """:meth:`seqq.learners.DictTables.blocks`: the rows of each block's rules."""
+        engine = self.engine
+        n = engine.ip[K.I_PRED]
+        wanted = np.asarray(rules, dtype=np.int64)
+        column = np.searchsorted(wanted, self.rule)
+        inside = column < wanted.size
+        inside[inside] = wanted[column[inside]] == self.rule[inside]
+        slots = np.flatnonzero(inside)
+        block_of = column[slots] // size
+        order = np.argsort(block_of, kind="stable")
+        slots = slots[order]
+        n_blocks = -(-len(rules) // size)
+        bounds = np.searchsorted(block_of[order], np.arange(n_blocks + 1)).tolist()
+        for b in range(n_blocks):
+            block = rules[b * size : (b + 1) * size]
+            here = slots[bounds[b] : bounds[b + 1]]
+            robots = self.robot[here]
+            columns = column[here] - b * size
+            stack = np.zeros((n, len(block), engine.rows.shape[1]))
+            has = np.zeros((n, len(block)), dtype=bool)
+            stack[robots, columns] = engine.rows[here]
+            has[robots, columns] = True
+            self._slots, self._robots, self._columns = here, robots, columns
+            yield block, stack, has
+
+    def put(self, block: list[int], mixed: np.ndarray, gets: np.ndarray) -> None:
+        """:meth:`seqq.learners.DictTables.put` for the block :meth:`blocks` gave last."""
+        engine = self.engine
+        engine.rows[self._slots] = mixed[self._robots, self._columns]
+        new = gets.copy()
+        new[self._robots, self._columns] = False
+        columns, robots = np.nonzero(new.T)
+        if not columns.size:
+            return
+        cnt = engine.cnt
+        used = int(cnt[K.C_ROWS_USED])
+        total = used + columns.size
+        engine._ensure(total)
+        engine.rows[used:total] = mixed[robots, columns]
+        engine.slot_key[used:total] = robots * engine.max_rules + np.asarray(block)[columns]
+        K.rebuild_hash(engine.hkey, engine.hslot, engine.slot_key, total)
+        cnt[K.C_ROWS_USED] = cnt[K.C_HASH_USED] = total
+
+    def set_values(self, rule: int, values: np.ndarray) -> None:
+        """:meth:`seqq.learners.DictTables.set_values`."""
+        self.engine.rq[rule] = values
 
 
 def _lists(cl: np.ndarray, rl: np.ndarray, lst: int) -> list[list[int]]:

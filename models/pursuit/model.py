@@ -405,7 +405,10 @@ class PursuitModel(mesa.Model):
         for prey in self.preys:
             prey.surrounded = False
         self.free_prey[:] = [True] * self.n_preys
-        self.knowledge.targets.clear()
+        if self._learning_in_arrays():
+            self._fast.clear_targets()
+        else:
+            self._knowledge.targets.clear()
 
     def _end_trial(self) -> None:
         completed = self.n_surrounded == self.n_preys
@@ -419,12 +422,15 @@ class PursuitModel(mesa.Model):
                 "steps": self.trial_step,
                 "completed": completed,
                 "surrounded": self.n_surrounded,
-                "trial_epsilon": self.learner.epsilon,
+                "trial_epsilon": self._learner.epsilon,
                 "rules": self.n_rules,
                 "end_step": self.steps,
             },
         )
-        self.learner.end_trial(self.trial)
+        if self._learning_in_arrays():
+            self._fast.end_trial(self, self.trial)  # the same learner code, on the arrays
+        else:
+            self._learner.end_trial(self.trial)
         if self.trial >= self.n_trials:
             if self.params["closing_step"]:
                 self._closing = True
