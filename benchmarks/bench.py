@@ -45,6 +45,7 @@ __all__ = [
     "measure",
     "peak_memory",
     "team",
+    "whole_trial",
 ]
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -199,6 +200,60 @@ def measure(
     return results
 
 
+#: What the whole-trial measurement compares: the compiled engine, stepped by ``model.step()``.
+TRIAL_IMPLEMENTATIONS = ("improved-fast", "conventional-fast")
+
+
+def whole_trial(
+    n: int,
+    implementations: Sequence[str] = TRIAL_IMPLEMENTATIONS,
+    *,
+    repeats: int = 5,
+    clock: str = "wall",
+) -> dict[str, dict[str, Any]]:
+    """Microseconds per agent-step over the first whole trial, from placement to its end.
+
+    The blocks of :func:`measure` sample a few steps after a short warm-up, and what a step
+    costs changes over a trial: at N = 24,000 they are the first steps of a 500-step trial,
+    when K has just filled and nearly every predator is guided across the arena to a far
+    target, while at N = 240 they span whole trials. This measure takes the same part at every
+    size: the first trial, every step of it (its end, the sharing step, included). Repeat r
+    builds each model with seed ``SEED + r``; the models step in rotation, a block of about
+    :data:`BLOCK_AGENT_STEPS` agent-steps at a time, so drift of the machine spreads over all.
+
+    Returns:
+        ``{implementation: {"us": median, "samples": [...], "steps": [trial lengths]}}``.
+    """
+    now = CLOCKS[clock]
+    block = max(1, round(BLOCK_AGENT_STEPS / n))
+    for name in implementations:  # the process's first kernel call loads it: not timed
+        build(name, 24).step()
+    results: dict[str, dict[str, Any]] = {
+        name: {"samples": [], "steps": []} for name in implementations
+    }
+    for r in range(repeats):
+        models = {name: build(name, n, SEED + r) for name in implementations}
+        spent = dict.fromkeys(implementations, 0.0)
+        live = list(implementations)
+        while live:
+            for name in tuple(live):
+                model = models[name]
+                start = now()
+                for _ in range(block):
+                    model.step()
+                    if model.trials_done:
+                        break
+                spent[name] += now() - start
+                if model.trials_done:
+                    live.remove(name)
+        for name, model in models.items():
+            results[name]["samples"].append(spent[name] / (model.steps * n) * 1e6)
+            results[name]["steps"].append(model.steps)
+    for res in results.values():
+        res["us"] = statistics.median(res["samples"])
+    return results
+
+
 def _peak_rss_mb() -> float:
     """This process's peak resident set, MB.
 
@@ -330,9 +385,14 @@ def _plain(rows: list[list[str]]) -> str:
                      for r in [HEADER, *rows])  # fmt: skip
 
 
-def growth(results: dict, low: int = 240, high: int = 24_000) -> dict[str, float]:
-    """Cost per agent-step at ``high`` over that at ``low``, per implementation."""
-    sizes = results["sizes"]
+def growth(
+    results: dict, low: int = 240, high: int = 24_000, part: str = "sizes"
+) -> dict[str, float]:
+    """Cost per agent-step at ``high`` over that at ``low``, per implementation.
+
+    ``part``: ``"sizes"`` (the blocks of :func:`measure`) or ``"trial"`` (:func:`whole_trial`).
+    """
+    sizes = results.get(part, {})
     if str(low) not in sizes or str(high) not in sizes:
         return {}
     return {
@@ -356,6 +416,14 @@ def results_markdown(results: dict, before: dict | None = None) -> str:
     if g:
         parts += ["", "Cost per agent-step at N = 24,000 over N = 240: "
                   + ", ".join(f"{k} {v:.2f}x" for k, v in g.items()) + "."]  # fmt: skip
+    if results.get("trial"):
+        parts += ["", "Over the first whole trial (every step from placement to the trial's "
+                  "end, `model.step()`, median over seeds):", "",
+                  _trial_markdown(results["trial"])]  # fmt: skip
+        g = growth(results, part="trial")
+        if g:
+            parts += ["", "Whole first trial, cost per agent-step at N = 24,000 over N = 240: "
+                      + ", ".join(f"{k} {v:.2f}x" for k, v in g.items()) + "."]  # fmt: skip
     if "reproduce_quick_s" in results:
         seconds = results["reproduce_quick_s"]
         parts += ["", f"`seqq reproduce --quick` end to end: {seconds:.1f} s."]
@@ -368,6 +436,15 @@ def results_markdown(results: dict, before: dict | None = None) -> str:
         if "reproduce_quick_s" in before:
             parts += ["", f"`seqq reproduce --quick` before: {before['reproduce_quick_s']:.1f} s."]
     return "\n".join(parts)
+
+
+def _trial_markdown(trial: dict) -> str:
+    lines = ["| N | implementation | steps of the trial | us/agent-step |", "|---|---|---|---|"]
+    for key, per in trial.items():
+        for name, res in per.items():
+            steps = "-".join(str(k) for k in sorted({min(res["steps"]), max(res["steps"])}))
+            lines.append(f"| {int(key):,} | {name} | {steps} | {res['us']:.2f} |")
+    return "\n".join(lines)
 
 
 def write_doc(path: Path, block: str) -> None:
@@ -431,16 +508,22 @@ def run(
     reproduce: bool,
     reproduce_full: bool = False,
     clock: str = "wall",
+    trial: bool = True,
     log: Any = print,
 ) -> dict:
-    """Measure every size (and optionally memory and the reproduction); return the results."""
+    """Measure every size (and optionally memory, whole trials and the reproduction)."""
     results: dict[str, Any] = {"machine": machine(), "repeats": repeats, "seed": SEED}
     results["clock"] = clock
     results["sizes"] = {}
     results["memory"] = {}
+    results["trial"] = {}
     for n in sizes:
         results["sizes"][str(n)] = per = measure(n, repeats=repeats, block=block, clock=clock)
         log(f"N={n:,}: " + ", ".join(f"{k} {v['us']:.2f} us" for k, v in per.items()))
+        if trial:
+            results["trial"][str(n)] = whole = whole_trial(n, repeats=repeats, clock=clock)
+            log(f"N={n:,} whole first trial: "
+                + ", ".join(f"{k} {v['us']:.2f} us" for k, v in whole.items()))  # fmt: skip
         if memory:
             results["memory"][str(n)] = mem = {}
             for name in IMPLEMENTATIONS:
@@ -470,6 +553,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--sizes", type=int, nargs="+", help="team sizes (default: 24 .. 24,000)")
     parser.add_argument("--repeats", type=int, help="timed blocks per implementation (default 5)")
     parser.add_argument("--no-memory", action="store_true", help="skip the memory runs")
+    parser.add_argument("--no-trial", action="store_true", help="skip the whole-trial measurement")
     parser.add_argument(
         "--clock",
         choices=sorted(CLOCKS),
@@ -510,12 +594,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         reproduce=not (args.no_reproduce or quick),
         reproduce_full=args.full_reproduce,
         clock=args.clock,
+        trial=not args.no_trial,
         log=lambda text: print(text, file=sys.stderr, flush=True),
     )
     before = json.loads(args.before.read_text()) if args.before else None
     print(_plain(table(results)))
     for name, ratio in growth(results).items():
         print(f"growth 240 -> 24,000, {name}: {ratio:.2f}x")
+    for name, ratio in growth(results, part="trial").items():
+        print(f"growth 240 -> 24,000 over the first whole trial, {name}: {ratio:.2f}x")
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
     doc = args.doc or (None if quick else ROOT / "docs" / "performance.md")

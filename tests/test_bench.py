@@ -23,6 +23,19 @@ def test_measure_times_every_implementation():
         assert figures["us"] > 0.0
 
 
+def test_whole_trial_times_the_first_trial_to_its_end():
+    res = bench.whole_trial(24, repeats=2)
+    assert set(res) == set(bench.TRIAL_IMPLEMENTATIONS)
+    for figures in res.values():
+        assert len(figures["samples"]) == 2 and figures["us"] > 0.0
+        # a trial ends when every prey is caught or at the step limit (500 by default)
+        assert all(1 <= steps <= 500 for steps in figures["steps"])
+    model = bench.build("improved-fast", 24, bench.SEED)
+    while not model.trials_done:
+        model.step()
+    assert model.steps == res["improved-fast"]["steps"][0]
+
+
 def test_quick_run_writes_the_doc_the_plot_and_the_raw_results(tmp_path, capsys):
     doc, image, raw = tmp_path / "perf.md", tmp_path / "perf.png", tmp_path / "raw.json"
     doc.write_text(f"# Perf\n\nnotes\n\n{bench.MARK_START}\nold\n{bench.MARK_END}\n\nmore\n")
@@ -31,6 +44,7 @@ def test_quick_run_writes_the_doc_the_plot_and_the_raw_results(tmp_path, capsys)
     text = doc.read_text()
     assert "notes" in text and "more" in text and "old" not in text
     assert "| 24 | improved |" in text
+    assert "| 24 | improved-fast | " in text.split("first whole trial")[1]
     assert image.stat().st_size > 0
     assert set(json.loads(raw.read_text())["sizes"]["24"]) == set(bench.IMPLEMENTATIONS)
     assert "boid_flockers" in capsys.readouterr().out
