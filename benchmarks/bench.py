@@ -486,6 +486,12 @@ def plot(results: dict, path: Path, before: dict | None = None) -> None:
             if pts:
                 xs, ys = zip(*pts, strict=True)
                 ax.plot(xs, ys, style, color=colors.get(name), label=name + suffix)
+    trial = results.get("trial") or {}
+    for name in TRIAL_IMPLEMENTATIONS:
+        pts = [(int(k), per[name]["us"]) for k, per in trial.items() if name in per]
+        if pts:
+            xs, ys = zip(*sorted(pts), strict=True)
+            ax.plot(xs, ys, ":s", color=colors.get(name), label=name + " (whole trial)")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("agents N (paper density)")
