@@ -262,7 +262,9 @@ def figure5(out: Path, sweep: Sweep) -> str:
     by_algorithm = {}
     for algorithm in sweep.algorithms():
         rows = sweep.steps_of(algorithm)
-        ends = rows.sort_values("step", kind="stable").groupby(["run_id", "Trial"]).tail(1)
+        needed = ["run_id", "Trial", "step", *panels[0][1], *panels[1][1]]
+        ends = rows[needed].sort_values("step", kind="stable")
+        ends = ends.groupby(["run_id", "Trial"]).tail(1)
         by_algorithm[algorithm] = rows, ends
     for ax, (count, pair, sector, actions) in zip(axes, panels, strict=True):
         twin = ax.twinx()
