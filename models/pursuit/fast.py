@@ -17,11 +17,11 @@ Who holds the truth:
   ``model.learner`` (one part, :data:`~models.pursuit.model.LEARNING`: the learner writes
   into R) or to ``model.arena`` (:data:`~models.pursuit.model.ARENA`) brings those objects up
   to date (:meth:`FastEngine.pull`), and the next kernel call copies what was pulled back
-  (:meth:`FastEngine.push`). So a trial
-  costs at most one pull and one push of each part, however many steps it has, and whatever
-  the caller does with the objects between two steps is seen by the next one. A new trial
-  places every robot anew, so it drops the arena's arrays instead of pulling them
-  (:meth:`FastEngine.replace_arena`).
+  (:meth:`FastEngine.push`). So whatever the caller does with the objects between two steps
+  is seen by the next one, and a run that does not look costs no copy at all: a trial's end
+  runs the learner's own ``end_trial`` on the arrays (:meth:`FastEngine.end_trial`,
+  :class:`ArrayTables`) and clears K there, and a new trial places every robot anew, so it
+  drops the arena's arrays instead of pulling them (:meth:`FastEngine.replace_arena`).
 """
 
 from __future__ import annotations
