@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import random
 
 import pytest
 from hypothesis import given, settings
@@ -10,7 +11,7 @@ from hypothesis import strategies as st
 
 from seqq.arena import Arena
 from seqq.guidance import TargetPicker, approach_point, nearest_action, pick_target
-from seqq.knowledge import Target
+from seqq.knowledge import KnowledgeBase, Target
 
 
 def arena_with(points, *, width=10.0, height=10.0, min_distance=0.6) -> Arena:
@@ -208,17 +209,17 @@ def test_nearest_action_is_within_half_a_sector_of_the_bearing(heading, bearing,
 # --- TargetPicker: pick_target's choice without the scan -----------------------------------
 
 
+def _picker(side: float) -> tuple[KnowledgeBase, TargetPicker]:
+    kb = KnowledgeBase()
+    return kb, TargetPicker(kb, side, side, 1.0)
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_target_picker_matches_pick_target_through_a_step(seed):
     """Random sightings, claims and forgetting; every pick equals the scan, ties included."""
-    import random
-
-    from seqq.knowledge import KnowledgeBase
-
     rng = random.Random(seed)
     side = 40.0
-    kb = KnowledgeBase()
-    picker = TargetPicker(kb, side, side, 1.0)
+    kb, picker = _picker(side)
     for _ in range(3):  # three steps: the index is rebuilt after each reset
         claims: dict[int, int] = {}
         picker.reset(claims)
@@ -246,10 +247,7 @@ def test_target_picker_matches_pick_target_through_a_step(seed):
 
 
 def test_target_picker_follows_changes_made_behind_its_back():
-    from seqq.knowledge import KnowledgeBase
-
-    kb = KnowledgeBase()
-    picker = TargetPicker(kb, 100.0, 100.0, 1.0)
+    kb, picker = _picker(100.0)
     claims: dict[int, int] = {}
     picker.reset(claims)
     for k in range(50):
@@ -262,14 +260,9 @@ def test_target_picker_follows_changes_made_behind_its_back():
 @pytest.mark.parametrize("seed", range(2))
 def test_target_picker_matches_pick_target_as_claims_thin_a_large_group(seed):
     """A thousand targets claimed down to none, twice: the grid search picks as the scan does."""
-    import random
-
-    from seqq.knowledge import KnowledgeBase
-
     rng = random.Random(seed)
     side = 100.0
-    kb = KnowledgeBase()
-    picker = TargetPicker(kb, side, side, 1.0)
+    kb, picker = _picker(side)
     claims: dict[int, int] = {}
     picker.reset(claims)
     for prey in range(1000):
