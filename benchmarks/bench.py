@@ -14,8 +14,10 @@ figure is the time of ``model.step()``, DataCollector included, divided by the a
 Method: one model per implementation and size, built with a fixed seed, warmed up, then timed
 in blocks of steps. Each repeat times one block of every implementation, in an order rotated
 from repeat to repeat, so that drift of the machine cancels in the ratios; the figure is the
-median over the repeats. Peak memory is the resident set size of a fresh process that builds
-one model and runs a fixed number of steps.
+median over the repeats. The compiled engine is also timed over the whole first trial, from
+placement to the trial's end, once per seed (``whole_trial``): a step's cost changes over a
+trial, and the blocks fall in different parts of it at different sizes. Peak memory is the
+resident set size of a fresh process that builds one model and runs a fixed number of steps.
 """
 
 from __future__ import annotations
@@ -548,16 +550,46 @@ def run(
     return results
 
 
+def _at_least(low: int, high: int, name: str) -> Any:
+    """An argparse type: an integer in ``[low, high]``, else a message naming ``name``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or not low <= value <= high:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be an integer from {low:,} to {high:,}, actual value: {text!r}"
+            )
+        return value
+
+    return parse
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line of the benchmark; see the module docstring."""
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.bench", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.bench",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument(
         "--quick",
         action="store_true",
         help="smoke run: sizes 24 and 240, 2 repeats, small blocks, no files",
     )
-    parser.add_argument("--sizes", type=int, nargs="+", help="team sizes (default: 24 .. 24,000)")
-    parser.add_argument("--repeats", type=int, help="timed blocks per implementation (default 5)")
+    parser.add_argument(
+        "--sizes",
+        type=_at_least(6, 10_000_000, "--sizes"),
+        nargs="+",
+        help="team sizes, at least 6 (default: 24 .. 24,000)",
+    )
+    parser.add_argument(
+        "--repeats",
+        type=_at_least(1, 1_000, "--repeats"),
+        help="timed blocks per implementation (default 5)",
+    )
     parser.add_argument("--no-memory", action="store_true", help="skip the memory runs")
     parser.add_argument("--no-trial", action="store_true", help="skip the whole-trial measurement")
     parser.add_argument(

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from benchmarks import bench
 
 
@@ -53,3 +55,19 @@ def test_quick_run_writes_the_doc_the_plot_and_the_raw_results(tmp_path, capsys)
 def test_peak_memory_runs_in_a_fresh_process():
     mem = bench.peak_memory("improved", 24, 2)
     assert mem["peak_mb"] >= mem["imports_mb"] > 0.0
+
+
+@pytest.mark.parametrize(
+    ("argv", "named"),
+    [
+        (["--sizes", "0"], "--sizes"),
+        (["--sizes", "x"], "--sizes"),
+        (["--repeats", "0"], "--repeats"),
+    ],
+)
+def test_bad_arguments_exit_2_with_a_message(argv, named, capsys):
+    with pytest.raises(SystemExit) as stop:
+        bench.main(["--quick", *argv])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert named in err and "actual value" in err and "from" in err
