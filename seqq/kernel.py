@@ -1059,14 +1059,14 @@ def _nearer(kf, ki, two, x, y, p, best, best_d2, best_q, best_order):
 def pick(world, x, y):
     """:func:`seqq.guidance.pick_target`: the least-claimed target, the nearest, the oldest.
 
-    The same choice as a scan of K, found as :class:`seqq.guidance.TargetPicker` finds it:
-    the targets of the lowest claim level are scanned when they are few; otherwise they are
-    gridded (:func:`k_grid`, unless the grid holds them already, built for a group within
-    four times of this one's size), the grid is searched
-    nearest cell first, and the search stops when no unvisited cell can hold a target as near
-    (``kfl``: lower bounds of the distance to each cell offset, with a margin far above
-    rounding). The distance is Python's ``(t.x - x) ** 2 + (t.y - y) ** 2``, two calls of
-    ``pow``, needed only to settle near ties of the plain squares (:func:`_nearer`).
+    The same choice as a scan of K, and as :class:`seqq.guidance.TargetPicker`'s: the
+    targets of the lowest claim level are scanned when they are few; otherwise they are
+    gridded (:func:`k_grid`, unless the grid holds them already and was built for a group
+    within four times of this one's size), the grid is searched nearest cell first, and the
+    search stops when no unvisited cell can hold a target as near (``kfl``: lower bounds of
+    the distance to each cell offset, with a margin far above rounding). The distance is
+    Python's ``(t.x - x) ** 2 + (t.y - y) ** 2``, two calls of ``pow``, needed only to settle
+    near ties of the plain squares (:func:`_nearer`).
 
     The lowest claimed level is looked for from ``cnt[C_K_LOW]`` up, not from 0: there are
     as many levels as predators, and when K holds few targets they climb high within a step.
