@@ -16,7 +16,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-__all__ = ["action_weights", "epsilon_at", "q_update", "sample_action"]
+import numpy as np
+
+__all__ = ["action_weights", "epsilon_at", "mean_action_weights", "q_update", "sample_action"]
 
 
 def q_update(q: float, reward: float, next_max: float, alpha: float, gamma: float) -> float:
@@ -59,6 +61,22 @@ def action_weights(q: Sequence[float], epsilon: float) -> list[float]:
     for k in ties:
         weights[k] = base + share
     return weights
+
+
+def mean_action_weights(rows: Sequence[Sequence[float]], epsilon: float) -> list[float]:
+    """The mean of :func:`action_weights` over ``rows`` (at least one), vectorised.
+
+    The same floats as adding up the weight vectors row by row and dividing by their number:
+    each weight is ``epsilon / N`` or ``epsilon / N + (1 - epsilon) / ties``, and the sum over
+    the first axis of a row-major array adds the rows in order.
+    """
+    q = np.asarray(rows, dtype=float)
+    n = q.shape[1]
+    base = epsilon / n
+    best = q == q.max(axis=1, keepdims=True)
+    tie = base + (1.0 - epsilon) / best.sum(axis=1, keepdims=True)
+    weights = np.where(best, tie, base)
+    return (weights.sum(axis=0) / len(rows)).tolist()
 
 
 def sample_action(q: Sequence[float], epsilon: float, u: float) -> int:

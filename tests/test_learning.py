@@ -9,7 +9,13 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from seqq.learning import action_weights, epsilon_at, q_update, sample_action
+from seqq.learning import (
+    action_weights,
+    epsilon_at,
+    mean_action_weights,
+    q_update,
+    sample_action,
+)
 
 # --- eq. (11) ------------------------------------------------------------------------------
 
@@ -66,6 +72,26 @@ def test_ties_split_the_greedy_share_evenly():
     w = action_weights(q, 0.5)
     best = 1 / 16 + 1 / 6
     assert w == pytest.approx([best, 1 / 16, best, 1 / 16, 1 / 16, best, 1 / 16, 1 / 16])
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    rows=st.integers(1, 8).flatmap(
+        lambda n: st.lists(
+            # few distinct values, so ties are frequent
+            st.lists(st.sampled_from([-1.0, 0.0, 0.1, 0.3, 1e-300, 2.5]), min_size=n, max_size=n),
+            min_size=1,
+            max_size=40,
+        )
+    ),
+    epsilon=st.floats(0.0, 1.0),
+)
+def test_mean_weights_are_the_weights_added_row_by_row(rows, epsilon):
+    total = [0.0] * len(rows[0])
+    for row in rows:
+        for k, w in enumerate(action_weights(row, epsilon)):
+            total[k] += w
+    assert mean_action_weights(rows, epsilon) == [w / len(rows) for w in total]  # same bits
 
 
 def test_a_new_rule_has_uniform_weights_like_r0():

@@ -27,7 +27,7 @@ from seqq.arena import Arena
 from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
-from seqq.learning import action_weights
+from seqq.learning import action_weights, mean_action_weights
 from seqq.params import Param, check_values
 from seqq.sharing import EXPERTISE_MEASURES
 from seqq.surround import SURROUND_RULES, inside_hull
@@ -683,18 +683,13 @@ class PursuitModel(mesa.Model):
         """
         rules = self.knowledge.rules
         rule = rules.get(key)
-        n = self.n_sectors
-        eps = self.learner.epsilon
-        if rule is not None and self.learner.settings.table != "private":
-            return action_weights(rules.q[rule], eps)
-        rows = [] if rule is None else [t[rule] for t in self.learner.tables if rule in t]
+        learner = self.learner
+        if rule is not None and learner.settings.table != "private":
+            return action_weights(rules.q[rule], learner.epsilon)
+        rows = [] if rule is None else [t[rule] for t in learner.tables if rule in t]
         if not rows:
-            return [1.0 / n] * n
-        total = [0.0] * n
-        for row in rows:
-            for k, w in enumerate(action_weights(row, eps)):
-                total[k] += w
-        return [w / len(rows) for w in total]
+            return [1.0 / self.n_sectors] * self.n_sectors
+        return mean_action_weights(rows, learner.epsilon)
 
     def _weight(self, sector: int, action: int) -> float:
         """Weight of action ``action`` in the rule "a prey in sector ``sector`` only".
