@@ -153,10 +153,10 @@ def test_larger_teams_equal(n: int, algorithm: str) -> None:
     assert_same(a, b)
 
 
-@pytest.mark.parametrize("block", [8, 40])
-def test_sharing_in_blocks_equal(block: int, monkeypatch) -> None:
+@pytest.mark.parametrize("rules_per_block", [1, 5])
+def test_sharing_in_blocks_equal(rules_per_block: int, monkeypatch) -> None:
     """The sharing step a few rules at a time: the arrays' blocks give the dicts' run."""
-    monkeypatch.setattr("seqq.learners.SHARE_BLOCK", block * 20)  # 20 predators: 1 or 5 rules
+    monkeypatch.setattr("seqq.learners.SHARE_BLOCK", rules_per_block * 20 * 8)  # 20 predators
     a, b = _pair(algorithm="improved", seed=8, n_trials=4, max_trial_steps=60)
     a.run_model()
     b.run_model()
@@ -259,11 +259,11 @@ def test_hypot_on_many_values() -> None:
         )
 
 
-@pytest.mark.parametrize("block", [None, 8, 80])
-def test_batched_sharing_equals_rule_by_rule(block, monkeypatch) -> None:
+@pytest.mark.parametrize("rules_per_block", [None, 1, 5])
+def test_batched_sharing_equals_rule_by_rule(rules_per_block, monkeypatch) -> None:
     """The sharing step mixes a block of rules per wss_mix; it equals mixing each rule alone."""
-    if block is not None:
-        monkeypatch.setattr("seqq.learners.SHARE_BLOCK", block)  # 8: one rule per block
+    if rules_per_block is not None:  # None: every rule in one block
+        monkeypatch.setattr("seqq.learners.SHARE_BLOCK", rules_per_block * 12 * 8)
     rng = np.random.default_rng(5)
     rules = RulesRepository(8)
     for key in range(1, 40):
