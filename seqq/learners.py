@@ -253,11 +253,11 @@ class TeamLearner:
                     if 0 < rule < n_rules:
                         tables.set_values(rule, self.omega @ np.ascontiguousarray(stack[:, k]))
                         done.add(rule)
-        if team:
-            zeros = np.zeros((self.n, self.n_actions))
+        if team:  # the rules no robot has
+            nobody = self.omega @ np.zeros((self.n, self.n_actions))
             for rule in range(1, n_rules):
                 if rule not in done:
-                    tables.set_values(rule, self.omega @ zeros)
+                    tables.set_values(rule, nobody)
 
 
 #: How many floats the sharing step of :meth:`TeamLearner.end_trial` stacks at once.
