@@ -550,7 +550,7 @@ def run(
     return results
 
 
-def _at_least(low: int, high: int, name: str) -> Any:
+def _int_within(low: int, high: int, name: str) -> Any:
     """An argparse type: an integer in ``[low, high]``, else a message naming ``name``."""
 
     def parse(text: str) -> int:
@@ -581,13 +581,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument(
         "--sizes",
-        type=_at_least(6, 10_000_000, "--sizes"),
+        type=_int_within(6, 10_000_000, "--sizes"),
         nargs="+",
         help="team sizes, at least 6 (default: 24 .. 24,000)",
     )
     parser.add_argument(
         "--repeats",
-        type=_at_least(1, 1_000, "--repeats"),
+        type=_int_within(1, 1_000, "--repeats"),
         help="timed blocks per implementation (default 5)",
     )
     parser.add_argument("--no-memory", action="store_true", help="skip the memory runs")
