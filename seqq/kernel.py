@@ -145,7 +145,7 @@ ST_LIMIT, ST_ENDED, ST_GROW = 0, 1, 2
 World = namedtuple(
     "World",
     "pos rf ri cl rl kf ki kh kfl free claims taken rindex rkeys rq ruses hkey hslot slot_key "
-    "rows lf dirs cnt fp ip near pr pc pm scratch",
+    "rows lf dirs cnt fp ip near pr pc pm scratch seen",
 )
 
 
@@ -946,9 +946,15 @@ def rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, key, out, slots):
 
 # -- the predators (models.pursuit.agents.Predator) --------------------------------------------
 @_jit
-def observe(world, i, record, goal):
-    """``Predator._observe``: returns ``(key, nearest, best_d2, goal_seen)``."""
+def observe(world, i, record, goal, keep):
+    """``Predator._observe``: returns ``(key, nearest, best_d2, goal_seen)``.
+
+    With ``keep`` (before acting) the preys sensed go into row i of ``seen``: their number in
+    column 0, then the preys, in the order ``Predator.seen`` lists them.
+    """
     w = _deref(world)
+    seen = w.seen
+    kept = 0
     pos, rf, cl, rl, kf, ki, kh, claims = w.pos, w.rf, w.cl, w.rl, w.kf, w.ki, w.kh, w.claims
     free, cnt, fp, ip = w.free, w.cnt, w.fp, w.ip
     x = pos[i, 0]
@@ -976,6 +982,10 @@ def observe(world, i, record, goal):
                         key |= 1 << sector_of(dx, dy, heading, n)
                         if j == goal:
                             goal_seen = True
+                        if keep:
+                            kept += 1
+                            if kept < seen.shape[1]:  # room: see FastEngine.seen_width
+                                seen[i, kept] = j
                         if d2 < best or (d2 == best and j < nearest):
                             best = d2
                             nearest = j
@@ -985,6 +995,8 @@ def observe(world, i, record, goal):
                                 pos[j, 1], cnt[C_STEPS],
                             )  # fmt: skip
                 j = rl[j, 2]
+    if keep:
+        seen[i, 0] = kept
     return key, nearest, best, goal_seen
 
 
@@ -996,7 +1008,7 @@ def sense(world, i):
     rindex, rkeys, rq, ruses, cnt, fp, ip = w.rindex, w.rkeys, w.rq, w.ruses, w.cnt, w.fp, w.ip
     use_k = ip[I_USE_K] != 0
     goal = ri[i, R_GOAL]
-    key, nearest, best, goal_seen = observe(world, i, use_k, goal)
+    key, nearest, best, goal_seen = observe(world, i, use_k, goal, True)
     ri[i, R_STATE] = key
     ri[i, R_PREY] = nearest
     rf[i, R_DIST] = math.sqrt(best) if nearest >= 0 else 0.0
@@ -1244,7 +1256,7 @@ def learn(world, i):
     if ri[i, R_STATE] == 0:
         rf[i, R_REWARD] = 0.0
         return
-    key, _, _, _ = observe(world, i, False, -1)
+    key, _, _, _ = observe(world, i, False, -1, False)
     next_rule = lookup(rindex, rkeys, rq, ruses, cnt, key)
     j = ri[i, R_PREY]
     now = _hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
@@ -1457,7 +1469,8 @@ def prey_act(world, j, u):
 @_jit
 def run_steps(
     uniforms, pos, rf, ri, cl, rl, kf, ki, kh, kfl, free, claims, taken, rindex, rkeys, rq,
-    ruses, hkey, hslot, slot_key, rows, lf, dirs, cnt, fp, ip, near, pr, pc, pm, scratch, out,
+    ruses, hkey, hslot, slot_key, rows, lf, dirs, cnt, fp, ip, near, pr, pc, pm, scratch, seen,
+    out,
 ):  # fmt: skip
     """Run up to ``len(uniforms)`` steps; row t of ``uniforms`` has step t's uniform numbers.
 
@@ -1468,7 +1481,8 @@ def run_steps(
     """
     world = _by_ref(
         World(pos, rf, ri, cl, rl, kf, ki, kh, kfl, free, claims, taken, rindex, rkeys, rq, ruses,
-              hkey, hslot, slot_key, rows, lf, dirs, cnt, fp, ip, near, pr, pc, pm, scratch)
+              hkey, hslot, slot_key, rows, lf, dirs, cnt, fp, ip, near, pr, pc, pm, scratch,
+              seen)
     )  # fmt: skip
     n_pred = ip[I_PRED]
     n_prey = ip[I_PREY]

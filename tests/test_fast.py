@@ -5,12 +5,15 @@ from __future__ import annotations
 import math
 import pickle
 
+import mesa
 import numpy as np
 import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from models.pursuit.agents import Predator, Prey
+from models.pursuit.fast import seen_width
 from models.pursuit.model import PursuitModel
 from seqq import kernel
 from seqq.knowledge import RulesRepository
@@ -22,7 +25,9 @@ from tests.test_robustness import FUZZ, valid_parameters
 def _robots(model: PursuitModel) -> list[tuple]:
     rows = []
     for p in model.predators:
-        rows.append((p.heading, p.state, p.rule, p.action, p.mode, p.prey, p.goal, p.reward))
+        rows.append(
+            (p.heading, p.state, p.rule, p.action, p.mode, p.prey, p.goal, p.reward, p.seen)
+        )
     for q in model.preys:
         rows.append((q.heading, q.state, q.surrounded))
     return rows
@@ -228,9 +233,35 @@ def test_fast_agents_are_the_public_face() -> None:
     model.step()
     assert len(model.agents) == 24
     assert {p.mode for p in model.predators} <= {"tracking", "guided", "searching"}
-    with pytest.raises(AttributeError, match="engine='fast'"):
-        _ = model.predators[0].seen
     assert model.engine == "fast"
+    # filed under the classes they stand for, as Mesa users look them up
+    assert model.agent_types == [Predator, Prey]
+    assert len(model.agents_by_type[Predator]) == 20 and len(model.agents_by_type[Prey]) == 4
+    collector = mesa.DataCollector(agenttype_reporters={Predator: {"Rule": "rule"}})
+    collector.collect(model)
+    rules = collector.get_agenttype_vars_dataframe(Predator)["Rule"].tolist()
+    assert rules == [p.rule for p in model.predators]
+    model.preys[0].remove()
+    assert len(model.agents_by_type[Prey]) == 3 and len(model.agents) == 23
+
+
+def test_fast_seen_room_is_the_packing_bound() -> None:
+    # more entries than SEEN_ENTRIES: each row holds as many preys as min_distance lets in
+    model = PursuitModel(
+        engine="fast", seed=1, n_predators=3000, n_preys=1500, width=100, height=100
+    )
+    width = seen_width(model)
+    assert width == int(4 * 1.0 * 1.6 / 0.36 + 2) == 19
+    assert model._fast.seen.shape == (3000, 1 + width)
+    assert seen_width(PursuitModel(engine="fast", seed=1)) == 4
+    # a pile of preys set by hand closer than min_distance: a clear error, never a bad read
+    x, y = model.predators[0].position
+    for k, prey in enumerate(model.preys[: width + 5]):
+        prey.position = (min(max(x + 0.02 * (k - 12), 0.0), 100.0), y)
+    model.step()
+    assert model._fast.seen[0, 0] > width
+    with pytest.raises(RuntimeError, match="closer than min_distance"):
+        _ = model.predators[0].seen
 
 
 def test_bad_engine_is_refused() -> None:

@@ -126,6 +126,8 @@ class FastEngine:
         self.pr = np.zeros((n_prey, 2, s))
         self.pm = np.full((n_prey, 2), -1, dtype=np.int64)
         self._w = np.zeros(s)
+        #: Row i: how many preys predator i sensed before acting, then those preys.
+        self.seen = np.zeros((n_pred, 1 + seen_width(model)), dtype=np.int64)
         #: The parts (:data:`ARENA`, :data:`LEARNING`) whose arrays are ahead of the objects.
         self.ahead: set[str] = set()
 
@@ -346,7 +348,7 @@ class FastEngine:
                 self.kh, self.kfl, self.free, self.claims, self.taken, self.rindex, self.rkeys,
                 self.rq, self.ruses, self.hkey, self.hslot, self.slot_key, self.rows, self.lf,
                 self.dirs, self.cnt, self.fp, self.ip, self.near, self.pr, self.pc, self.pm,
-                self.scratch, out[total:],
+                self.scratch, self.seen, out[total:],
             )  # fmt: skip
             total += done
             if status != K.ST_GROW:
@@ -433,6 +435,26 @@ class ArrayTables:
         self.engine.rq[rule] = values
 
 
+#: Up to this many entries, ``FastEngine.seen`` has room for every prey in every row.
+SEEN_ENTRIES = 1 << 22
+
+
+def seen_width(model: PursuitModel) -> int:
+    """Room for the preys one predator senses at once (``Predator.seen``).
+
+    Every prey if that stays small; otherwise as many as fit, ``min_distance`` apart and from
+    the predator, within the sensing radius: their discs of radius ``d / 2`` lie disjoint in
+    the disc of radius ``r + d / 2``, so there are at most ``4 r (r + d) / d^2`` (two more for
+    rounding). Only positions set by hand closer than ``min_distance`` can exceed it.
+    """
+    n_pred, n_prey = model.n_predators, model.n_preys
+    d = model.params["min_distance"]
+    if n_pred * n_prey <= SEEN_ENTRIES or d <= 0.0:
+        return n_prey
+    r = model.sensing_radius
+    return int(min(n_prey, 4.0 * r * (r + d) / (d * d) + 2.0))
+
+
 def _lists(cl: np.ndarray, rl: np.ndarray, lst: int) -> list[list[int]]:
     """The members of every cell's list ``lst``, in order, as Python lists."""
     flat, counts = K.dump_lists(cl, rl, lst)
@@ -454,12 +476,10 @@ def _field(array: str, column: int, kind: type, doc: str) -> property:
 
 
 class FastPredator(Predator):
-    """A :class:`~models.pursuit.agents.Predator` whose fields live in the engine's arrays.
+    """A :class:`~models.pursuit.agents.Predator` whose fields live in the engine's arrays."""
 
-    It has every attribute of a predator, but ``seen``: the kernel does not keep the list of
-    preys sensed in the step.
-    """
-
+    #: What it stands for: Mesa's ``model.agents_by_type`` files it under this class.
+    public_type = Predator
     heading = _field("rf", K.R_HEADING, float, "Heading, radians.")
     _dist = _field("rf", K.R_DIST, float, "Distance to the nearest prey sensed.")
     reward = _field("rf", K.R_REWARD, float, "Reward of the last learning step.")
@@ -480,19 +500,29 @@ class FastPredator(Predator):
 
     @property
     def seen(self) -> list[int]:
-        """Not kept by the compiled engine."""
-        raise AttributeError(
-            "Predator.seen is not kept under engine='fast'; use engine='mesa' to read it"
-        )
+        """The preys it sensed before acting in this step."""
+        row = self.model._fast.seen[self.index]
+        count = int(row[0])
+        if count >= len(row):
+            raise RuntimeError(
+                f"predator {self.index} sensed {count} preys at once, more than "
+                f"min_distance allows ({len(row) - 1}): positions were set closer than "
+                "min_distance; Predator.seen is kept by engine='mesa' then"
+            )
+        return row[1 : count + 1].tolist()
 
     @seen.setter
     def seen(self, value: list[int]) -> None:
-        pass
+        row = self.model._fast.seen[self.index]
+        row[0] = len(value)
+        row[1 : len(value) + 1] = value
 
 
 class FastPrey(Prey):
     """A :class:`~models.pursuit.agents.Prey` whose fields live in the engine's arrays."""
 
+    #: What it stands for: Mesa's ``model.agents_by_type`` files it under this class.
+    public_type = Prey
     heading = _field("rf", K.R_HEADING, float, "Heading, radians.")
     state = _field("ri", K.R_STATE, int, "Last sensed mask.")
 

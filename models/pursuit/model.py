@@ -370,6 +370,40 @@ class PursuitModel(mesa.Model):
                 self.datacollector.add_table_row("trials", row)
         self.datacollector.collect(self)
 
+    # -- Mesa's agent registry -------------------------------------------------------------
+    def register_agent(self, agent: mesa.Agent) -> None:
+        """Mesa's, but an agent of the fast engine is filed under the class it stands for.
+
+        :class:`~models.pursuit.fast.FastPredator` and ``FastPrey`` keep their fields in the
+        engine's arrays; to the user they are a :class:`Predator` and a :class:`Prey`, so
+        ``model.agents_by_type[Predator]`` and agent-type reporters keyed by ``Predator`` find
+        them on either engine.
+        """
+        super().register_agent(agent)
+        own = type(agent)
+        public = getattr(own, "public_type", own)
+        if public is own:
+            return
+        by_type = self._agents_by_type
+        by_type[own].remove(agent)
+        if not by_type[own]:
+            del by_type[own]
+        if public in by_type:
+            by_type[public].add(agent)
+        else:
+            by_type[public] = mesa.agent.AgentSet([agent], random=self.random)
+
+    def deregister_agent(self, agent: mesa.Agent) -> None:
+        """Mesa's, for an agent filed under the class it stands for (:meth:`register_agent`)."""
+        own = type(agent)
+        public = getattr(own, "public_type", own)
+        if public is own:
+            super().deregister_agent(agent)
+            return
+        del self._agents[agent]
+        self._agents_by_type[public].remove(agent)
+        self._all_agents.remove(agent)
+
     # -- the objects the fast engine holds as arrays too ---------------------------------------
     knowledge = _synced(
         "_knowledge", LEARNING, "The team's behaviours database (rules R and targets K)."
