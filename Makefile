@@ -1,7 +1,8 @@
 # seqq: two commands do everything on a machine with python3, make and npm.
 #   make reproduce   reproduce the paper into results/paper (installs what it needs;
 #                    ARGS=--all adds the hull rule and the ablation)
-#   make test        the whole test suite, slow and browser checks included, plus ruff
+#   make test        the whole test suite, slow and browser checks included, plus ruff;
+#                    then the suite again with the Mesa engine as the models' default
 PYTHON ?= python3
 VENV   ?= .venv
 PY      = $(VENV)/bin/python
@@ -25,6 +26,7 @@ test: $(STAMP)
 	@if [ -x scripts/solara-assets ]; then scripts/solara-assets $(ASSETS); fi
 	$(PY) -m ruff check .
 	$(PY) -m pytest --slow $(ARGS)
+	$(PY) -m pytest -q --engine mesa $(ARGS)
 
 test-fast: $(STAMP)
 	$(PY) -m pytest -q $(ARGS)

@@ -264,6 +264,30 @@ def test_fast_seen_room_is_the_packing_bound() -> None:
         _ = model.predators[0].seen
 
 
+def test_auto_engine_is_fast_unless_a_step_method_changed(monkeypatch, pytestconfig) -> None:
+    # the model's default is auto; the suite's --engine option may have set another
+    default = pytestconfig.getoption("--engine")
+    assert PursuitModel.PARAMETERS["engine"].default == default
+    assert PursuitModel(seed=1).engine == {"auto": "fast"}.get(default, default)
+    assert PursuitModel(seed=1, engine="auto").engine == "fast"
+    assert PursuitModel(seed=1, engine="mesa").engine == "mesa"
+
+    class Hull(PursuitModel):
+        """A user's own surround rule: only the Python step runs it."""
+
+        def _update_surrounded(self) -> None:
+            super()._update_surrounded()
+
+    assert Hull(seed=1, engine="auto").engine == "mesa"
+    with pytest.raises(ValueError, match=r"Hull\._update_surrounded.*engine='mesa'"):
+        Hull(seed=1, engine="fast")
+    act = Predator.act
+    monkeypatch.setattr(Predator, "act", lambda self, u: act(self, u))
+    assert PursuitModel(seed=1, engine="auto").engine == "mesa"
+    with pytest.raises(ValueError, match=r"Predator\.act"):
+        PursuitModel(seed=1, engine="fast")
+
+
 def test_bad_engine_is_refused() -> None:
     with pytest.raises(ValueError, match="engine"):
         PursuitModel(engine="numba")

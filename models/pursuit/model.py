@@ -21,7 +21,7 @@ import mesa
 import numpy as np
 from mesa.experimental.continuous_space import ContinuousSpace
 
-from models.pursuit.agents import Predator, Prey
+from models.pursuit.agents import Predator, Prey, Robot
 from seqq import kernel, persist
 from seqq.arena import Arena
 from seqq.guidance import TargetPicker
@@ -36,8 +36,8 @@ __all__ = ["PARAMETERS", "PursuitModel"]
 
 #: Values of the ``step_data`` parameter.
 STEP_DATA = ("all", "last")
-#: Values of the ``engine`` parameter.
-ENGINES = ("mesa", "fast")
+#: Values of the ``engine`` parameter: ``auto`` is ``fast`` unless a step method was changed.
+ENGINES = ("auto", "fast", "mesa")
 #: Parameters that may differ between a saved run and the model that resumes it.
 RESUME_FREE = (
     "seed", "knowledge", "resume", "n_trials", "closing_step", "step_data", "engine",
@@ -134,8 +134,9 @@ PARAMETERS: dict[str, Param] = {
         _P(
             "engine",
             str,
-            "mesa",
-            "mesa (the agents' Python methods) or fast (compiled; the same run, bit for bit)",
+            "auto",
+            "fast (compiled), mesa (the agents' Python methods; the same run, bit for bit) or "
+            "auto (fast, unless a subclass or patch changed a step method)",
             choices=ENGINES,
         ),
         _P("seed", int, None, "random seed", low=0, high=2**63 - 1, allow_none=True),
@@ -257,12 +258,15 @@ class PursuitModel(mesa.Model):
             trial counter, random generator and trials table are restored too, and every
             parameter but ``n_trials``, ``closing_step``, ``step_data``, ``engine`` and
             ``seed`` must equal the saved one (see :meth:`from_checkpoint`). Default False.
-        engine: ``"mesa"`` (default) runs each step through the agents' Python methods;
-            ``"fast"`` runs the same step compiled (:mod:`models.pursuit.fast`), tens of times
-            faster (docs/performance.md), and gives the same run to the last bit. The agents,
-            the reporters and the DataCollector are the same under both; only
-            ``Predator.seen`` is not kept by the fast engine. Under ``"fast"``,
-            :meth:`advance` and :meth:`run_model` run whole trials in one call.
+        engine: ``"fast"`` runs the inner loop of each step compiled
+            (:mod:`models.pursuit.fast`); ``"mesa"`` runs it through the agents' Python
+            methods, tens of times slower (docs/performance.md). Both give the same run to the
+            last bit, and the agents, their attributes, the reporters and the DataCollector are
+            the same under both. Under ``"fast"``, :meth:`advance` and :meth:`run_model` run
+            whole trials in one call. ``"auto"`` (default) is ``"fast"``, unless a subclass
+            or a patch changed one of the Python methods the compiled step stands in for
+            (:data:`STEP_METHODS`): then it is ``"mesa"``, so that the change takes effect.
+            :attr:`engine` tells which one runs.
         step_data: ``"all"`` (default) keeps one row of the model reporters per step, which
             ``mesa.batch_run`` and :mod:`seqq.batch` need; ``"last"`` keeps only the latest
             row, so a long run's memory stays bounded (the trials table is always complete).
@@ -331,7 +335,8 @@ class PursuitModel(mesa.Model):
             self.knowledge.targets, p["width"], p["height"], self.sensing_radius
         )
         predator, prey = Predator, Prey
-        if p["engine"] == "fast":
+        self._engine = _choose_engine(type(self), p["engine"])
+        if self._engine == "fast":
             # imported here: `python -m models.pursuit.fast` (the compile step) finds it unloaded
             from models.pursuit.fast import FastEngine, FastPredator, FastPrey
 
@@ -419,8 +424,8 @@ class PursuitModel(mesa.Model):
 
     @property
     def engine(self) -> str:
-        """``"mesa"`` or ``"fast"``."""
-        return self.params["engine"]
+        """The engine that runs the steps: ``"fast"`` or ``"mesa"`` (``"auto"`` resolved)."""
+        return self._engine
 
     # -- trials ------------------------------------------------------------------------------
     def _start_trial(self) -> None:
@@ -942,6 +947,43 @@ class PursuitModel(mesa.Model):
 
 #: The per-step counters that the first row of a resumed run shows again.
 _COUNTS = ("s0", "searching", "sector1", "sector4")
+
+
+#: The Python methods whose work ``engine="fast"`` does compiled (:mod:`seqq.kernel`): a
+#: subclass or a patch that changes one of them runs on the Mesa engine under ``"auto"``.
+STEP_METHODS: dict[type, tuple[str, ...]] = {
+    PursuitModel: ("_agents_step", "_update_surrounded", "_inside_predator_hull"),
+    Robot: ("_go",),
+    Predator: ("_observe", "sense", "act", "learn"),
+    Prey: ("sense", "act"),
+}
+_ORIGINAL_STEP = {(cls, name): cls.__dict__[name] for cls, names in STEP_METHODS.items()
+                  for name in names}  # fmt: skip
+
+
+def changed_step_methods(model_class: type[PursuitModel]) -> list[str]:
+    """The methods of :data:`STEP_METHODS` that ``model_class`` overrides or a patch replaced."""
+    changed = []
+    for (cls, name), original in _ORIGINAL_STEP.items():
+        owner = model_class if cls is PursuitModel else cls
+        if getattr(owner, name) is not original:
+            changed.append(f"{owner.__name__}.{name}")
+    return changed
+
+
+def _choose_engine(model_class: type[PursuitModel], engine: str) -> str:
+    """The engine ``engine`` stands for in a model of class ``model_class``."""
+    if engine == "mesa":
+        return engine
+    changed = changed_step_methods(model_class)
+    if not changed:
+        return "fast"
+    if engine == "auto":
+        return "mesa"
+    raise ValueError(
+        "engine='fast' runs the step compiled and would skip the change to "
+        f"{', '.join(changed)}; use engine='mesa' or 'auto' (which then runs the Python methods)"
+    )
 
 
 def _plain(value: Any) -> Any:
