@@ -123,7 +123,8 @@ N_CNT = 17
 L_STAMP = 4
 # rf (robot floats), ri (robot ints)
 R_HEADING, R_DIST, R_REWARD = range(3)
-R_STATE, R_RULE, R_ACTION, R_MODE, R_PREY, R_GOAL, R_CELL = range(7)
+R_STATE, R_RULE, R_ACTION, R_MODE, R_PREY, R_GOAL, R_CELL, R_SEEN = range(8)
+N_RI = 8
 # ki (per prey): in K, moving, seen at, order in K; and its place in the index of K: grid
 # cell, next and previous in that cell, next and previous in its claim level
 K_IN, K_MOVING, K_SEEN, K_ORDER, K_CELL, K_GNEXT, K_GPREV, K_LNEXT, K_LPREV = range(9)
@@ -949,8 +950,9 @@ def rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, key, out, slots):
 def observe(world, i, record, goal, keep):
     """``Predator._observe``: returns ``(key, nearest, best_d2, goal_seen)``.
 
-    With ``keep`` (before acting) the preys sensed go into row i of ``seen``: their number in
-    column 0, then the preys, in the order ``Predator.seen`` lists them.
+    With ``keep`` (before acting) the preys sensed go into row i of ``seen``, in the order
+    ``Predator.seen`` lists them, and their number into ``ri[i, R_SEEN]`` (a row that sensing
+    writes anyway: the count of a predator that senses nothing touches no other memory).
     """
     w = _deref(world)
     seen = w.seen
@@ -983,9 +985,9 @@ def observe(world, i, record, goal, keep):
                         if j == goal:
                             goal_seen = True
                         if keep:
-                            kept += 1
-                            if kept < seen.shape[1]:  # room: see FastEngine.seen_width
+                            if kept < seen.shape[1]:  # room: see models.pursuit.fast.seen_width
                                 seen[i, kept] = j
+                            kept += 1
                         if d2 < best or (d2 == best and j < nearest):
                             best = d2
                             nearest = j
@@ -996,7 +998,7 @@ def observe(world, i, record, goal, keep):
                             )  # fmt: skip
                 j = rl[j, 2]
     if keep:
-        seen[i, 0] = kept
+        w.ri[i, R_SEEN] = kept
     return key, nearest, best, goal_seen
 
 

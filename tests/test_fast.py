@@ -252,14 +252,14 @@ def test_fast_seen_room_is_the_packing_bound() -> None:
     )
     width = seen_width(model)
     assert width == int(4 * 1.0 * 1.6 / 0.36 + 2) == 19
-    assert model._fast.seen.shape == (3000, 1 + width)
+    assert model._fast.seen.shape == (3000, width)
     assert seen_width(PursuitModel(engine="fast", seed=1)) == 4
     # a pile of preys set by hand closer than min_distance: a clear error, never a bad read
     x, y = model.predators[0].position
     for k, prey in enumerate(model.preys[: width + 5]):
         prey.position = (min(max(x + 0.02 * (k - 12), 0.0), 100.0), y)
     model.step()
-    assert model._fast.seen[0, 0] > width
+    assert model._fast.ri[0, kernel.R_SEEN] > width
     with pytest.raises(RuntimeError, match="closer than min_distance"):
         _ = model.predators[0].seen
 

@@ -95,7 +95,8 @@ class FastEngine:
         self.cnt = np.zeros(K.N_CNT, dtype=np.int64)
         self.pos = model.space._agent_positions
         self.rf = np.zeros((n, 3))
-        self.ri = np.full((n, 7), -1, dtype=np.int64)
+        self.ri = np.full((n, K.N_RI), -1, dtype=np.int64)
+        self.ri[:, K.R_SEEN] = 0
         self.ri[:, K.R_STATE] = 0
         self.ri[:, K.R_RULE] = 0
         self.cl = np.full((arena.nx * arena.ny, 5), -1, dtype=np.int64)
@@ -126,8 +127,8 @@ class FastEngine:
         self.pr = np.zeros((n_prey, 2, s))
         self.pm = np.full((n_prey, 2), -1, dtype=np.int64)
         self._w = np.zeros(s)
-        #: Row i: how many preys predator i sensed before acting, then those preys.
-        self.seen = np.zeros((n_pred, 1 + seen_width(model)), dtype=np.int64)
+        #: Row i: the preys predator i sensed before acting (``ri[i, R_SEEN]`` of them).
+        self.seen = np.zeros((n_pred, seen_width(model)), dtype=np.int32)
         #: The parts (:data:`ARENA`, :data:`LEARNING`) whose arrays are ahead of the objects.
         self.ahead: set[str] = set()
 
@@ -501,21 +502,22 @@ class FastPredator(Predator):
     @property
     def seen(self) -> list[int]:
         """The preys it sensed before acting in this step."""
-        row = self.model._fast.seen[self.index]
-        count = int(row[0])
-        if count >= len(row):
+        fast = self.model._fast
+        row = fast.seen[self.index]
+        count = int(fast.ri[self.index, K.R_SEEN])
+        if count > len(row):
             raise RuntimeError(
                 f"predator {self.index} sensed {count} preys at once, more than "
-                f"min_distance allows ({len(row) - 1}): positions were set closer than "
+                f"min_distance allows ({len(row)}): positions were set closer than "
                 "min_distance; Predator.seen is kept by engine='mesa' then"
             )
-        return row[1 : count + 1].tolist()
+        return row[:count].tolist()
 
     @seen.setter
     def seen(self, value: list[int]) -> None:
-        row = self.model._fast.seen[self.index]
-        row[0] = len(value)
-        row[1 : len(value) + 1] = value
+        fast = self.model._fast
+        fast.seen[self.index, : len(value)] = value
+        fast.ri[self.index, K.R_SEEN] = len(value)
 
 
 class FastPrey(Prey):
