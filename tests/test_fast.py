@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import pickle
 
@@ -12,6 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from models.pursuit import fast
 from models.pursuit.agents import Predator, Prey
 from models.pursuit.fast import seen_width
 from models.pursuit.model import PursuitModel
@@ -286,6 +288,20 @@ def test_auto_engine_is_fast_unless_a_step_method_changed(monkeypatch, pytestcon
     assert PursuitModel(seed=1, engine="auto").engine == "mesa"
     with pytest.raises(ValueError, match=r"Predator\.act"):
         PursuitModel(seed=1, engine="fast")
+
+
+def test_a_first_compile_is_announced_once(monkeypatch, caplog) -> None:
+    PursuitModel(engine="fast", seed=1).step()
+    assert fast.kernel_cached() is True  # numba's cache layout is still the one we read
+    monkeypatch.setattr(fast, "kernel_cached", lambda: False)
+    monkeypatch.setattr(fast.FastEngine, "compile_noted", False)
+    with caplog.at_level(logging.WARNING, logger="seqq"):
+        PursuitModel(engine="fast", seed=1)
+        PursuitModel(engine="fast", seed=2)
+        PursuitModel(engine="mesa", seed=3)
+    assert [r.getMessage()[:38] for r in caplog.records] == [
+        "seqq: compiling the fast engine's kern"
+    ]
 
 
 def test_bad_engine_is_refused() -> None:

@@ -26,7 +26,9 @@ Who holds the truth:
 
 from __future__ import annotations
 
+import logging
 import math
+import os
 from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
@@ -43,6 +45,8 @@ if TYPE_CHECKING:
 
 __all__ = ["MODES", "ArrayTables", "FastEngine", "FastPredator", "FastPrey"]
 
+_log = logging.getLogger("seqq")
+
 #: Predator modes by their code in the engine's arrays.
 MODES = ("tracking", "guided", "searching")
 _TABLES = {"private": K.PRIVATE, "shared": K.SHARED, "team": K.TEAM}
@@ -55,7 +59,16 @@ class FastEngine:
         model: The model being built; its parameters, arena and space exist already.
     """
 
+    #: Whether this process has said that the kernel is being compiled.
+    compile_noted = False
+
     def __init__(self, model: PursuitModel) -> None:
+        if not FastEngine.compile_noted and kernel_cached() is False:
+            FastEngine.compile_noted = True
+            _log.warning(
+                "seqq: compiling the fast engine's kernel, once per machine (20-40 s; "
+                "`make install` or `python -m models.pursuit.fast` does it ahead)"
+            )
         p = model.params
         arena = model._arena
         n_pred, n_prey = model.n_predators, model.n_preys
@@ -434,6 +447,15 @@ class ArrayTables:
     def set_values(self, rule: int, values: np.ndarray) -> None:
         """:meth:`seqq.learners.DictTables.set_values`."""
         self.engine.rq[rule] = values
+
+
+def kernel_cached() -> bool | None:
+    """True when numba's cache on disk holds the compiled kernel; None when that is unknown."""
+    try:
+        index = K.run_steps._cache._cache_file._index_path  # numba's per-function index
+    except AttributeError:
+        return None
+    return os.path.exists(index)
 
 
 #: Up to this many entries, ``FastEngine.seen`` has room for every prey in every row.
