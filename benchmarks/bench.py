@@ -204,6 +204,9 @@ def measure(
 
 #: What the whole-trial measurement compares: the compiled engine, stepped by ``model.step()``.
 TRIAL_IMPLEMENTATIONS = ("improved-fast", "conventional-fast")
+#: The steps of the first trial that :func:`whole_trial` also times on their own: the same
+#: part of the trial at every size, the part the blocks of :func:`measure` fall in at 24,000.
+EARLY_STEPS = range(3, 9)
 
 
 def whole_trial(
@@ -223,36 +226,50 @@ def whole_trial(
     builds each model with seed ``SEED + r``; the models step in rotation, a block of about
     :data:`BLOCK_AGENT_STEPS` agent-steps at a time, so drift of the machine spreads over all.
 
+    The steps of :data:`EARLY_STEPS` are also timed on their own (one step per turn in the
+    rotation), the same part of the trial at every size.
+
     Returns:
-        ``{implementation: {"us": median, "samples": [...], "steps": [trial lengths]}}``.
+        ``{implementation: {"us": median, "samples": [...], "steps": [trial lengths],
+        "early_us": median over the seeds of the early steps, "early": [...]}}``.
     """
     now = CLOCKS[clock]
     block = max(1, round(BLOCK_AGENT_STEPS / n))
     for name in implementations:  # the process's first kernel call loads it: not timed
         build(name, 24).step()
     results: dict[str, dict[str, Any]] = {
-        name: {"samples": [], "steps": []} for name in implementations
+        name: {"samples": [], "steps": [], "early": []} for name in implementations
     }
     for r in range(repeats):
         models = {name: build(name, n, SEED + r) for name in implementations}
         spent = dict.fromkeys(implementations, 0.0)
+        early = {name: [0.0, 0] for name in implementations}
         live = list(implementations)
         while live:
             for name in tuple(live):
                 model = models[name]
+                steps = 1 if model.steps < EARLY_STEPS.stop else block
                 start = now()
-                for _ in range(block):
+                for _ in range(steps):
                     model.step()
                     if model.trials_done:
                         break
-                spent[name] += now() - start
+                took = now() - start
+                spent[name] += took
+                if steps == 1 and model.steps in EARLY_STEPS:
+                    early[name][0] += took
+                    early[name][1] += 1
                 if model.trials_done:
                     live.remove(name)
         for name, model in models.items():
             results[name]["samples"].append(spent[name] / (model.steps * n) * 1e6)
             results[name]["steps"].append(model.steps)
+            seconds, count = early[name]
+            if count:
+                results[name]["early"].append(seconds / (count * n) * 1e6)
     for res in results.values():
         res["us"] = statistics.median(res["samples"])
+        res["early_us"] = statistics.median(res["early"]) if res["early"] else math.nan
     return results
 
 
@@ -388,19 +405,24 @@ def _plain(rows: list[list[str]]) -> str:
 
 
 def growth(
-    results: dict, low: int = 240, high: int = 24_000, part: str = "sizes"
+    results: dict,
+    low: int = 240,
+    high: int = 24_000,
+    part: str = "sizes",
+    key: str = "us",
 ) -> dict[str, float]:
     """Cost per agent-step at ``high`` over that at ``low``, per implementation.
 
-    ``part``: ``"sizes"`` (the blocks of :func:`measure`) or ``"trial"`` (:func:`whole_trial`).
+    ``part``: ``"sizes"`` (the blocks of :func:`measure`) or ``"trial"`` (:func:`whole_trial`);
+    ``key``: ``"us"``, or ``"early_us"`` for the trial's steps :data:`EARLY_STEPS`.
     """
     sizes = results.get(part, {})
     if str(low) not in sizes or str(high) not in sizes:
         return {}
     return {
-        name: sizes[str(high)][name]["us"] / sizes[str(low)][name]["us"]
+        name: sizes[str(high)][name][key] / sizes[str(low)][name][key]
         for name in sizes[str(high)]
-        if name in sizes[str(low)]
+        if name in sizes[str(low)] and key in sizes[str(high)][name]
     }
 
 
@@ -411,6 +433,11 @@ def results_markdown(results: dict, before: dict | None = None) -> str:
         f"Measured on {m['date']}: {m['cpus']} CPUs ({m['cpu']}), Python {m['python']}, "
         f"numpy {m['numpy']}, Mesa {m['mesa']}. Median of {results['repeats']} repeats, "
         f"seed {results['seed']}, DataCollector on, {results.get('clock', 'wall')} clock.",
+        "",
+        'Rows: `improved` and `conventional` run `engine="mesa"` (the agents\' Python '
+        "methods), stepped by `model.step()`; `-fast` is the compiled engine, which the "
+        'default `engine="auto"` picks, stepped the same way; `-fast-run` the compiled engine '
+        "run by `model.advance()`, whole trials per call.",
         "",
         _markdown(table(results)),
     ]
@@ -426,6 +453,12 @@ def results_markdown(results: dict, before: dict | None = None) -> str:
         if g:
             parts += ["", "Whole first trial, cost per agent-step at N = 24,000 over N = 240: "
                       + ", ".join(f"{k} {v:.2f}x" for k, v in g.items()) + "."]  # fmt: skip
+        g = growth(results, part="trial", key="early_us")
+        if g:
+            first, last = EARLY_STEPS.start, EARLY_STEPS.stop - 1
+            parts += ["", f"Steps {first}-{last} of the first trial, at N = 24,000 over "
+                      "N = 240: " + ", ".join(f"{k} {v:.2f}x" for k, v in g.items())
+                      + "."]  # fmt: skip
     if "reproduce_quick_s" in results:
         seconds = results["reproduce_quick_s"]
         parts += ["", f"`seqq reproduce --quick` end to end: {seconds:.1f} s."]
@@ -441,11 +474,16 @@ def results_markdown(results: dict, before: dict | None = None) -> str:
 
 
 def _trial_markdown(trial: dict) -> str:
-    lines = ["| N | implementation | steps of the trial | us/agent-step |", "|---|---|---|---|"]
+    first, last = EARLY_STEPS.start, EARLY_STEPS.stop - 1
+    lines = [
+        f"| N | implementation | steps of the trial | us/agent-step | steps {first}-{last} |",
+        "|---|---|---|---|---|",
+    ]
     for key, per in trial.items():
         for name, res in per.items():
             steps = "-".join(str(k) for k in sorted({min(res["steps"]), max(res["steps"])}))
-            lines.append(f"| {int(key):,} | {name} | {steps} | {res['us']:.2f} |")
+            early = res.get("early_us", math.nan)
+            lines.append(f"| {int(key):,} | {name} | {steps} | {res['us']:.2f} | {early:.2f} |")
     return "\n".join(lines)
 
 
@@ -531,7 +569,8 @@ def run(
         if trial:
             results["trial"][str(n)] = whole = whole_trial(n, repeats=repeats, clock=clock)
             log(f"N={n:,} whole first trial: "
-                + ", ".join(f"{k} {v['us']:.2f} us" for k, v in whole.items()))  # fmt: skip
+                + ", ".join(f"{k} {v['us']:.2f} us (steps 3-8: {v['early_us']:.2f})"
+                            for k, v in whole.items()))  # fmt: skip
         if memory:
             results["memory"][str(n)] = mem = {}
             for name in IMPLEMENTATIONS:
@@ -641,6 +680,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"growth 240 -> 24,000, {name}: {ratio:.2f}x")
     for name, ratio in growth(results, part="trial").items():
         print(f"growth 240 -> 24,000 over the first whole trial, {name}: {ratio:.2f}x")
+    for name, ratio in growth(results, part="trial", key="early_us").items():
+        print(f"growth 240 -> 24,000 over steps 3-8 of the first trial, {name}: {ratio:.2f}x")
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
     doc = args.doc or (None if quick else ROOT / "docs" / "performance.md")

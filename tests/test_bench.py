@@ -32,6 +32,9 @@ def test_whole_trial_times_the_first_trial_to_its_end():
         assert len(figures["samples"]) == 2 and figures["us"] > 0.0
         # a trial ends when every prey is caught or at the step limit (500 by default)
         assert all(1 <= steps <= 500 for steps in figures["steps"])
+        # steps 3-8 timed on their own, once per seed (these trials last longer)
+        assert min(figures["steps"]) >= bench.EARLY_STEPS.stop
+        assert len(figures["early"]) == 2 and figures["early_us"] > 0.0
     model = bench.build("improved-fast", 24, bench.SEED)
     while not model.trials_done:
         model.step()
@@ -47,6 +50,7 @@ def test_quick_run_writes_the_doc_the_plot_and_the_raw_results(tmp_path, capsys)
     assert "notes" in text and "more" in text and "old" not in text
     assert "| 24 | improved |" in text
     assert "| 24 | improved-fast | " in text.split("first whole trial")[1]
+    assert "| steps 3-8 |" in text
     assert image.stat().st_size > 0
     assert set(json.loads(raw.read_text())["sizes"]["24"]) == set(bench.IMPLEMENTATIONS)
     assert "boid_flockers" in capsys.readouterr().out
@@ -71,3 +75,17 @@ def test_bad_arguments_exit_2_with_a_message(argv, named, capsys):
     assert stop.value.code == 2
     err = capsys.readouterr().err
     assert named in err and "actual value" in err and "from" in err
+
+
+def test_growth_is_the_ratio_of_the_two_sizes_per_part_and_figure():
+    results = {
+        "sizes": {"240": {"a": {"us": 2.0}}, "24000": {"a": {"us": 3.0}}},
+        "trial": {
+            "240": {"a": {"us": 1.0, "early_us": 4.0}, "b": {"us": 1.0}},
+            "24000": {"a": {"us": 1.5, "early_us": 2.0}, "b": {"us": 2.0}},
+        },
+    }
+    assert bench.growth(results) == {"a": 1.5}
+    assert bench.growth(results, part="trial") == {"a": 1.5, "b": 2.0}
+    assert bench.growth(results, part="trial", key="early_us") == {"a": 0.5}
+    assert bench.growth({"sizes": {"240": {}}}) == {}
