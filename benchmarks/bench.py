@@ -78,6 +78,8 @@ MEMORY_STEPS = 100
 #: boid_flockers' radius query scans every agent: at 24,000 agents one step takes seconds,
 #: so its memory run is this short there.
 BOIDS_MEMORY_STEPS_LARGE = 3
+#: The plot's names of the rows that run the Mesa engine.
+PLOT_LABELS = {"improved": "improved (engine=mesa)", "conventional": "conventional (engine=mesa)"}
 MARK_START = "<!-- bench:results -->"
 MARK_END = "<!-- /bench:results -->"
 
@@ -525,7 +527,8 @@ def plot(results: dict, path: Path, before: dict | None = None) -> None:
                    if name in data["sizes"][str(n)]]  # fmt: skip
             if pts:
                 xs, ys = zip(*pts, strict=True)
-                ax.plot(xs, ys, style, color=colors.get(name), label=name + suffix)
+                label = PLOT_LABELS.get(name, name) + suffix
+                ax.plot(xs, ys, style, color=colors.get(name), label=label)
     trial = results.get("trial") or {}
     for name in TRIAL_IMPLEMENTATIONS:
         pts = [(int(k), per[name]["us"]) for k, per in trial.items() if name in per]
