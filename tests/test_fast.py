@@ -15,7 +15,6 @@ from hypothesis import strategies as st
 
 from models.pursuit import fast
 from models.pursuit.agents import Predator, Prey
-from models.pursuit.fast import seen_width
 from models.pursuit.model import PursuitModel
 from seqq import kernel
 from seqq.knowledge import RulesRepository
@@ -252,10 +251,10 @@ def test_fast_seen_room_is_the_packing_bound() -> None:
     model = PursuitModel(
         engine="fast", seed=1, n_predators=3000, n_preys=1500, width=100, height=100
     )
-    width = seen_width(model)
+    width = fast.seen_width(model)
     assert width == int(4 * 1.0 * 1.6 / 0.36 + 2) == 19
     assert model._fast.seen.shape == (3000, width)
-    assert seen_width(PursuitModel(engine="fast", seed=1)) == 4
+    assert fast.seen_width(PursuitModel(engine="fast", seed=1)) == 4
     # a pile of preys set by hand closer than min_distance: a clear error, never a bad read
     x, y = model.predators[0].position
     for k, prey in enumerate(model.preys[: width + 5]):
