@@ -293,7 +293,7 @@ def test_a_first_compile_is_announced_once(monkeypatch, caplog) -> None:
     PursuitModel(engine="fast", seed=1).step()
     assert fast.kernel_cached() is True  # numba's cache layout is still the one we read
     monkeypatch.setattr(fast, "kernel_cached", lambda: False)
-    monkeypatch.setattr(fast.FastEngine, "compile_noted", False)
+    monkeypatch.setattr(fast.FastEngine, "compile_checked", False)
     with caplog.at_level(logging.WARNING, logger="seqq"):
         PursuitModel(engine="fast", seed=1)
         PursuitModel(engine="fast", seed=2)

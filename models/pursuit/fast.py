@@ -59,16 +59,17 @@ class FastEngine:
         model: The model being built; its parameters, arena and space exist already.
     """
 
-    #: Whether this process has said that the kernel is being compiled.
-    compile_noted = False
+    #: Whether this process has looked whether the kernel must be compiled (once is enough).
+    compile_checked = False
 
     def __init__(self, model: PursuitModel) -> None:
-        if not FastEngine.compile_noted and kernel_cached() is False:
-            FastEngine.compile_noted = True
-            _log.warning(
-                "seqq: compiling the fast engine's kernel, once per machine (20-40 s; "
-                "`make install` or `python -m models.pursuit.fast` does it ahead)"
-            )
+        if not FastEngine.compile_checked:
+            FastEngine.compile_checked = True
+            if kernel_cached() is False:
+                _log.warning(
+                    "seqq: compiling the fast engine's kernel, once per machine (20-40 s; "
+                    "`make install` or `python -m models.pursuit.fast` does it ahead)"
+                )
         p = model.params
         arena = model._arena
         n_pred, n_prey = model.n_predators, model.n_preys
