@@ -457,8 +457,7 @@ def results_markdown(results: dict, before: dict | None = None) -> str:
                       + ", ".join(f"{k} {v:.2f}x" for k, v in g.items()) + "."]  # fmt: skip
         g = growth(results, part="trial", key="early_us")
         if g:
-            first, last = EARLY_STEPS.start, EARLY_STEPS.stop - 1
-            parts += ["", f"Steps {first}-{last} of the first trial, at N = 24,000 over "
+            parts += ["", f"{_early_name().capitalize()} of the first trial, at N = 24,000 over "
                       "N = 240: " + ", ".join(f"{k} {v:.2f}x" for k, v in g.items())
                       + "."]  # fmt: skip
     if "reproduce_quick_s" in results:
@@ -475,10 +474,14 @@ def results_markdown(results: dict, before: dict | None = None) -> str:
     return "\n".join(parts)
 
 
+def _early_name() -> str:
+    """``"steps 3-8"``: the steps of :data:`EARLY_STEPS`, as the tables and logs name them."""
+    return f"steps {EARLY_STEPS.start}-{EARLY_STEPS.stop - 1}"
+
+
 def _trial_markdown(trial: dict) -> str:
-    first, last = EARLY_STEPS.start, EARLY_STEPS.stop - 1
     lines = [
-        f"| N | implementation | steps of the trial | us/agent-step | steps {first}-{last} |",
+        f"| N | implementation | steps of the trial | us/agent-step | {_early_name()} |",
         "|---|---|---|---|---|",
     ]
     for key, per in trial.items():
@@ -572,7 +575,7 @@ def run(
         if trial:
             results["trial"][str(n)] = whole = whole_trial(n, repeats=repeats, clock=clock)
             log(f"N={n:,} whole first trial: "
-                + ", ".join(f"{k} {v['us']:.2f} us (steps 3-8: {v['early_us']:.2f})"
+                + ", ".join(f"{k} {v['us']:.2f} us ({_early_name()}: {v['early_us']:.2f})"
                             for k, v in whole.items()))  # fmt: skip
         if memory:
             results["memory"][str(n)] = mem = {}
@@ -684,7 +687,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name, ratio in growth(results, part="trial").items():
         print(f"growth 240 -> 24,000 over the first whole trial, {name}: {ratio:.2f}x")
     for name, ratio in growth(results, part="trial", key="early_us").items():
-        print(f"growth 240 -> 24,000 over steps 3-8 of the first trial, {name}: {ratio:.2f}x")
+        print(
+            f"growth 240 -> 24,000 over {_early_name()} of the first trial, {name}: {ratio:.2f}x"
+        )
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
     doc = args.doc or (None if quick else ROOT / "docs" / "performance.md")
