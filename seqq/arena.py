@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+from seqq import fpmath
+
 __all__ = ["Arena", "PlacementError", "max_random_packing"]
 
 #: The largest covered fraction of the plane that random sequential placement of equal discs
@@ -63,7 +65,7 @@ def max_random_packing(width: float, height: float, min_distance: float) -> int:
     if min_distance <= 0:
         return 2**62
     grown = (width + min_distance) * (height + min_distance)
-    disc = math.pi * (min_distance / 2.0) ** 2
+    disc = math.pi * (min_distance / 2.0) * (min_distance / 2.0)
     if disc == 0.0:  # min_distance so small that its square underflows
         return 2**62
     return int(min(RSA_JAMMING_DENSITY * grown / disc, 2**62))
@@ -316,8 +318,8 @@ class Arena:
         Returns:
             The distance actually travelled (0 when blocked).
         """
-        ux = math.cos(angle)
-        uy = math.sin(angle)
+        ux = fpmath.cos(angle)
+        uy = fpmath.sin(angle)
         t = self.free_travel(i, ux, uy, length)
         if t > 0.0:
             nx = min(max(self.x[i] + t * ux, 0.0), self.width)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 
+from seqq import fpmath
 from seqq.arena import Arena
 from seqq.knowledge import KnowledgeBase, Target
 
@@ -44,7 +45,7 @@ def pick_target(
     best = None
     best_key = (0, 0.0)
     for prey, t in targets.items():
-        key = (claims.get(prey, 0), (t.x - x) ** 2 + (t.y - y) ** 2)
+        key = (claims.get(prey, 0), _square_distance(t.x - x, t.y - y))
         if best is None or key < best_key:
             best, best_key = t, key
     return best
@@ -79,7 +80,7 @@ def approach_point(
     directions = _DIRECTIONS.get(n_points)
     if directions is None:
         directions = [
-            (math.cos(k * TWO_PI / n_points), math.sin(k * TWO_PI / n_points))
+            (fpmath.cos(k * TWO_PI / n_points), fpmath.sin(k * TWO_PI / n_points))
             for k in range(n_points)
         ]
         _DIRECTIONS[n_points] = directions
@@ -92,7 +93,7 @@ def approach_point(
         px = tx + d * c
         py = ty + d * s
         if 0.0 <= px <= w and 0.0 <= py <= h:
-            options.append(((px - x) ** 2 + (py - y) ** 2, k, px, py))
+            options.append((_square_distance(px - x, py - y), k, px, py))
     options.sort()
     for _, k, px, py in options:
         if arena.is_free(px, py, d / 2.0, exclude=i):
@@ -105,8 +106,8 @@ class TargetPicker:
     """:func:`pick_target` over the knowledge base K, without scanning all of K.
 
     The choice is the same, ties included: the least-claimed target, then the smallest
-    ``(t.x - x) ** 2 + (t.y - y) ** 2``, then the earliest entry of K. The picker groups the
-    targets by claim count and keeps them in a grid of about one target per cell; a pick
+    ``dx * dx + dy * dy`` (:func:`_square_distance`), then the earliest entry of K. The picker
+    groups the targets by claim count and keeps them in a grid of about one target per cell; a pick
     searches the least-claimed group, ring by ring around the predator, and stops when no
     unvisited cell can hold anything as near (with a margin far above rounding). A small group
     is scanned directly.
@@ -238,9 +239,7 @@ class TargetPicker:
         # the nearest a point of cell (qx + i, qy + j) can be to a point of cell (qx, qy), less
         # a margin far above rounding, squared; 0 for the 3 x 3 block
         margin = 1e-9 * (side + self.width + self.height)
-        self._floors = [
-            max(0.0, math.sqrt(b) * side - margin) ** 2 * (1.0 - 1e-9) for b, _, _ in self._offsets
-        ]
+        self._floors = [distance_floor(b, side, margin) for b, _, _ in self._offsets]
         self.reset(self.claims)
         for n, (prey, t) in enumerate(targets.items()):
             self._order[prey] = n
@@ -261,7 +260,7 @@ class TargetPicker:
         best_order = 0
         for prey in group:
             t = targets[prey]
-            d2 = (t.x - x) ** 2 + (t.y - y) ** 2
+            d2 = _square_distance(t.x - x, t.y - y)
             if d2 < best_d2 or (d2 == best_d2 and order[prey] < best_order):
                 best, best_d2, best_order = prey, d2, order[prey]
         return best
@@ -289,10 +288,29 @@ class TargetPicker:
                 continue
             for prey in members:
                 t = targets[prey]
-                d2 = (t.x - x) ** 2 + (t.y - y) ** 2
+                d2 = _square_distance(t.x - x, t.y - y)
                 if d2 < best_d2 or (d2 == best_d2 and order[prey] < best_order):
                     best, best_d2, best_order = prey, d2, order[prey]
         return best
+
+
+def _square_distance(dx: float, dy: float) -> float:
+    """``dx * dx + dy * dy``, the squared distance.
+
+    Products, not ``** 2``, which is the C library's ``pow``: its last bit may differ between
+    CPUs, and from the product.
+    """
+    return dx * dx + dy * dy
+
+
+def distance_floor(b: int, side: float, margin: float) -> float:
+    """The least squared distance between points of two cells ``sqrt(b)`` cells apart.
+
+    Less a ``margin`` far above rounding, and shrunk by a relative 1e-9, so that a search
+    that stops at it never skips a target that rounding would have let win.
+    """
+    reach = max(0.0, math.sqrt(b) * side - margin)
+    return reach * reach * (1.0 - 1e-9)
 
 
 _OFFSETS: dict[tuple[int, int], list[tuple[int, int, int]]] = {}

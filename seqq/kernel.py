@@ -6,22 +6,21 @@ written. It does, float operation for float operation and random number for rand
 what the Mesa agents of :mod:`models.pursuit.agents` do with :mod:`seqq.arena`,
 :mod:`seqq.guidance`, :mod:`seqq.learning` and :mod:`seqq.learners`, so that both engines give
 the same trajectories, rules, Q-values and DataCollector rows (``tests/test_fast.py`` checks
-it). Three things make that exact:
+it). Four things make that exact:
 
 - The sensing primitives of :mod:`seqq.sensing` are compiled from their own source, with
   ``math.hypot`` bound to (an inlined) :func:`cpython_hypot`, a copy of CPython's algorithm
   (numba's ``hypot`` is libm's, which differs in the last bit about once in 200 calls).
-- ``a ** 2`` in the Python code is ``pow(a, 2.0)`` of the C library; numba would turn a
-  constant exponent into ``a * a``, which rounds differently about once in 1,000 calls, so the
-  exponent ``two`` comes in at run time.
+- Sine, cosine and arctangent are :mod:`seqq.fpmath`'s, compiled from its source too: the
+  same floats as the Python code's, and on every CPU (the C library's are not).
+- Squared distances are products on both sides, ``dx * dx + dy * dy``, never ``pow``.
 - Python's ``min``/``max`` of two floats are spelled out (:func:`_min`, :func:`_max`), so that
   signed zeros come out as in CPython.
 
 Speed comes from leaving out what the results do not need: reference counts (``_nrt=False``),
 arguments (the phases get the arrays as one pointer to a :data:`World`), searches that the
-knowledge base K does not need (see :func:`pick`), calls of ``pow`` where the plain square
-gives the same order (:data:`NEAR_TIE`), and calls of ``fmod``, ``frexp`` and ``ldexp`` whose
-results are exact in the cases met (:func:`_mod_two_pi`, :func:`_hypot`).
+knowledge base K does not need (see :func:`pick`), and calls of ``fmod``, ``frexp`` and
+``ldexp`` whose results are exact in the cases met (:func:`_mod_two_pi`, :func:`_hypot`).
 
 The robots' cell lists are linked lists that keep the order of Python's lists (append at the
 end, remove in place), because the order in which a predator meets preys decides the order of
@@ -44,15 +43,12 @@ from llvmlite import ir
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
-from seqq import sensing
+from seqq import fpmath, sensing
 
 __all__ = ["cpython_hypot", "run_steps"]
 
 TWO_PI = 2.0 * math.pi
 AXIS_TOLERANCE = 1e-12
-#: Plain squared distances ``dx * dx + dy * dy`` closer than this (relative) may order two
-#: points otherwise than Python's ``dx ** 2 + dy ** 2``; further apart, both forms agree.
-NEAR_TIE = 1e-12
 #: How many predators ahead :func:`rule_weights` fetches their rows.
 AHEAD = 8
 CONTACT_MARGIN = 1e-9
@@ -70,6 +66,7 @@ def _drop_stale_cache() -> None:
     """
     folder = Path(__file__).with_name("__pycache__")
     hasher = hashlib.sha256(Path(sensing.__file__).read_bytes())
+    hasher.update(Path(fpmath.__file__).read_bytes())
     hasher.update(Path(__file__).read_bytes())
     digest = hasher.hexdigest()
     stamp = folder / "kernel.sensing.sha256"
@@ -79,7 +76,7 @@ def _drop_stale_cache() -> None:
     except OSError:
         pass
     try:
-        for pattern in ("kernel.*.nb[ic]", "sensing.*.nb[ic]"):
+        for pattern in ("kernel.*.nb[ic]", "sensing.*.nb[ic]", "fpmath.*.nb[ic]"):
             for path in folder.glob(pattern):
                 path.unlink()
         folder.mkdir(exist_ok=True)
@@ -104,7 +101,7 @@ _inline = numba.njit(cache=True, nogil=True, inline="always", _nrt=False)
 # fp (float parameters)
 F_WIDTH, F_HEIGHT, F_RADIUS, F_R2, F_MAX_STEP, F_PREY_STEP, F_MIN_DIST = range(7)
 F_BODY, F_SECTOR_WIDTH, F_CELL, F_ALPHA, F_GAMMA, F_R_APPROACH, F_R_AWAY = range(7, 14)
-F_EPSILON, F_TWO, F_KCELL = 14, 15, 16
+F_EPSILON, F_KCELL = 14, 16  # 15 is free
 N_FP = 17
 # ip (integer parameters)
 I_PRED, I_PREY, I_SECTORS, I_NX, I_NY, I_TABLE, I_USE_K, I_SEQUENTIAL = range(8)
@@ -336,13 +333,54 @@ def _sector_of_angle(angle, heading, n_sectors):
     return k
 
 
+def _compile_from(module: pytypes.ModuleType, space: dict, names: tuple[str, ...]) -> dict:
+    """Compile the functions ``names`` of ``module`` from their own source, in ``space``.
+
+    Each is a copy of the function whose globals are ``space`` (the module's, with the
+    caller's bindings), so that the functions it calls are the compiled ones.
+    """
+    for name in names:
+        fn = getattr(module, name)
+        copy = pytypes.FunctionType(fn.__code__, space, fn.__name__, fn.__defaults__)
+        copy.__qualname__ = fn.__qualname__
+        space[name] = numba.njit(cache=True, _nrt=False)(copy)
+    return space
+
+
+#: :mod:`seqq.fpmath`'s sine, cosine and arctangent, compiled from its source.
+_FP = _compile_from(
+    fpmath,
+    dict(vars(fpmath)),
+    (
+        "_rem_pio2",
+        "_kernel_sin",
+        "_kernel_cos",
+        "_reduce",
+        "sin",
+        "cos",
+        "_atan",
+        "_product_error",
+        "_atan_quotient",
+        "atan2",
+    ),
+)
+_sin = _FP["sin"]
+_cos = _FP["cos"]
+_atan2 = _FP["atan2"]
+
+
 def _compile_sensing() -> dict:
     cmath = pytypes.ModuleType("cpython_math")
-    for name in ("atan2", "cos", "sin", "sqrt", "pi", "inf", "nan", "isinf", "isnan"):
+    for name in ("sqrt", "pi", "inf", "nan", "isinf", "isnan"):
         setattr(cmath, name, getattr(math, name))
     cmath.hypot = _hypot
+    compiled_fpmath = pytypes.ModuleType("fpmath")
+    compiled_fpmath.sin = _sin
+    compiled_fpmath.cos = _cos
+    compiled_fpmath.atan2 = _atan2
     space = dict(vars(sensing))
     space["math"] = cmath
+    space["fpmath"] = compiled_fpmath
     space["sector_of_angle"] = _sector_of_angle
     names = (
         "sector_of",
@@ -355,12 +393,7 @@ def _compile_sensing() -> dict:
         "count_bits",
         "nth_free_sector",
     )
-    for name in names:
-        fn = getattr(sensing, name)
-        copy = pytypes.FunctionType(fn.__code__, space, fn.__name__, fn.__defaults__)
-        copy.__qualname__ = fn.__qualname__
-        space[name] = numba.njit(cache=True, _nrt=False)(copy)
-    return space
+    return _compile_from(sensing, space, names)
 
 
 _S = _compile_sensing()
@@ -590,8 +623,8 @@ def move(world, i, angle, length):
     """:meth:`seqq.arena.Arena.move`."""
     w = _deref(world)
     pos, fp = w.pos, w.fp
-    ux = math.cos(angle)
-    uy = math.sin(angle)
+    ux = _cos(angle)
+    uy = _sin(angle)
     t = free_travel(world, i, ux, uy, length)
     if t > 0.0:
         nx = _min(_max(pos[i, 0] + t * ux, 0.0), fp[F_WIDTH])
@@ -1020,12 +1053,7 @@ def sense(world, i):
         g = goal - first_prey
         dx = kf[g, 0] - pos[i, 0]
         dy = kf[g, 1] - pos[i, 1]
-        d2 = dx * dx + dy * dy
-        r2 = fp[F_R2]
-        # Python's dx ** 2 + dy ** 2 <= r2, settled by the plain square unless it is near r2
-        if d2 < r2 * (1.0 - NEAR_TIE) or (
-            d2 <= r2 * (1.0 + NEAR_TIE) and _pow_d2(fp[F_TWO], dx, dy) <= r2
-        ):
+        if dx * dx + dy * dy <= fp[F_R2]:
             k_forget(ki, kh, claims, cnt, ip, g)
     if key == 0:
         cnt[C_S0] += 1
@@ -1040,33 +1068,18 @@ def sense(world, i):
 
 
 @_inline
-def _pow_d2(two, dx, dy):
-    """Python's ``dx ** 2 + dy ** 2``."""
-    return math.pow(dx, two) + math.pow(dy, two)
+def _nearer(kf, ki, x, y, p, best, best_d2, best_order):
+    """``(best, best_d2, best_order)`` after comparing target ``p`` (same claims).
 
-
-@_inline
-def _nearer(kf, ki, two, x, y, p, best, best_d2, best_q, best_order):
-    """``(best, best_d2, best_q, best_order)`` after comparing target ``p`` (same claims).
-
-    ``best_d2`` is the best target's plain ``dx * dx + dy * dy``, ``best_q`` its pow form
-    (:func:`_pow_d2`), or -1 while not needed: both are within 1e-15 of the exact square, so
-    plain squares further apart than :data:`NEAR_TIE` order two targets as the pow forms do.
+    The nearer by ``dx * dx + dy * dy`` wins, the earlier entry of K on a tie.
     """
     dx = kf[p, 0] - x
     dy = kf[p, 1] - y
     d2 = dx * dx + dy * dy
     order = ki[p, K_ORDER]
-    if best < 0 or d2 < best_d2 * (1.0 - NEAR_TIE):
-        return p, d2, -1.0, order
-    if d2 > best_d2 * (1.0 + NEAR_TIE):
-        return best, best_d2, best_q, best_order
-    q = _pow_d2(two, dx, dy)
-    if best_q < 0.0:
-        best_q = _pow_d2(two, kf[best, 0] - x, kf[best, 1] - y)
-    if q < best_q or (q == best_q and order < best_order):
-        return p, d2, q, order
-    return best, best_d2, best_q, best_order
+    if best < 0 or d2 < best_d2 or (d2 == best_d2 and order < best_order):
+        return p, d2, order
+    return best, best_d2, best_order
 
 
 @_jit
@@ -1078,9 +1091,7 @@ def pick(world, x, y):
     gridded (:func:`k_grid`, unless the grid holds them already and was built for a group
     within four times of this one's size), the grid is searched nearest cell first, and the
     search stops when no unvisited cell can hold a target as near (``kfl``: lower bounds of
-    the distance to each cell offset, with a margin far above rounding). The distance is
-    Python's ``(t.x - x) ** 2 + (t.y - y) ** 2``, two calls of ``pow``, needed only to settle
-    near ties of the plain squares (:func:`_nearer`).
+    the distance to each cell offset, with a margin far above rounding).
 
     The lowest claimed level is looked for from ``cnt[C_K_LOW]`` up, not from 0: there are
     as many levels as predators, and when K holds few targets they climb high within a step.
@@ -1095,18 +1106,14 @@ def pick(world, x, y):
     while kh[counts + level] == 0:
         level += 1
     cnt[C_K_LOW] = level
-    two = fp[F_TWO]
     best = -1
     best_d2 = 0.0
-    best_q = -1.0
     best_order = 0
     group = kh[counts + level]
     if group <= 12:
         p = kh[heads + level]
         while p >= 0:
-            best, best_d2, best_q, best_order = _nearer(
-                kf, ki, two, x, y, p, best, best_d2, best_q, best_order
-            )
+            best, best_d2, best_order = _nearer(kf, ki, x, y, p, best, best_d2, best_order)
             p = ki[p, K_LNEXT]
         return best
     built = cnt[C_K_BUILT]
@@ -1131,9 +1138,7 @@ def pick(world, x, y):
             continue
         p = kh[cx * gy + cy]
         while p >= 0:
-            best, best_d2, best_q, best_order = _nearer(
-                kf, ki, two, x, y, p, best, best_d2, best_q, best_order
-            )
+            best, best_d2, best_order = _nearer(kf, ki, x, y, p, best, best_d2, best_order)
             p = ki[p, K_GNEXT]
     return best
 
@@ -1157,14 +1162,12 @@ def _insert(keys, ks, pxs, pys, lo, at, key, k, px, py):
 def approach_point(world, i, p, ks):
     """:func:`seqq.guidance.approach_point` for prey number ``p``.
 
-    The points are sorted by ``(key, k)`` with Python's key ``(px - x) ** 2 + (py - y) ** 2``
-    as :mod:`seqq.guidance` sorts them: first by the plain squares, which give the same order
-    but for near ties (:data:`NEAR_TIE`), and then each run of near ties by its pow forms.
+    The points are sorted by ``(key, k)`` with the key ``(px - x) ** 2 + (py - y) ** 2`` (as
+    products), as :mod:`seqq.guidance` sorts them.
     """
     w = _deref(world)
     pos, kf, taken, dirs, fp, ip, scratch = w.pos, w.kf, w.taken, w.dirs, w.fp, w.ip, w.scratch
     d = fp[F_MIN_DIST]
-    two = fp[F_TWO]
     x = pos[i, 0]
     y = pos[i, 1]
     w = fp[F_WIDTH]
@@ -1186,17 +1189,6 @@ def approach_point(world, i, p, ks):
             ey = py - y
             _insert(keys, ks, pxs, pys, 0, m, ex * ex + ey * ey, k, px, py)
             m += 1
-    a = 0
-    while a < m:
-        b = a + 1
-        while b < m and keys[b] * (1.0 - NEAR_TIE) <= keys[b - 1]:
-            b += 1
-        if b - a > 1:
-            for c in range(a, b):
-                keys[c] = _pow_d2(two, pxs[c] - x, pys[c] - y)
-            for c in range(a + 1, b):
-                _insert(keys, ks, pxs, pys, a, c, keys[c], ks[c], pxs[c], pys[c])
-        a = b
     for a in range(m):
         if is_free(world, pxs[a], pys[a], d / 2.0, i):
             taken[p, ks[a]] = 1
@@ -1242,7 +1234,7 @@ def act(world, i, u):
     ax, ay = approach_point(world, i, target, near)
     # nearest_action (seqq.guidance)
     width = TWO_PI / n
-    rel = _mod_two_pi(math.atan2(ay - y, ax - x) - rf[i, R_HEADING])
+    rel = _mod_two_pi(_atan2(ay - y, ax - x) - rf[i, R_HEADING])
     action = int(rel / width) % n
     ri[i, R_ACTION] = action
     go(world, i, action, _min(fp[F_MAX_STEP], _hypot(ax - x, ay - y)))
@@ -1330,12 +1322,12 @@ def blocked_mask(world, j):
             k = near[a]
             if pc[p, 3] != heading:  # seqq.sensing.boundary_rays; NaN: none yet
                 step = TWO_PI / n
-                rays[0, 0] = math.cos(heading)
-                rays[1, 0] = math.sin(heading)
+                rays[0, 0] = _cos(heading)
+                rays[1, 0] = _sin(heading)
                 for s in range(1, n):
                     angle = heading + s * step
-                    rays[0, s] = math.cos(angle)
-                    rays[1, s] = math.sin(angle)
+                    rays[0, s] = _cos(angle)
+                    rays[1, s] = _sin(angle)
                 pc[p, 3] = heading
             mask |= disc_mask_rays(
                 pos[k, 0] - x, pos[k, 1] - y, body, radius, heading, n, rays[0], rays[1]
@@ -1363,7 +1355,7 @@ def inside_hull(world, j, bearings):
             px = pos[k, 0]
             py = pos[k, 1]
             if px != x or py != y:
-                bearings[m] = math.atan2(py - y, px - x)
+                bearings[m] = _atan2(py - y, px - x)
                 m += 1
     if m < 3:
         return False, count

@@ -34,6 +34,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from seqq.fpmath import ordered_sum
 from seqq.knowledge import RulesRepository
 from seqq.learning import epsilon_at, q_update, sample_action
 from seqq.sharing import expertise as expertise_values
@@ -249,12 +250,13 @@ class TeamLearner:
                 tables.put(block, mixed, gets)
                 stack = np.where(gets[:, :, None], mixed, 0.0)
             if team:
+                values = ordered_sum(self.omega[:, None, None] * stack)
                 for k, rule in enumerate(block):
                     if 0 < rule < n_rules:
-                        tables.set_values(rule, self.omega @ np.ascontiguousarray(stack[:, k]))
+                        tables.set_values(rule, values[k])
                         done.add(rule)
-        if team:  # the rules no robot has
-            nobody = self.omega @ np.zeros((self.n, self.n_actions))
+        if team:  # the rules no robot has: sum_j omega_j * 0
+            nobody = np.zeros(self.n_actions)
             for rule in range(1, n_rules):
                 if rule not in done:
                     tables.set_values(rule, nobody)

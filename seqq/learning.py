@@ -18,6 +18,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from seqq.fpmath import ordered_sum
+
 __all__ = ["action_weights", "epsilon_at", "mean_action_weights", "q_update", "sample_action"]
 
 
@@ -68,7 +70,7 @@ def mean_action_weights(rows: Sequence[Sequence[float]], epsilon: float) -> list
 
     The same floats as adding up the weight vectors row by row and dividing by their number:
     each weight is ``epsilon / N`` or ``epsilon / N + (1 - epsilon) / ties``, and the sum over
-    the first axis of a row-major array adds the rows in order.
+    the first axis in :func:`~seqq.fpmath.ordered_sum` adds the rows in order.
     """
     q = np.asarray(rows, dtype=float)
     n = q.shape[1]
@@ -76,7 +78,7 @@ def mean_action_weights(rows: Sequence[Sequence[float]], epsilon: float) -> list
     best = q == q.max(axis=1, keepdims=True)
     tie = base + (1.0 - epsilon) / best.sum(axis=1, keepdims=True)
     weights = np.where(best, tie, base)
-    return (weights.sum(axis=0) / len(rows)).tolist()
+    return (ordered_sum(weights) / len(rows)).tolist()
 
 
 def sample_action(q: Sequence[float], epsilon: float, u: float) -> int:

@@ -34,6 +34,7 @@ import numpy as np
 
 from seqq import __version__
 from seqq.atomic import atomic_write
+from seqq.fpmath import ordered_sum
 from seqq.knowledge import RulesRepository, SharedKnowledge, Target
 from seqq.sharing import expertise as expertise_values
 
@@ -690,7 +691,7 @@ def transfer(
         learner.neg_past[i] = record.neg_past
     omega = np.array([robots[j].omega for j in chosen])
     if len(robots) != learner.n:
-        total = omega.sum()
+        total = ordered_sum(omega)
         omega = omega / total if total > 0 else np.full(learner.n, 1.0 / learner.n)
     learner.omega = omega
     learner._omega = omega.tolist()

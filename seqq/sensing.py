@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from seqq import fpmath
 from seqq.params import Param, check_value
 
 __all__ = [
@@ -126,7 +127,7 @@ def sector_of_angle(angle: float, heading: float, n_sectors: int) -> int:
 def sector_of(dx: float, dy: float, heading: float, n_sectors: int) -> int:
     """Return the sector of the offset ``(dx, dy)`` from the robot (no validation).
 
-    The bearing is ``math.atan2(dy, dx)``, fed to :func:`sector_of_angle`. The offset
+    The bearing is ``fpmath.atan2(dy, dx)``, fed to :func:`sector_of_angle`. The offset
     ``(0, 0)`` is in sector 0. Distance is ignored.
 
     Args:
@@ -140,7 +141,7 @@ def sector_of(dx: float, dy: float, heading: float, n_sectors: int) -> int:
     """
     if dx == 0.0 and dy == 0.0:
         return 0
-    return sector_of_angle(math.atan2(dy, dx), heading, n_sectors)
+    return sector_of_angle(fpmath.atan2(dy, dx), heading, n_sectors)
 
 
 def point_mask(dx: float, dy: float, radius: float, heading: float, n_sectors: int) -> int:
@@ -164,7 +165,7 @@ def point_mask(dx: float, dy: float, radius: float, heading: float, n_sectors: i
 
 def _ray_distance(dx: float, dy: float, angle: float, length: float) -> float:
     """Distance from ``(dx, dy)`` to the segment from the origin along ``angle``."""
-    return _segment_distance(dx, dy, math.cos(angle), math.sin(angle), length)
+    return _segment_distance(dx, dy, fpmath.cos(angle), fpmath.sin(angle), length)
 
 
 def _segment_distance(dx: float, dy: float, ux: float, uy: float, length: float) -> float:
@@ -238,12 +239,12 @@ def boundary_rays(heading: float, n_sectors: int) -> tuple[list[float], list[flo
         ``(ray_x, ray_y)``, the cosines and the sines, ``n_sectors`` each.
     """
     width = TWO_PI / n_sectors
-    ray_x = [math.cos(heading)]
-    ray_y = [math.sin(heading)]
+    ray_x = [fpmath.cos(heading)]
+    ray_y = [fpmath.sin(heading)]
     for k in range(1, n_sectors):
         angle = heading + k * width
-        ray_x.append(math.cos(angle))
-        ray_y.append(math.sin(angle))
+        ray_x.append(fpmath.cos(angle))
+        ray_y.append(fpmath.sin(angle))
     return ray_x, ray_y
 
 
@@ -285,7 +286,7 @@ def disc_mask_rays(
 
 def _ray_cosine(angle: float, phi: float) -> float:
     """``cos(angle - phi)``, with magnitudes below :data:`COS_TOLERANCE` taken as 0."""
-    c = math.cos(angle - phi)
+    c = fpmath.cos(angle - phi)
     if abs(c) < COS_TOLERANCE:
         return 0.0
     return c

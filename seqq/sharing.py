@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from seqq.fpmath import ordered_sum
+
 __all__ = [
     "EXPERTISE_MEASURES",
     "expertise",
@@ -111,7 +113,7 @@ def wss_weights(expertise: np.ndarray, impressibility: float = 0.5) -> np.ndarra
     e = np.asarray(expertise, dtype=float)
     diff = e[None, :] - e[:, None]  # diff[i, j] = e_j - e_i
     gain = np.where(diff > 0.0, diff, 0.0)
-    total = gain.sum(axis=1)
+    total = ordered_sum(gain.T)
     learner = total > 0.0
     w = np.zeros_like(gain)
     w[learner] = impressibility * gain[learner] / total[learner, None]
@@ -157,7 +159,7 @@ def wss_mix(tables: np.ndarray, expertise: np.ndarray, impressibility: float = 0
             total = total + step * above_count
         if total > 0.0:
             out[members] = (1.0 - impressibility) * flat[members] + impressibility * (gain / total)
-        above_sum = above_sum + flat[members].sum(axis=0)
+        above_sum = above_sum + ordered_sum(flat[members])
         above_count += members.size
     return out.reshape(q.shape)
 
@@ -178,7 +180,7 @@ def team_weights(expertise: np.ndarray) -> np.ndarray:
     """
     e = np.asarray(expertise, dtype=float)
     gain = e - e.min()
-    total = gain.sum()
+    total = ordered_sum(gain)
     if not total > 0.0:
         return np.full(e.size, 1.0 / e.size)
     return gain / total

@@ -21,6 +21,7 @@ from __future__ import annotations
 import itertools
 import math
 
+from seqq import fpmath
 from seqq.arena import Arena
 from seqq.sensing import boundary_rays, disc_mask_rays, sector_of, wall_mask
 
@@ -77,7 +78,7 @@ def inside_hull(x: float, y: float, xs: list[float], ys: list[float]) -> bool:
     below pi. Needs at least three points; a point at ``(x, y)`` itself is ignored.
     """
     bearings = sorted(
-        math.atan2(py - y, px - x) for px, py in zip(xs, ys, strict=True) if px != x or py != y
+        fpmath.atan2(py - y, px - x) for px, py in zip(xs, ys, strict=True) if px != x or py != y
     )
     if len(bearings) < 3:
         return False

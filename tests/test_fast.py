@@ -17,6 +17,7 @@ from models.pursuit import fast
 from models.pursuit.agents import Predator, Prey
 from models.pursuit.model import PursuitModel
 from seqq import kernel
+from seqq.fpmath import ordered_sum
 from seqq.knowledge import RulesRepository
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
 from seqq.sharing import team_weights, wss_mix
@@ -357,4 +358,4 @@ def test_batched_sharing_equals_rule_by_rule(rules_per_block, monkeypatch) -> No
                 assert table[rule] == expected[k][i].tolist()
             else:  # only a robot that had no row and gets none: the team's most expert
                 assert not expected[k][i].any()
-        assert rules.q[rule] == (omega @ expected[k]).tolist()
+        assert rules.q[rule] == ordered_sum(omega[:, None] * expected[k]).tolist()

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from mesa.experimental.continuous_space import ContinuousSpaceAgent
 
+from seqq import fpmath
 from seqq.guidance import approach_point, nearest_action
 from seqq.sensing import nth_free_sector, sector_of
 from seqq.surround import blocked_mask
@@ -117,7 +118,7 @@ class Predator(Robot):
         xs, ys = arena.x, arena.y
         x, y = xs[i], ys[i]
         radius = model.sensing_radius
-        r2 = radius**2
+        r2 = radius * radius
         n = model.n_sectors
         heading = self.heading
         free = model.free_prey
@@ -163,8 +164,9 @@ class Predator(Robot):
         if use_k and self.goal >= 0 and self.goal not in self.seen and self.goal in targets:
             t = targets.targets[self.goal]
             arena = model.arena
-            near = (t.x - arena.x[self.index]) ** 2 + (t.y - arena.y[self.index]) ** 2
-            if near <= model.sensing_radius**2:
+            dx = t.x - arena.x[self.index]
+            dy = t.y - arena.y[self.index]
+            if dx * dx + dy * dy <= model.sensing_radius * model.sensing_radius:
                 # it reached the stored position and the prey is gone (forgetting rule 2)
                 model.picker.forget(self.goal)
         if self.state == 0:
@@ -201,7 +203,7 @@ class Predator(Robot):
         model.picker.claim(target.prey)
         ax, ay = approach_point(model.arena, self.index, target, model.taken, model.n_sectors)
         x, y = model.arena.x[self.index], model.arena.y[self.index]
-        self.action = nearest_action(self.heading, math.atan2(ay - y, ax - x), model.n_sectors)
+        self.action = nearest_action(self.heading, fpmath.atan2(ay - y, ax - x), model.n_sectors)
         self._go(self.action, min(model.max_step, math.hypot(ax - x, ay - y)))
 
     def learn(self) -> None:

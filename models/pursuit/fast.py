@@ -36,8 +36,9 @@ import numpy as np
 
 from models.pursuit.agents import Predator, Prey
 from models.pursuit.model import ARENA, LEARNING
+from seqq import fpmath
 from seqq import kernel as K  # noqa: N812 (the kernel's layout constants read as K.X)
-from seqq.guidance import cell_offsets
+from seqq.guidance import cell_offsets, distance_floor
 from seqq.knowledge import Target
 
 if TYPE_CHECKING:
@@ -81,7 +82,7 @@ class FastEngine:
         fp[K.F_WIDTH] = arena.width
         fp[K.F_HEIGHT] = arena.height
         fp[K.F_RADIUS] = model.sensing_radius
-        fp[K.F_R2] = model.sensing_radius**2
+        fp[K.F_R2] = model.sensing_radius * model.sensing_radius
         fp[K.F_MAX_STEP] = model.max_step
         fp[K.F_PREY_STEP] = model.prey_step
         fp[K.F_MIN_DIST] = arena.min_distance
@@ -92,7 +93,6 @@ class FastEngine:
         fp[K.F_GAMMA] = p["gamma"]
         fp[K.F_R_APPROACH] = model.reward_approach
         fp[K.F_R_AWAY] = model.reward_away
-        fp[K.F_TWO] = 2.0
         self.fp = fp
         ip = np.zeros(K.N_IP, dtype=np.int64)
         ip[K.I_PRED] = n_pred
@@ -129,7 +129,7 @@ class FastEngine:
         self.lf = np.zeros((n_pred, 4))
         # the same floats as seqq.guidance's approach directions
         self.dirs = np.array(
-            [(math.cos(k * K.TWO_PI / s), math.sin(k * K.TWO_PI / s)) for k in range(s)]
+            [(fpmath.cos(k * K.TWO_PI / s), fpmath.sin(k * K.TWO_PI / s)) for k in range(s)]
         )
         self.near = np.zeros(max(n, s), dtype=np.int64)
         #: Scratch rows for the kernel: sort keys or bearings, approach points (2), weights.
@@ -156,9 +156,7 @@ class FastEngine:
         gy = max(1, math.ceil(height / side))
         offsets = cell_offsets(gx, gy)
         margin = 1e-9 * (side + width + height)
-        self.kfl = np.array(
-            [max(0.0, math.sqrt(b) * side - margin) ** 2 * (1.0 - 1e-9) for b, _, _ in offsets]
-        )
+        self.kfl = np.array([distance_floor(b, side, margin) for b, _, _ in offsets])
         levels = n_pred + 2
         self.kh = np.concatenate(
             [
