@@ -13,7 +13,7 @@ ASSETS  = .cache/solara-assets
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet -e ".[dev,viz,dask,report]"
+	$(PY) -m pip install --quiet -e ".[dev,dask]"
 	$(PY) -m models.pursuit.fast
 	touch $(STAMP)
 

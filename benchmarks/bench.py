@@ -692,10 +692,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
-    doc = args.doc or (None if quick else ROOT / "docs" / "performance.md")
+    # a full run updates the checkout's docs; an installed seqq has none to update
+    docs = None if quick or not (ROOT / "docs" / "performance.md").is_file() else ROOT / "docs"
+    doc = args.doc or (docs / "performance.md" if docs else None)
     if doc is not None:
         write_doc(doc, results_markdown(results, before))
-    image = args.plot or (None if quick else ROOT / "docs" / "img" / "perf.png")
+    image = args.plot or (docs / "img" / "perf.png" if docs else None)
     if image is not None:
         plot(results, image, before)
     return 0

@@ -1,14 +1,13 @@
 """``seqq app``: serve the pursuit model's interactive Solara app.
 
 It runs ``solara run`` on ``models/pursuit/app.py``, found through the installed ``models``
-package, so it works from any folder. Solara is an optional dependency (the ``viz`` extra); without
-it the command says how to install it and exits with status 2.
+package, so it works from any folder. Solara is one of seqq's dependencies; ``seqq`` checks
+that it is there before it starts the command (:data:`seqq.cli.NEEDS`).
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import subprocess
 import sys
 from collections.abc import Sequence
@@ -39,20 +38,11 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def app_command(argv: Sequence[str]) -> int:
-    """Run ``solara run <app.py> --host H --port N``; return its exit status.
-
-    Returns 2, after one line on stderr, when Solara is not installed.
-    """
+    """Run ``solara run <app.py> --host H --port N``; return its exit status."""
     args = _parser().parse_args(list(argv))
     if not 0 < args.port < 65536:
         print(
             f"seqq app: error: --port must be in [1, 65535], actual value: {args.port}",
-            file=sys.stderr,
-        )
-        return EXIT_BAD_INPUT
-    if importlib.util.find_spec("solara") is None:
-        print(
-            "seqq app: error: the app needs Solara; install the viz extra: pip install -e .[viz]",
             file=sys.stderr,
         )
         return EXIT_BAD_INPUT

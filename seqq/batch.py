@@ -908,7 +908,7 @@ def dask_executor(
         import distributed
     except ImportError as exc:
         raise MissingExtraError(
-            "Dask executors need the 'dask' extra: pip install seqq[dask]"
+            'Dask executors need the dask extra: pip install "seqq[dask]"'
         ) from exc
     if (scheduler is None) == (n_workers is None):
         raise ValueError("give exactly one of scheduler and n_workers")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -25,6 +26,14 @@ __all__ = ["load_model_class", "main"]
 DEFAULT_MODEL = "models.pursuit:PursuitModel"
 EXIT_BAD_INPUT = 2
 
+#: The modules a command imports beyond numpy, pandas and Mesa, checked before it does any work.
+#: They are all dependencies of seqq; a missing one means an install made without them.
+NEEDS = {
+    "reproduce": ("matplotlib", "scipy"),
+    "report": ("matplotlib", "scipy"),
+    "app": ("solara", "ipyvuetify", "altair"),
+}
+
 #: Short aliases the paper's users reach for first.
 ALIASES = {"n_trials": ["--trials"], "knowledge": ["--load-knowledge"]}
 
@@ -38,6 +47,11 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:
         raise UsageError(message)
+
+
+def missing_modules(names: Sequence[str]) -> list[str]:
+    """The modules of ``names`` that cannot be imported here."""
+    return [name for name in names if importlib.util.find_spec(name) is None]
 
 
 def load_model_class(spec: str) -> type:
@@ -308,6 +322,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if name not in commands:
         print(f"seqq: error: unknown command {name!r}; choose from {', '.join(commands)}",
               file=sys.stderr)  # fmt: skip
+        return EXIT_BAD_INPUT
+    missing = missing_modules(NEEDS.get(name, ()))
+    if missing:
+        print(f"seqq {name}: error: needs {', '.join(missing)}, which are not installed; "
+              f"install them with: pip install {' '.join(missing)}", file=sys.stderr)  # fmt: skip
         return EXIT_BAD_INPUT
     try:
         return commands[name][1](rest)

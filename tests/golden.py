@@ -7,7 +7,8 @@ rows.
 
 ``python -m tests.golden`` prints the digests of every algorithm on both engines as JSON, with
 a canary of the C library's ``sin`` (to tell whether an environment setting reached the C
-library); :mod:`tests.test_golden` runs it under settings that imitate other CPUs.
+library); :mod:`tests.test_golden` runs it under settings that imitate other CPUs, and saves a
+checkpoint under one setting to resume it under another (see :func:`main`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import json
 import math
 import random
 import struct
+import sys
 
 from models.pursuit import PursuitModel
 from seqq.learners import ALGORITHMS
@@ -30,11 +32,19 @@ def _floats(h: hashlib._Hash, values) -> None:
     h.update(struct.pack(f"<{len(values)}d", *values))
 
 
+GOLDEN_PARAMS = dict(seed=2014, n_trials=3, max_trial_steps=150)
+#: The parts that a run resumed from a checkpoint shares with the run that never stopped
+#: (its positions and rows start at the checkpoint).
+RESUMED_PARTS = ("q_values", "knowledge", "trials")
+
+
 def digests(algorithm: str, engine: str) -> dict[str, str]:
     """The digest of each part of the golden run of ``algorithm`` on ``engine``."""
-    model = PursuitModel(
-        algorithm=algorithm, engine=engine, seed=2014, n_trials=3, max_trial_steps=150
-    )
+    return run_digests(PursuitModel(algorithm=algorithm, engine=engine, **GOLDEN_PARAMS))
+
+
+def run_digests(model: PursuitModel) -> dict[str, str]:
+    """Step ``model`` to its end; the digest of each part of what it did and learned."""
     h = {part: hashlib.sha256() for part in PARTS}
     while model.running:
         model.step()
@@ -58,6 +68,14 @@ def digests(algorithm: str, engine: str) -> dict[str, str]:
     return {part: h[part].hexdigest()[:16] for part in PARTS}
 
 
+def checkpoint(algorithm: str, path: str) -> None:
+    """Run the golden run of ``algorithm`` to the end of its second trial and save it there."""
+    model = PursuitModel(algorithm=algorithm, **GOLDEN_PARAMS)
+    while model.trials_done < 2:
+        model.step()
+    model.knowledge.save(path)
+
+
 def libm_canary() -> str:
     """A digest of the C library's ``sin`` over 2,000 arguments: it shows which variant ran."""
     rng = random.Random(1)
@@ -66,8 +84,26 @@ def libm_canary() -> str:
     return h.hexdigest()[:16]
 
 
-def main() -> None:
-    """Print every golden digest, and the canary, as JSON."""
+def main(argv: list[str]) -> None:
+    """Print, as JSON: every golden digest and the canary (no arguments); the digests of the
+    runs resumed from checkpoints (``resume ENGINE PATH...``, one checkpoint per algorithm);
+    or save those checkpoints (``checkpoint FOLDER``)."""
+    if argv[:1] == ["checkpoint"]:
+        for algorithm in ALGORITHMS:
+            checkpoint(algorithm, f"{argv[1]}/{algorithm}.json")
+        return
+    if argv[:1] == ["resume"]:
+        engine, folder = argv[1], argv[2]
+        result = {
+            algorithm: {
+                engine: run_digests(
+                    PursuitModel.from_checkpoint(f"{folder}/{algorithm}.json", engine=engine)
+                )
+            }
+            for algorithm in ALGORITHMS
+        }
+        print(json.dumps({"digests": result}, sort_keys=True))
+        return
     result = {
         algorithm: {engine: digests(algorithm, engine) for engine in ENGINES}
         for algorithm in ALGORITHMS
@@ -76,4 +112,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -16,7 +16,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-pytest.importorskip("solara", reason="the app needs the viz extra: pip install -e .[viz]")
+pytest.importorskip("solara", reason="the app needs solara, one of seqq's dependencies")
 try:
     import mesa.visualization  # noqa: F401  (needs altair and networkx too)
 except ImportError as exc:  # pragma: no cover - depends on the environment

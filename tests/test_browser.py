@@ -57,7 +57,7 @@ def server(assets: Path):
     The same server as ``benchmarks/app_fps.py`` measures (``--production``: no reloading
     when files change under the server).
     """
-    pytest.importorskip("solara", reason="the app needs the viz extra: pip install -e .[viz]")
+    pytest.importorskip("solara", reason="the app needs solara, one of seqq's dependencies")
     if not CHROMIUM.exists():
         _missing(f"{CHROMIUM} is missing (apt-get install -y chromium)")
     with serve(APP, assets) as url:

@@ -78,3 +78,28 @@ def test_console_script_entry_point_runs() -> None:
     assert proc.returncode == 2
     assert proc.stderr.startswith("seqq run: error: n_trials must be an integer in [1,")
     assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("command", ["reproduce", "report", "app"])
+def test_a_missing_dependency_is_one_line_before_any_work(
+    command: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture, tmp_path
+) -> None:
+    import seqq.cli
+
+    monkeypatch.setitem(seqq.cli.NEEDS, command, ("numpy", "seqq_no_such_module"))
+    assert main([command, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        f"seqq {command}: error: needs seqq_no_such_module, which are not installed; "
+        "install them with: pip install seqq_no_such_module"
+    )
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_dask_extra_is_named_when_missing(monkeypatch, capsys, tmp_path) -> None:
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed fails
+    out = tmp_path / "out"
+    assert main(["sweep", "batch/paper.toml", "--out", str(out), "--dask-workers", "2"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and 'pip install "seqq[dask]"' in err
+    assert not out.exists()

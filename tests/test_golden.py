@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from seqq.learners import ALGORITHMS
-from tests.golden import ENGINES, PARTS, digests
+from tests.golden import ENGINES, PARTS, RESUMED_PARTS, digests
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -108,15 +108,19 @@ def environment(setting: dict[str, str]) -> dict[str, str]:
     return env
 
 
-def differences(got: dict[str, dict[str, dict[str, str]]]) -> list[str]:
+def differences(
+    got: dict[str, dict[str, dict[str, str]]],
+    engines: tuple[str, ...] = ENGINES,
+    parts: tuple[str, ...] = PARTS,
+) -> list[str]:
     """What differs from :data:`GOLDEN`, one line per algorithm and engine, naming the parts."""
     lines = []
     for algorithm, want in sorted(GOLDEN.items()):
-        for engine in ENGINES:
+        for engine in engines:
             have = got.get(algorithm, {}).get(engine, {})
-            parts = [part for part in PARTS if have.get(part) != want[part]]
-            if parts:
-                lines.append(f"{algorithm} on {engine}: {', '.join(parts)} differ")
+            changed = [part for part in parts if have.get(part) != want[part]]
+            if changed:
+                lines.append(f"{algorithm} on {engine}: {', '.join(changed)} differ")
     return lines
 
 
@@ -140,9 +144,9 @@ def test_differences_name_the_parts() -> None:
     assert differences(got) == ["improved on mesa: q_values, rows differ"]
 
 
-def _run(setting: dict[str, str]) -> dict:
+def _run(setting: dict[str, str], *args: str) -> dict:
     proc = subprocess.run(
-        [sys.executable, "-m", "tests.golden"],
+        [sys.executable, "-m", "tests.golden", *args],
         cwd=ROOT,
         env=environment(setting),
         capture_output=True,
@@ -151,7 +155,7 @@ def _run(setting: dict[str, str]) -> dict:
         check=False,
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return json.loads(proc.stdout.strip().splitlines()[-1]) if proc.stdout.strip() else {}
 
 
 def _cpu_has_fma() -> bool:
@@ -175,6 +179,15 @@ def test_golden_runs_are_the_same_under_every_cpu_setting() -> None:
     if sys.platform == "linux" and _cpu_has_fma():
         # the C library's FMA variants were really switched off, so the setting tested them
         assert results["libm-no-fma"]["libm"] != results["default"]["libm"]
+
+
+@pytest.mark.slow
+def test_a_checkpoint_resumes_on_another_cpu_as_the_run_that_never_stopped(tmp_path) -> None:
+    """Saved at the end of trial 2 on an imitated old CPU; resumed here on either engine."""
+    _run(SETTINGS["old-cpu-one-thread"], "checkpoint", str(tmp_path))
+    for engine in ENGINES:
+        got = _run(SETTINGS["default"], "resume", engine, str(tmp_path))["digests"]
+        assert not differences(got, (engine,), RESUMED_PARTS)
 
 
 def _reproduce(args: tuple[str, dict[str, str]]) -> Path:
