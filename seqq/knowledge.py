@@ -111,7 +111,9 @@ class RulesRepository:
     state ``S_0 = 0`` (nothing sensed). There are at most ``2 ** n_sectors`` rules (eq. 6).
 
     Args:
-        n_sectors: Number of sensing sectors, which is also the number N of actions.
+        n_sectors: Number of state bits (the paper's sensing sectors).
+        n_actions: Number N of actions, the length of each rule's weight vector; by default
+            ``n_sectors``, as in the paper, where a robot moves into one of its sectors.
 
     Attributes:
         keys: The state key of each rule (see :func:`seqq.sensing.bits_to_key`).
@@ -121,9 +123,9 @@ class RulesRepository:
         uses: How many times each rule chose an action.
     """
 
-    def __init__(self, n_sectors: int = 8) -> None:
+    def __init__(self, n_sectors: int = 8, n_actions: int | None = None) -> None:
         self.n_sectors = int(n_sectors)
-        self.n_actions = self.n_sectors
+        self.n_actions = self.n_sectors if n_actions is None else int(n_actions)
         self.max_rules = 2**self.n_sectors
         self.keys: list[int] = []
         self.index: dict[int, int] = {}
@@ -157,8 +159,9 @@ class SharedKnowledge:
     """The behaviours database shared by the team: rules R and targets K.
 
     Args:
-        n_sectors: Number of sensing sectors (and actions).
+        n_sectors: Number of state bits (the paper's sensing sectors).
         target_ttl: See :class:`KnowledgeBase`.
+        n_actions: Number of actions; by default ``n_sectors`` (see :class:`RulesRepository`).
 
     Saving (:mod:`seqq.persist`, docs/knowledge-format.md). R and K are the team's; each
     robot's own table and expertise live in its learner. A model links them with
@@ -173,8 +176,10 @@ class SharedKnowledge:
         saved: What :meth:`load` read besides R and K; None for knowledge built in memory.
     """
 
-    def __init__(self, n_sectors: int = 8, target_ttl: int | None = None) -> None:
-        self.rules = RulesRepository(n_sectors)
+    def __init__(
+        self, n_sectors: int = 8, target_ttl: int | None = None, n_actions: int | None = None
+    ) -> None:
+        self.rules = RulesRepository(n_sectors, n_actions)
         self.targets = KnowledgeBase(target_ttl)
         self.learner: TeamLearner | None = None
         self.params: dict[str, Any] | None = None

@@ -64,6 +64,7 @@ FORMAT = "seqq-knowledge"
 FORMAT_VERSION = 1
 """The version of the schema this seqq writes and reads."""
 MAX_SECTORS = 24
+MAX_ACTIONS = 1024
 _GZIP_MAGIC = b"\x1f\x8b"
 _EXACT_INT = 2**53  # larger integers are written as strings (JSON readers use doubles)
 
@@ -189,6 +190,8 @@ def document(knowledge: SharedKnowledge) -> dict[str, Any]:
         "format_version": FORMAT_VERSION,
         "seqq_version": __version__,
         "n_sectors": rules.n_sectors,
+        # written only where it differs, so that files of the paper's models stay as they were
+        **({"n_actions": rules.n_actions} if rules.n_actions != rules.n_sectors else {}),
         "params": params,
         "learner": settings,
         "rules": {
@@ -378,11 +381,12 @@ def from_document(doc: Any, source: str) -> SharedKnowledge:
         )
     c.keys("", doc, required=("n_sectors", "rules", "targets", "robots"))
     n = c.int("n_sectors", doc["n_sectors"], 1, MAX_SECTORS)
-    rules = _rules(c, doc["rules"], n)
+    n_actions = c.int("n_actions", doc.get("n_actions", n), 1, MAX_ACTIONS)
+    rules = _rules(c, doc["rules"], n, n_actions)
     targets = _targets(c, doc["targets"])
     known = set(rules.keys)
     robots = [
-        _robot(c, f"robots[{i}]", r, n, known)
+        _robot(c, f"robots[{i}]", r, n_actions, known)
         for i, r in enumerate(c.list("robots", doc["robots"]))
     ]
     params = c.dict("params", doc.get("params", {}))
@@ -407,7 +411,7 @@ def from_document(doc: Any, source: str) -> SharedKnowledge:
     )
     ttl = params.get("target_ttl")
     knowledge = SharedKnowledge(
-        n, ttl if isinstance(ttl, int) and not isinstance(ttl, bool) else None
+        n, ttl if isinstance(ttl, int) and not isinstance(ttl, bool) else None, n_actions
     )
     knowledge.rules = rules
     knowledge.targets.targets = {t.prey: t for t in targets}
@@ -415,7 +419,7 @@ def from_document(doc: Any, source: str) -> SharedKnowledge:
     return knowledge
 
 
-def _rules(c: _Checker, value: Any, n: int) -> RulesRepository:
+def _rules(c: _Checker, value: Any, n: int, n_actions: int) -> RulesRepository:
     c.keys("rules", value, required=("keys", "q", "uses"))
     keys = [
         c.int(f"rules.keys[{i}]", k, 0, 2**n - 1)
@@ -428,14 +432,14 @@ def _rules(c: _Checker, value: Any, n: int) -> RulesRepository:
     if len(set(keys)) != len(keys):
         c.fail("rules.keys", "distinct state keys", value["keys"])
     q = c.list("rules.q", value["q"], len(keys))
-    rows = [c.row(f"rules.q[{i}]", row, n) for i, row in enumerate(q)]
+    rows = [c.row(f"rules.q[{i}]", row, n_actions) for i, row in enumerate(q)]
     if any(v != 0.0 for v in rows[0]):
         c.fail("rules.q[0]", "all zeros (R_0 is never learned)", rows[0])
     uses = [
         c.int(f"rules.uses[{i}]", u, 0)
         for i, u in enumerate(c.list("rules.uses", value["uses"], len(keys)))
     ]
-    repo = RulesRepository(n)
+    repo = RulesRepository(n, n_actions)
     repo.keys = keys
     repo.index = {k: i for i, k in enumerate(keys)}
     repo.q = rows
@@ -695,6 +699,38 @@ def transfer(
         omega = omega / total if total > 0 else np.full(learner.n, 1.0 / learner.n)
     learner.omega = omega
     learner._omega = omega.tolist()
+
+
+def read_knowledge(given: Any, algorithm: str) -> SharedKnowledge:
+    """The knowledge a model is warm-started from: a file's path, or a copy of a live one.
+
+    Args:
+        given: A path (str or os.PathLike) of a knowledge file, or a
+            :class:`~seqq.knowledge.SharedKnowledge` (loaded, or another model's).
+        algorithm: The warm-started model's algorithm: its kind of table must be the saved one.
+
+    Raises:
+        KnowledgeFileError: A bad file.
+        ValueError: An empty path, or knowledge saved under another kind of table.
+    """
+    from seqq.learners import ALGORITHMS
+
+    if isinstance(given, SharedKnowledge):
+        loaded = snapshot(given)
+    elif not os.fspath(given):
+        raise ValueError("knowledge must be the path of a knowledge file, actual value: ''")
+    else:
+        loaded = SharedKnowledge.load(given)
+    saved = loaded.saved
+    table = ALGORITHMS[algorithm]["table"]
+    if saved.table is not None and saved.table != table:
+        raise ValueError(
+            f"knowledge {saved.source!r}: algorithm {saved.params.get('algorithm')!r} "
+            f"(table={saved.table!r}) was saved, this model has algorithm "
+            f"{algorithm!r} (table={table!r}); robot tables and shared rules mean "
+            "different things under them, so the knowledge cannot transfer"
+        )
+    return loaded
 
 
 def require_same(
