@@ -7,13 +7,14 @@ gives the app its sliders, so an allowed range is written in exactly one place.
 
 from __future__ import annotations
 
+import inspect
 import math
 import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["Param", "check_value", "check_values", "describe_range"]
+__all__ = ["Param", "check_value", "check_values", "describe_range", "keyword_signature"]
 
 
 @dataclass(frozen=True)
@@ -148,6 +149,21 @@ def check_values(table: Mapping[str, Param], values: Mapping[str, Any]) -> dict[
     return {
         name: check_value(param, values.get(name, param.default)) for name, param in table.items()
     }
+
+
+def keyword_signature(table: Mapping[str, Param]) -> inspect.Signature:
+    """The keyword-only signature of a constructor that takes the parameters of ``table``.
+
+    A model whose ``__init__`` takes ``**kwargs`` sets it as the class's ``__signature__``, so
+    that ``help()``, :func:`inspect.signature` and editors that ask at run time list every
+    parameter with its default, in the table's order.
+    """
+    return inspect.Signature(
+        [
+            inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=param.default)
+            for name, param in table.items()
+        ]
+    )
 
 
 def _np_bool() -> type:

@@ -28,7 +28,7 @@ from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
 from seqq.learning import action_weights, mean_action_weights
-from seqq.params import Param, check_values
+from seqq.params import Param, check_values, keyword_signature
 from seqq.sharing import EXPERTISE_MEASURES
 from seqq.surround import SURROUND_RULES, inside_hull
 
@@ -278,6 +278,7 @@ class PursuitModel(mesa.Model):
     """
 
     PARAMETERS = PARAMETERS
+    __signature__ = keyword_signature(PARAMETERS)
 
     def __init__(self, **kwargs: Any) -> None:
         p = check_values(PARAMETERS, kwargs)
@@ -804,22 +805,9 @@ class PursuitModel(mesa.Model):
                     "actual value of knowledge: None"
                 )
             return None
-        if isinstance(given, SharedKnowledge):
-            loaded = persist.snapshot(given)
-        elif not os.fspath(given):
-            raise ValueError("knowledge must be the path of a knowledge file, actual value: ''")
-        else:
-            loaded = SharedKnowledge.load(given)
+        loaded = persist.read_knowledge(given, p["algorithm"])
         saved = loaded.saved
         source = saved.source
-        table = ALGORITHMS[p["algorithm"]]["table"]
-        if saved.table is not None and saved.table != table:
-            raise ValueError(
-                f"knowledge {source!r}: algorithm {saved.params.get('algorithm')!r} "
-                f"(table={saved.table!r}) was saved, this model has algorithm "
-                f"{p['algorithm']!r} (table={table!r}); robot tables and shared rules mean "
-                "different things under them, so the knowledge cannot transfer"
-            )
         persist.require_same(
             source,
             {**saved.params, "n_sectors": loaded.rules.n_sectors},
