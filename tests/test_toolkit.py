@@ -1,0 +1,168 @@
+"""The toolkit: docs/toolkit.md's tutorial runs as written, and its pieces do what they say."""
+
+from __future__ import annotations
+
+import inspect
+import math
+import random
+import re
+from pathlib import Path
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from mesa.discrete_space import OrthogonalMooreGrid
+
+from models.pursuit import PursuitModel
+from seqq import sensing
+from seqq.toolkit import (
+    LEARNING_PARAMETERS,
+    MOORE_OFFSETS,
+    LearningModel,
+    LearningRobot,
+    moore_bits,
+    moore_direction,
+    sector_key,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def tutorial_blocks() -> list[str]:
+    text = (ROOT / "docs" / "toolkit.md").read_text()
+    return re.findall(r"```python\n(.*?)```", text, flags=re.S)
+
+
+def test_the_tutorial_runs_as_written(capsys: pytest.CaptureFixture) -> None:
+    blocks = tutorial_blocks()
+    assert len(blocks) >= 6
+    space: dict = {"__name__": "toolkit_tutorial"}
+    for block in blocks:
+        exec(compile(block, "docs/toolkit.md", "exec"), space)
+    out = capsys.readouterr().out
+    assert "size must be an integer in [6, 200], actual value: 3" in out
+    assert "improved" in out and "conventional" in out
+    model_cls = space["BeaconModel"]
+    assert list(inspect.signature(model_cls).parameters)[:3] == ["n_robots", "size", "n_beacons"]
+
+
+def test_moore_directions_match_the_offsets() -> None:
+    for k, (dx, dy) in enumerate(MOORE_OFFSETS):
+        assert moore_direction(dx, dy) == k
+        assert moore_direction(3 * dx, 3 * dy) == k
+    assert moore_direction(3, 1) == 0  # 18.4 degrees: within 22.5 of east
+    assert moore_direction(2, 1) == 1  # 26.6 degrees: nearer north-east
+    assert moore_direction(3, 2) == 1  # 33.7 degrees
+    assert moore_direction(-1, -2) == 5 and moore_direction(0, 0) == 0
+
+
+@given(st.integers(-20, 20), st.integers(-20, 20))
+def test_moore_direction_is_the_nearest_of_the_eight(dx: int, dy: int) -> None:
+    if dx == 0 and dy == 0:
+        return
+    bearing = math.atan2(dy, dx)
+    k = moore_direction(dx, dy)
+    gap = abs((bearing - k * math.pi / 4 + math.pi) % (2 * math.pi) - math.pi)
+    assert gap < math.pi / 8 + 1e-12
+
+
+def test_moore_bits_reads_mesas_neighbourhood() -> None:
+    grid = OrthogonalMooreGrid((9, 9), torus=False, random=random.Random(0))
+    centre = grid[(4, 4)]
+    marked = {(6, 4), (4, 2), (2, 6), (8, 8)}  # east, south, north-west; (8, 8) out of reach
+    mask = moore_bits(centre, 2, lambda cell: cell.coordinate in marked)
+    assert mask == (1 << 0) | (1 << 6) | (1 << 3)
+    assert moore_bits(grid[(0, 0)], 1, lambda cell: True) == (1 << 0) | (1 << 1) | (1 << 2)
+
+
+def test_sector_key_is_the_papers_state() -> None:
+    points = [(1.5, 1.2), (0.4, 1.9), (1.0, 0.2)]
+    bits = sensing.sector_bits((1.0, 1.0), 0.3, points, 1.0)
+    assert sector_key((1.0, 1.0), 0.3, points, 1.0) == sensing.bits_to_key(bits)
+    with pytest.raises(ValueError, match="radius"):
+        sector_key((1.0, 1.0), 0.3, points, -1.0)
+
+
+def test_the_signature_is_the_parameter_table() -> None:
+    signature = inspect.signature(PursuitModel)
+    assert list(signature.parameters) == list(PursuitModel.PARAMETERS)
+    for name, param in signature.parameters.items():
+        assert param.kind is inspect.Parameter.KEYWORD_ONLY
+        assert param.default == PursuitModel.PARAMETERS[name].default
+
+
+class _Recorder(LearningRobot):
+    """A robot with no world: it records the order of its calls."""
+
+    def __init__(self, model: LearningModel, log: list) -> None:
+        self.model = model
+        self.log = log
+        self.reset()
+
+    def observe(self) -> int:
+        return 1 + self.learner_index
+
+    def perform(self, action: int) -> None:
+        self.log.append(("act", self.learner_index))
+
+    def reward(self) -> float:
+        return 0.5
+
+    def where(self):
+        return 0.0, 0.0
+
+    def sense(self) -> None:
+        self.log.append(("sense", self.learner_index))
+        super().sense()
+
+    def learn(self) -> None:
+        self.log.append(("learn", self.learner_index))
+        super().learn()
+
+
+class _Toy(LearningModel):
+    PARAMETERS = LEARNING_PARAMETERS
+
+    def __init__(self, n_actions: int = 3, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.log: list = []
+        self.start([_Recorder(self, self.log) for _ in range(2)], 4, n_actions)
+
+    def place(self) -> None:
+        pass
+
+    def trial_done(self) -> bool:
+        return False
+
+
+@pytest.mark.parametrize(
+    ("algorithm", "order"),
+    [
+        ("improved", ["sense", "act", "learn", "sense", "act", "learn"]),
+        ("conventional", ["sense", "sense", "act", "act", "learn", "learn"]),
+    ],
+)
+def test_sequential_and_simultaneous_orders(algorithm: str, order: list[str]) -> None:
+    model = _Toy(algorithm=algorithm, seed=1, n_trials=1, max_trial_steps=5)
+    model.step()
+    assert [call for call, _ in model.log] == order
+
+
+def test_actions_are_independent_of_the_state_bits() -> None:
+    model = _Toy(n_actions=5, seed=2, n_trials=2, max_trial_steps=4)
+    model.run_model()
+    assert model.knowledge.rules.n_sectors == 4
+    assert all(len(row) == 5 for row in model.knowledge.rules.q)
+    assert all(len(row) == 5 for table in model.learner.tables for row in table.values())
+    assert list(model.trials_frame()["trial"]) == [1, 2]
+    assert not model.trials_frame()["completed"].any()
+
+
+def test_a_model_that_leaves_out_its_task_says_which_method() -> None:
+    class Bare(LearningModel):
+        def __init__(self, **kwargs) -> None:
+            super().__init__(**kwargs)
+            self.start([], 2, 2)
+
+    with pytest.raises(NotImplementedError, match="Bare must define place"):
+        Bare()
