@@ -244,6 +244,10 @@ def _drive(model: Any, max_steps: int | None, progress: bool) -> None:
         bar.close()
 
 
+#: Columns of a trials table that the summary leaves out: the learner's and the clock's.
+_BOOKKEEPING = ("trial_epsilon", "rules", "end_step")
+
+
 def _print_summary(model: Any, elapsed: float) -> None:
     dc = model.datacollector
     if "trials" not in dc.tables:
@@ -251,7 +255,9 @@ def _print_summary(model: Any, elapsed: float) -> None:
         return
     trials = dc.get_table_dataframe("trials")
     if len(trials):
-        print(trials[["trial", "steps", "completed", "surrounded"]].to_string(index=False))
+        common = ("trial", "steps", "completed")
+        own = [c for c in trials.columns if c not in (*common, *_BOOKKEEPING)]
+        print(trials[[*common, *own]].to_string(index=False))
     done = int(trials["completed"].sum()) if len(trials) else 0
     line = f"{len(trials)} trials, {done} completed"
     if done:

@@ -1,0 +1,226 @@
+"""Cooperative foraging on Mesa's grid, built on the public toolkit (:mod:`seqq.toolkit`).
+
+Robots on an ``OrthogonalMooreGrid`` look for food in patches, carry it one unit at a time to
+the nest in the middle, and learn together by the paper's algorithms. The knowledge base K
+shares the patches that any robot has seen, so an empty-handed robot that senses no food heads
+for the least-claimed known patch instead of searching at random. Patches deplete: the last
+unit taken forgets the patch in K. A trial ends when all the food is home, or at the step
+limit; then the food and the robots are placed at random again and the rules carry over.
+
+Every random number comes from ``model.rng``: the placement, and one uniform number per robot
+per step (the toolkit's loop). The same seed gives the same run.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from mesa.discrete_space import OrthogonalMooreGrid
+
+from models.foraging.agents import Forager
+from seqq.toolkit import LEARNING_PARAMETERS, LearningModel, Param
+
+__all__ = ["PARAMETERS", "ForagingModel"]
+
+_P = Param
+_BIG = 1e9
+
+#: Every parameter of :class:`ForagingModel`: the toolkit's learning parameters and the task's.
+PARAMETERS: dict[str, Param] = {
+    **{
+        p.name: p
+        for p in [
+            _P("n_robots", int, 10, "number of robots", low=1, high=100_000),
+            _P("width", int, 20, "grid width in cells", low=5, high=2_000),
+            _P("height", int, 20, "grid height in cells", low=5, high=2_000),
+            _P("n_patches", int, 3, "food patches", low=1, high=10_000),
+            _P(
+                "patch_radius",
+                int,
+                1,
+                "a patch's cells: within this of its centre",
+                low=0,
+                high=20,
+            ),
+            _P("food_per_cell", int, 2, "units of food in each cell of a patch", low=1, high=1000),
+            _P("sensing_radius", int, 2, "how many cells away a robot senses", low=1, high=20),
+            _P(
+                "nest_radius",
+                int,
+                1,
+                "the nest's cells: within this of the centre",
+                low=0,
+                high=20,
+            ),
+            _P(
+                "reward_approach",
+                float,
+                0.2,
+                "moving nearer food or the nest",
+                low=-_BIG,
+                high=_BIG,
+            ),
+            _P("reward_away", float, -0.2, "moving away from it", low=-_BIG, high=_BIG),
+            _P("reward_pickup", float, 1.0, "picking up a unit of food", low=-_BIG, high=_BIG),
+            _P("reward_deliver", float, 1.0, "bringing a unit to the nest", low=-_BIG, high=_BIG),
+        ]
+    },
+    **LEARNING_PARAMETERS,
+}
+
+_PLACEMENT_ATTEMPTS = 1000
+
+
+class ForagingModel(LearningModel):
+    """Robots learning to bring food home together, on Mesa's discrete grid.
+
+    Args:
+        n_robots: Number of robots (default 10).
+        width: Grid width in cells (default 20).
+        height: Grid height in cells (default 20).
+        n_patches: Food patches, placed at random each trial (default 3).
+        patch_radius: A patch is the cells within this Chebyshev distance of its centre
+            (default 1: 3 x 3 cells).
+        food_per_cell: Units of food in each cell of a patch (default 2).
+        sensing_radius: A robot senses food this many cells away (default 2).
+        nest_radius: The nest is the cells within this distance of the grid's centre
+            (default 1).
+        reward_approach: Reward for a move nearer the food sensed, or the nest when carrying
+            (default 0.2).
+        reward_away: Reward for a move away from it (default -0.2).
+        reward_pickup: Reward for picking up a unit (default 1).
+        reward_deliver: Reward for delivering a unit to the nest (default 1).
+        **learning: The toolkit's :data:`~seqq.toolkit.LEARNING_PARAMETERS`: ``algorithm``
+            (default ``"improved"``), ``alpha``, ``gamma``, ``epsilon``, ``epsilon_decay``,
+            ``epsilon_min``, ``share_every``, ``impressibility``, ``expertise``, ``n_trials``
+            (default 20), ``max_trial_steps`` (default 500), ``knowledge`` and ``seed``.
+
+    Raises:
+        TypeError: A parameter of the wrong type or an unknown parameter.
+        ValueError: A value out of range, or more robots and food than the grid can hold.
+    """
+
+    PARAMETERS = PARAMETERS
+    MODEL_REPORTERS: ClassVar[dict[str, str]] = {
+        "Carrying": "carrying",
+        "Delivered": "delivered",
+        "FoodLeft": "food_left",
+    }
+    TRIAL_COLUMNS: ClassVar[tuple[str, ...]] = ("delivered", "food_total")
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        p = self.params
+        for name in (
+            "n_robots", "width", "height", "n_patches", "patch_radius", "food_per_cell",
+            "sensing_radius", "nest_radius", "reward_approach", "reward_away",
+            "reward_pickup", "reward_deliver",
+        ):  # fmt: skip
+            setattr(self, name, p[name])
+        self._check_room()
+        self.grid = OrthogonalMooreGrid((self.width, self.height), torus=False, random=self.random)
+        self.nest = (self.width // 2, self.height // 2)
+        self.food = np.zeros((self.width, self.height), dtype=np.int64)
+        #: Which patch each cell belongs to (-1: none).
+        self.patch_of = np.full((self.width, self.height), -1, dtype=np.int64)
+        self.patch_centres: list[tuple[int, int]] = []
+        self.patch_food: list[int] = []
+        self.food_total = 0
+        self.delivered = 0
+        robots = [Forager(self) for _ in range(self.n_robots)]
+        self.start(robots, n_state_bits=9, n_actions=8)
+
+    def _check_room(self) -> None:
+        side = 2 * self.patch_radius + 1
+        nest = (2 * self.nest_radius + 1) ** 2
+        cells = self.width * self.height
+        need = nest + self.n_patches * side * side + self.n_robots
+        if side > min(self.width, self.height) or 2 * self.nest_radius + 1 > min(
+            self.width, self.height
+        ):
+            raise ValueError(
+                f"patch_radius and nest_radius must fit the grid: a patch is {side} cells "
+                f"across and the grid is {self.width} x {self.height}"
+            )
+        if need > cells // 2:
+            raise ValueError(
+                f"n_robots, n_patches, patch_radius and nest_radius need {need} cells (the "
+                f"nest, the patches and one cell per robot); at most half the grid's {cells} "
+                f"cells may be used, so that a random placement always succeeds"
+            )
+
+    # -- the task ----------------------------------------------------------------------------
+    def in_nest(self, x: int, y: int) -> bool:
+        """Whether cell ``(x, y)`` is part of the nest."""
+        nx, ny = self.nest
+        return max(abs(x - nx), abs(y - ny)) <= self.nest_radius
+
+    def take_food(self, x: int, y: int) -> None:
+        """One unit of food leaves cell ``(x, y)``; an emptied patch is forgotten in K."""
+        self.food[x, y] -= 1
+        patch = int(self.patch_of[x, y])
+        self.patch_food[patch] -= 1
+        if self.patch_food[patch] == 0:
+            self.knowledge.targets.forget(patch)
+
+    def place(self) -> None:
+        """New patches at random away from the nest and each other; the robots at random."""
+        rng = self.rng
+        r = self.patch_radius
+        self.food[:] = 0
+        self.patch_of[:] = -1
+        self.patch_centres = []
+        self.patch_food = []
+        for k in range(self.n_patches):
+            for _ in range(_PLACEMENT_ATTEMPTS):
+                cx = int(rng.integers(r, self.width - r))
+                cy = int(rng.integers(r, self.height - r))
+                block = (slice(cx - r, cx + r + 1), slice(cy - r, cy + r + 1))
+                near_nest = max(abs(cx - self.nest[0]), abs(cy - self.nest[1])) <= (
+                    r + self.nest_radius + 1
+                )
+                if not near_nest and (self.patch_of[block] < 0).all():
+                    break
+            else:
+                raise ValueError(
+                    f"could not place patch {k} in {_PLACEMENT_ATTEMPTS} attempts; "
+                    "use fewer or smaller patches, or a larger grid"
+                )
+            self.patch_of[block] = k
+            self.food[block] = self.food_per_cell
+            self.patch_centres.append((cx, cy))
+            self.patch_food.append(int(self.food[block].sum()))
+        self.food_total = int(self.food.sum())
+        self.delivered = 0
+        taken = set()
+        for robot in self.robots:
+            robot.carrying = False
+            for _ in range(_PLACEMENT_ATTEMPTS):
+                x = int(rng.integers(self.width))
+                y = int(rng.integers(self.height))
+                if (x, y) not in taken and self.food[x, y] == 0 and not self.in_nest(x, y):
+                    break
+            else:
+                raise ValueError("could not place a robot; use fewer robots or a larger grid")
+            taken.add((x, y))
+            robot.cell = self.grid[(x, y)]
+
+    def trial_done(self) -> bool:
+        """All the food is home."""
+        return self.delivered == self.food_total
+
+    def trial_row(self) -> dict[str, Any]:
+        """Units delivered and units placed in the trial."""
+        return {"delivered": self.delivered, "food_total": self.food_total}
+
+    # -- reporters ---------------------------------------------------------------------------
+    @property
+    def carrying(self) -> int:
+        """Robots carrying food now."""
+        return sum(robot.carrying for robot in self.robots)
+
+    @property
+    def food_left(self) -> int:
+        """Units of food still in the patches."""
+        return int(sum(self.patch_food))
