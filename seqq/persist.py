@@ -701,20 +701,20 @@ def transfer(
     learner._omega = omega.tolist()
 
 
-def read_knowledge(given: Any, algorithm: str) -> SharedKnowledge:
+def read_knowledge(given: Any, algorithm: str, table: str) -> SharedKnowledge:
     """The knowledge a model is warm-started from: a file's path, or a copy of a live one.
 
     Args:
         given: A path (str or os.PathLike) of a knowledge file, or a
             :class:`~seqq.knowledge.SharedKnowledge` (loaded, or another model's).
-        algorithm: The warm-started model's algorithm: its kind of table must be the saved one.
+        algorithm: The warm-started model's algorithm, for the message.
+        table: Its kind of table (``seqq.learners.ALGORITHMS[algorithm]["table"]``), which
+            must be the saved one.
 
     Raises:
         KnowledgeFileError: A bad file.
         ValueError: An empty path, or knowledge saved under another kind of table.
     """
-    from seqq.learners import ALGORITHMS
-
     if isinstance(given, SharedKnowledge):
         loaded = snapshot(given)
     elif not os.fspath(given):
@@ -722,7 +722,6 @@ def read_knowledge(given: Any, algorithm: str) -> SharedKnowledge:
     else:
         loaded = SharedKnowledge.load(given)
     saved = loaded.saved
-    table = ALGORITHMS[algorithm]["table"]
     if saved.table is not None and saved.table != table:
         raise ValueError(
             f"knowledge {saved.source!r}: algorithm {saved.params.get('algorithm')!r} "

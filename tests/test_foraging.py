@@ -172,7 +172,8 @@ def test_any_valid_parameter_set_runs_with_the_invariants(**params) -> None:
     try:
         model = ForagingModel(n_trials=2, max_trial_steps=30, **params)
     except ValueError as exc:
-        assume("cells" not in str(exc) and "must fit the grid" not in str(exc))
+        # a crowded grid is refused with one clear message; nothing else may fail
+        assume(not any(w in str(exc) for w in ("cells", "must fit", "no room")))
         raise
     while model.running:
         model.step()

@@ -69,9 +69,6 @@ PARAMETERS: dict[str, Param] = {
     **LEARNING_PARAMETERS,
 }
 
-_PLACEMENT_ATTEMPTS = 1000
-
-
 class ForagingModel(LearningModel):
     """Robots learning to bring food home together, on Mesa's discrete grid.
 
@@ -143,6 +140,14 @@ class ForagingModel(LearningModel):
                 f"patch_radius and nest_radius must fit the grid: a patch is {side} cells "
                 f"across and the grid is {self.width} x {self.height}"
             )
+        nx, ny = self.width // 2, self.height // 2
+        r = self.patch_radius
+        reach = max(nx - r, self.width - 1 - r - nx, ny - r, self.height - 1 - r - ny)
+        if reach <= r + self.nest_radius:
+            raise ValueError(
+                f"patch_radius={r} and nest_radius={self.nest_radius} leave no room for a "
+                f"patch outside the nest on a {self.width} x {self.height} grid"
+            )
         if need > cells // 2:
             raise ValueError(
                 f"n_robots, n_patches, patch_radius and nest_radius need {need} cells (the "
@@ -165,46 +170,57 @@ class ForagingModel(LearningModel):
             self.knowledge.targets.forget(patch)
 
     def place(self) -> None:
-        """New patches at random away from the nest and each other; the robots at random."""
+        """New patches at random away from the nest and each other; the robots at random.
+
+        Each patch's centre is drawn uniformly from every centre where it fits (inside the
+        grid, clear of the nest and of the patches placed before it), and the robots from
+        every cell that holds no food and is not in the nest, so a placement fails only when
+        no room is left: then a clear ``ValueError``.
+        """
         rng = self.rng
         r = self.patch_radius
+        side = 2 * r + 1
         self.food[:] = 0
         self.patch_of[:] = -1
         self.patch_centres = []
         self.patch_food = []
+        xs, ys = np.meshgrid(
+            np.arange(r, self.width - r), np.arange(r, self.height - r), indexing="ij"
+        )
+        clear_of_nest = np.maximum(abs(xs - self.nest[0]), abs(ys - self.nest[1])) > (
+            r + self.nest_radius
+        )
         for k in range(self.n_patches):
-            for _ in range(_PLACEMENT_ATTEMPTS):
-                cx = int(rng.integers(r, self.width - r))
-                cy = int(rng.integers(r, self.height - r))
-                block = (slice(cx - r, cx + r + 1), slice(cy - r, cy + r + 1))
-                near_nest = max(abs(cx - self.nest[0]), abs(cy - self.nest[1])) <= (
-                    r + self.nest_radius + 1
-                )
-                if not near_nest and (self.patch_of[block] < 0).all():
-                    break
-            else:
+            # cells of earlier patches in each side x side block, by an integral image
+            used = np.zeros((self.width + 1, self.height + 1), dtype=np.int64)
+            used[1:, 1:] = np.cumsum(np.cumsum(self.patch_of >= 0, axis=0), axis=1)
+            overlap = used[side:, side:] - used[:-side, side:] - used[side:, :-side]
+            overlap += used[:-side, :-side]
+            fits = np.flatnonzero((overlap == 0) & clear_of_nest)
+            if fits.size == 0:
                 raise ValueError(
-                    f"could not place patch {k} in {_PLACEMENT_ATTEMPTS} attempts; "
-                    "use fewer or smaller patches, or a larger grid"
+                    f"no room is left for patch {k} of n_patches={self.n_patches} "
+                    f"(patch_radius={r}) on a {self.width} x {self.height} grid"
                 )
+            at = int(fits[rng.integers(fits.size)])
+            cx, cy = int(xs.flat[at]), int(ys.flat[at])
+            block = (slice(cx - r, cx + r + 1), slice(cy - r, cy + r + 1))
             self.patch_of[block] = k
             self.food[block] = self.food_per_cell
             self.patch_centres.append((cx, cy))
-            self.patch_food.append(int(self.food[block].sum()))
+            self.patch_food.append(side * side * self.food_per_cell)
         self.food_total = int(self.food.sum())
         self.delivered = 0
-        taken = set()
-        for robot in self.robots:
+        cells = [
+            (x, y)
+            for x in range(self.width)
+            for y in range(self.height)
+            if self.food[x, y] == 0 and not self.in_nest(x, y)
+        ]
+        chosen = rng.choice(len(cells), size=len(self.robots), replace=False)
+        for robot, k in zip(self.robots, chosen.tolist(), strict=True):
             robot.carrying = False
-            for _ in range(_PLACEMENT_ATTEMPTS):
-                x = int(rng.integers(self.width))
-                y = int(rng.integers(self.height))
-                if (x, y) not in taken and self.food[x, y] == 0 and not self.in_nest(x, y):
-                    break
-            else:
-                raise ValueError("could not place a robot; use fewer robots or a larger grid")
-            taken.add((x, y))
-            robot.cell = self.grid[(x, y)]
+            robot.cell = self.grid[cells[k]]
 
     def trial_done(self) -> bool:
         """All the food is home."""

@@ -805,7 +805,8 @@ class PursuitModel(mesa.Model):
                     "actual value of knowledge: None"
                 )
             return None
-        loaded = persist.read_knowledge(given, p["algorithm"])
+        algorithm = p["algorithm"]
+        loaded = persist.read_knowledge(given, algorithm, ALGORITHMS[algorithm]["table"])
         saved = loaded.saved
         source = saved.source
         persist.require_same(

@@ -187,7 +187,10 @@ class LearningModel(mesa.Model):
             robot.learner_index = i
         loaded = None
         if p["knowledge"] is not None:
-            loaded = persist.read_knowledge(p["knowledge"], p["algorithm"])
+            algorithm = p["algorithm"]
+            loaded = persist.read_knowledge(
+                p["knowledge"], algorithm, ALGORITHMS[algorithm]["table"]
+            )
             persist.require_same(
                 loaded.saved.source,
                 {"n_state_bits": loaded.rules.n_sectors, "n_actions": loaded.rules.n_actions},
