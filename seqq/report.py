@@ -93,23 +93,24 @@ def _read_sweep(folder: Path) -> Sweep:
     res = load_results(folder)
     trials = res.trials
     group = trials.groupby("run_id")
-    per_run = pd.DataFrame(
-        {
-            "algorithm": group["algorithm"].first(),
-            "replicate": group["replicate"].first(),
-            "seed": group["seed"].first(),
-            "trials": group["trial"].count(),
-            "exec_mean": group["steps"].mean(),
-            "exec_median": group["steps"].median(),
-            "completion": group["completed"].mean(),
-            "surrounded_mean": group["surrounded"].mean(),
-        }
-    ).reset_index()
-    first = res.steps[res.steps["Trial"] == 1].groupby("run_id")["Searching"].mean()
-    per_run["searching_trial1"] = per_run["run_id"].map(first)
-    per_run["searching_run"] = per_run["run_id"].map(
-        res.steps.groupby("run_id")["Searching"].mean()
-    )
+    columns = {
+        "algorithm": group["algorithm"].first(),
+        "replicate": group["replicate"].first(),
+        "seed": group["seed"].first(),
+        "trials": group["trial"].count(),
+        "exec_mean": group["steps"].mean(),
+        "exec_median": group["steps"].median(),
+        "completion": group["completed"].mean(),
+    }
+    if "surrounded" in trials.columns:  # the pursuit model's
+        columns["surrounded_mean"] = group["surrounded"].mean()
+    per_run = pd.DataFrame(columns).reset_index()
+    if {"Trial", "Searching"} <= set(res.steps.columns):  # every toolkit model's too
+        first = res.steps[res.steps["Trial"] == 1].groupby("run_id")["Searching"].mean()
+        per_run["searching_trial1"] = per_run["run_id"].map(first)
+        per_run["searching_run"] = per_run["run_id"].map(
+            res.steps.groupby("run_id")["Searching"].mean()
+        )
     definition = res.sweep.get("definition", {})
     return Sweep(
         folder.name,
@@ -338,8 +339,10 @@ def figure6(out: Path, sweep: Sweep, suffix: str) -> list[str]:
     return paths
 
 
-def figure_ablation(out: Path, sweep: Sweep) -> str:
-    """Execution time of each ablation step."""
+def figure_ablation(
+    out: Path, sweep: Sweep, name: str = "fig_ablation.png", title: str = "Ablation"
+) -> str:
+    """Execution time of each ablation step (or of each algorithm of a sweep)."""
     plt = _plt()
     rng = np.random.default_rng(1)
     algorithms = sweep.algorithms()
@@ -352,9 +355,9 @@ def figure_ablation(out: Path, sweep: Sweep) -> str:
         ax.plot(k + rng.uniform(-0.12, 0.12, len(values)), values, "o",
                 color=COLORS.get(algorithm), alpha=0.6, markersize=4)  # fmt: skip
     ax.set_ylabel("mean execution time per trial (steps)")
-    ax.set_title(f"Ablation: {len(data[0])} replicates per variant")
+    ax.set_title(f"{title}: {len(data[0])} replicates per variant")
     ax.grid(alpha=0.3, axis="y")
-    return _save(fig, out / "figures" / "fig_ablation.png")
+    return _save(fig, out / "figures" / name)
 
 
 # -- statistics and claims -----------------------------------------------------------------
@@ -767,11 +770,21 @@ def report_command(argv: list[str]) -> int:
     from seqq.cli import UsageError, _Parser
 
     parser = _Parser(prog="seqq report", description="Build the report of a results folder.")
-    parser.add_argument("folder", type=Path, help="results folder written by seqq reproduce")
+    parser.add_argument(
+        "folder",
+        type=Path,
+        help="a folder written by seqq reproduce, or one sweep's folder (seqq sweep): any "
+        "model's comparison of algorithms",
+    )
     args = parser.parse_args(argv)
     try:
-        path = build_report(args.folder, side_process=True)
-    except FileNotFoundError as exc:
+        if (args.folder / "sweep.json").is_file():
+            from seqq.sweep_report import build_sweep_report
+
+            path = build_sweep_report(args.folder)
+        else:
+            path = build_report(args.folder, side_process=True)
+    except (FileNotFoundError, ValueError) as exc:
         raise UsageError(str(exc)) from None
     print(f"wrote {path} and {path.with_suffix('.html')}")
     return 0

@@ -69,6 +69,7 @@ PARAMETERS: dict[str, Param] = {
     **LEARNING_PARAMETERS,
 }
 
+
 class ForagingModel(LearningModel):
     """Robots learning to bring food home together, on Mesa's discrete grid.
 

@@ -6,12 +6,14 @@
   senses, what an action does and what it earns.
 - State providers: :func:`moore_bits` (the 8 Moore directions of a Mesa grid) and
   :func:`sector_key` (the paper's sectors on a continuous space).
+- :func:`model_params`: the inputs of Mesa's ``SolaraViz`` made from the parameter table.
 
 docs/toolkit.md builds a model with them step by step; ``models/foraging`` is a full one.
 """
 
 from seqq.knowledge import SharedKnowledge, Target
 from seqq.params import Param
+from seqq.toolkit.app import model_params
 from seqq.toolkit.model import LEARNING_PARAMETERS, REPORTERS, TRIAL_COLUMNS, LearningModel
 from seqq.toolkit.robot import LearningRobot
 from seqq.toolkit.states import MOORE_OFFSETS, moore_bits, moore_direction, sector_key
@@ -26,6 +28,7 @@ __all__ = [
     "Param",
     "SharedKnowledge",
     "Target",
+    "model_params",
     "moore_bits",
     "moore_direction",
     "sector_key",

@@ -1,0 +1,71 @@
+"""The report of one sweep of any model: the foraging model's, from a small sweep."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from seqq.cli import main
+
+SWEEP = """
+model = "models.foraging:ForagingModel"
+replicates = 3
+max_steps = 301
+data_collection_period = 5
+base_seed = 7
+seed_mode = "paired"
+
+[fixed]
+n_trials = 3
+max_trial_steps = 100
+
+[sweep]
+algorithm = [{algorithms}]
+"""
+
+
+def _sweep(tmp_path: Path, algorithms: str) -> Path:
+    spec = tmp_path / "small.toml"
+    spec.write_text(SWEEP.format(algorithms=algorithms))
+    out = tmp_path / "small"
+    assert main(["sweep", str(spec), "--out", str(out), "--processes", "1", "--no-progress"]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = _sweep(tmp_path_factory.mktemp("sweep"), '"conventional", "shared_table", "shared_kb"')
+    assert main(["report", str(out)]) == 0
+    return out
+
+
+def test_every_output_exists(report: Path) -> None:
+    for name in ["report.md", "report.html", "tables/execution.csv", "tables/verdicts.csv"]:
+        assert (report / name).is_file(), name
+    for name in ["fig_execution.png", "fig_learning.png", "fig_reporters.png"]:
+        assert (report / "figures" / name).stat().st_size > 10_000, name
+    md = (report / "report.md").read_text()
+    assert md.startswith("# ForagingModel: the algorithms compared")
+    assert "Does the knowledge base K help (on a shared table)?" in md
+
+
+def test_the_numbers_are_the_datas(report: Path) -> None:
+    trials = pd.concat(pd.read_parquet(p) for p in sorted((report / "trials").rglob("*.parquet")))
+    table = pd.read_csv(report / "tables" / "execution.csv").set_index("algorithm")
+    per_run = trials.groupby(["algorithm", "run_id"])["steps"].mean()
+    for algorithm, values in per_run.groupby(level=0):
+        assert table.loc[algorithm, "median"] == pytest.approx(values.median())
+        assert table.loc[algorithm, "replicates"] == 3
+    verdicts = pd.read_csv(report / "tables" / "verdicts.csv")
+    assert list(verdicts["variant"]) == ["shared_table", "shared_kb"]
+    assert verdicts["answer"].str.match(r"^(yes|no)").all()
+
+
+def test_a_sweep_without_the_baseline_is_one_line(tmp_path: Path, capsys) -> None:
+    out = _sweep(tmp_path, '"improved"')
+    assert main(["report", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("must include algorithm 'conventional', the baseline; it has improved")
+    assert len(err.splitlines()) == 1
