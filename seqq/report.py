@@ -314,18 +314,13 @@ def figure6(out: Path, sweep: Sweep, suffix: str) -> list[str]:
     paths = [_save(fig, out / "figures" / f"fig6_execution{suffix}.png")]
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.2))
-    for algorithm in algorithms:
-        rows = sweep.trials[sweep.trials["algorithm"] == algorithm]
-        color = COLORS.get(algorithm)
-        limits = {
-            "steps": (0, sweep.max_trial_steps),
-            "surrounded": (0, sweep.value("n_preys", 4)),
-        }
-        for ax, column in ((a, "steps"), (b, "surrounded")):
-            m, x = _matrix(rows, "run_id", "trial", column)
-            mean, low, high = mean_band(m, clip=limits[column])
-            ax.plot(x, mean, color=color, label=LABELS.get(algorithm, algorithm))
-            ax.fill_between(x, low, high, color=color, alpha=0.2)
+    trial_curves(
+        sweep,
+        [
+            (a, "steps", (0, sweep.max_trial_steps)),
+            (b, "surrounded", (0, sweep.value("n_preys", 4))),
+        ],
+    )
     a.axhline(sweep.max_trial_steps, color="grey", linestyle=":", label="step limit (censored)")
     a.set_ylabel("execution time (steps)")
     a.set_title("(a) learning curve")
@@ -470,6 +465,25 @@ def _weights_claim(sweep: Sweep) -> dict[str, str]:
 
 
 # -- the report ----------------------------------------------------------------------------
+def trial_curves(sweep: Sweep, panels: list[tuple[Any, str, tuple[float, float]]]) -> None:
+    """Per algorithm, the mean of a trials-table column per trial with its 95% band.
+
+    Args:
+        sweep: The sweep.
+        panels: ``(axes, column, (low, high))``: where to draw which column, and the range
+            its band is cut to.
+    """
+    for algorithm in sweep.algorithms():
+        rows = sweep.trials[sweep.trials["algorithm"] == algorithm]
+        color = COLORS.get(algorithm)
+        for ax, column, clip in panels:
+            values = rows.assign(**{column: rows[column].astype(float)})
+            m, x = _matrix(values, "run_id", "trial", column)
+            mean, low, high = mean_band(m, clip=clip)
+            ax.plot(x, mean, color=color, label=LABELS.get(algorithm, algorithm))
+            ax.fill_between(x, low, high, color=color, alpha=0.2)
+
+
 def _md_table(frame: pd.DataFrame, floatfmt: str = "{:.3g}") -> str:
     def cell(v: Any) -> str:
         if isinstance(v, float):

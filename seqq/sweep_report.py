@@ -40,6 +40,7 @@ from seqq.report import (
     _save,
     execution_table,
     figure_ablation,
+    trial_curves,
 )
 from seqq.stats import bootstrap_median_ratio, mann_whitney, mean_band
 
@@ -112,18 +113,7 @@ def verdicts(sweep: Sweep) -> pd.DataFrame:
 def _figure_learning(out: Path, sweep: Sweep) -> str:
     plt = _plt()
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.2))
-    for algorithm in sweep.algorithms():
-        rows = sweep.trials[sweep.trials["algorithm"] == algorithm].copy()
-        rows["completed"] = rows["completed"].astype(float)
-        color = COLORS.get(algorithm)
-        for ax, column, clip in (
-            (a, "steps", (0, sweep.max_trial_steps)),
-            (b, "completed", (0.0, 1.0)),
-        ):
-            m, x = _matrix(rows, "run_id", "trial", column)
-            mean, low, high = mean_band(m, clip=clip)
-            ax.plot(x, mean, color=color, label=LABELS.get(algorithm, algorithm))
-            ax.fill_between(x, low, high, color=color, alpha=0.2)
+    trial_curves(sweep, [(a, "steps", (0, sweep.max_trial_steps)), (b, "completed", (0.0, 1.0))])
     a.axhline(sweep.max_trial_steps, color="grey", linestyle=":", label="step limit (censored)")
     a.set_ylabel("execution time (steps)")
     a.set_title("(a) learning curve")

@@ -144,18 +144,24 @@ def test_differences_name_the_parts() -> None:
     assert differences(got) == ["improved on mesa: q_values, rows differ"]
 
 
-def _run(setting: dict[str, str], *args: str) -> dict:
+def _python(setting: dict[str, str], *args: str) -> str:
+    """Run ``python ARGS`` from the checkout under ``setting``; its output (it must succeed)."""
     proc = subprocess.run(
-        [sys.executable, "-m", "tests.golden", *args],
+        [sys.executable, *args],
         cwd=ROOT,
         env=environment(setting),
         capture_output=True,
         text=True,
-        timeout=600,
+        timeout=900,
         check=False,
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
-    return json.loads(proc.stdout.strip().splitlines()[-1]) if proc.stdout.strip() else {}
+    return proc.stdout.strip()
+
+
+def _run(setting: dict[str, str], *args: str) -> dict:
+    out = _python(setting, "-m", "tests.golden", *args)
+    return json.loads(out.splitlines()[-1]) if out else {}
 
 
 def _cpu_has_fma() -> bool:
@@ -192,16 +198,7 @@ def test_a_checkpoint_resumes_on_another_cpu_as_the_run_that_never_stopped(tmp_p
 
 def _reproduce(args: tuple[str, dict[str, str]]) -> Path:
     out, setting = args
-    proc = subprocess.run(
-        [sys.executable, "-m", "seqq.cli", "reproduce", "--quick", "--out", out, "--no-progress"],
-        cwd=ROOT,
-        env=environment(setting),
-        capture_output=True,
-        text=True,
-        timeout=900,
-        check=False,
-    )
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    _python(setting, "-m", "seqq.cli", "reproduce", "--quick", "--out", out, "--no-progress")
     return Path(out)
 
 
