@@ -39,7 +39,7 @@ RANGES = {
 def Grid(model: ForagingModel) -> None:  # noqa: N802 (a component, named as Solara names them)
     """The grid: food, the nest and the robots."""
     update_counter.get()
-    figure = Figure(figsize=(5.5, 5.5))
+    figure = Figure(figsize=(4.4, 4.6))
     ax = figure.subplots()
     ax.imshow(
         model.food.T, origin="lower", cmap="Greens", vmin=0, vmax=model.food_per_cell,
@@ -62,7 +62,8 @@ def Grid(model: ForagingModel) -> None:  # noqa: N802 (a component, named as Sol
     ax.set_yticks([])
     ax.set_title(
         f"trial {model.trial}, step {model.trial_step}: {model.delivered} of "
-        f"{model.food_total} home, {model.n_targets} patches in K"
+        f"{model.food_total} home, {model.n_targets} patches in K",
+        fontsize=9,
     )
     solara.FigureMatplotlib(figure)
 

@@ -42,7 +42,7 @@ def model_params(
     for name, param in table.items():
         if name in skip:
             continue
-        label = f"{name.replace('_', ' ')}: {param.help}"
+        label = name.replace("_", " ")  # short: a long label squeezes Mesa's slider away
         if param.choices is not None:
             params[name] = {
                 "type": "Select",
