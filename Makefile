@@ -14,7 +14,7 @@ ASSETS  = .cache/solara-assets
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet -e ".[dev,dask]"
-	$(PY) -m models.pursuit.fast
+	$(PY) -m models.pursuit.warmup
 	touch $(STAMP)
 
 install: $(STAMP)

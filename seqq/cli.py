@@ -20,11 +20,11 @@ from typing import Any
 from seqq import __version__
 from seqq.atomic import atomic_write
 from seqq.params import Param, describe_range
+from seqq.usage import EXIT_BAD_INPUT, Parser, UsageError
 
 __all__ = ["load_model_class", "main"]
 
 DEFAULT_MODEL = "models.pursuit:PursuitModel"
-EXIT_BAD_INPUT = 2
 
 #: The modules a command imports beyond numpy, pandas and Mesa, checked before it does any work.
 #: They are all dependencies of seqq; a missing one means an install made without them.
@@ -38,15 +38,7 @@ NEEDS = {
 ALIASES = {"n_trials": ["--trials"], "knowledge": ["--load-knowledge"]}
 
 
-class UsageError(Exception):
-    """Bad input on the command line: reported in one line, exit status 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line and exit with status 2."""
-
-    def error(self, message: str) -> None:
-        raise UsageError(message)
+_Parser = Parser  # the name the commands used before seqq.usage
 
 
 def missing_modules(names: Sequence[str]) -> list[str]:
@@ -294,7 +286,7 @@ def _reproduce_command(argv: Sequence[str]) -> int:
 
 
 def _report_command(argv: Sequence[str]) -> int:
-    from seqq.report import report_command
+    from seqq.reportcmd import report_command
 
     return report_command(list(argv))
 

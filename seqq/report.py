@@ -30,7 +30,7 @@ import pandas as pd
 from seqq.batch import load_results
 from seqq.stats import bootstrap_median_ratio, mann_whitney, mean_band, summarize
 
-__all__ = ["arena_of", "build_report", "draw_figure3", "report_command"]
+__all__ = ["arena_of", "build_report", "draw_figure3", "trial_curves"]
 
 ALPHA = 0.05
 #: Figure 5's claim: the share of replicates whose rule converged to the paper's actions.
@@ -777,28 +777,3 @@ def _html(markdown: str) -> str:
     return f"<!doctype html><html><head><meta charset='utf-8'><style>{style}</style>" + (
         "<title>seqq reproduction</title></head><body>" + "\n".join(out) + "</body></html>"
     )
-
-
-def report_command(argv: list[str]) -> int:
-    """``seqq report DIR``: build the report of a results folder."""
-    from seqq.cli import UsageError, _Parser
-
-    parser = _Parser(prog="seqq report", description="Build the report of a results folder.")
-    parser.add_argument(
-        "folder",
-        type=Path,
-        help="a folder written by seqq reproduce, or one sweep's folder (seqq sweep): any "
-        "model's comparison of algorithms",
-    )
-    args = parser.parse_args(argv)
-    try:
-        if (args.folder / "sweep.json").is_file():
-            from seqq.sweep_report import build_sweep_report
-
-            path = build_sweep_report(args.folder)
-        else:
-            path = build_report(args.folder, side_process=True)
-    except (FileNotFoundError, ValueError) as exc:
-        raise UsageError(str(exc)) from None
-    print(f"wrote {path} and {path.with_suffix('.html')}")
-    return 0

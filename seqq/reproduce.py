@@ -219,9 +219,9 @@ def reproduce(
 
 def reproduce_command(argv: list[str]) -> int:
     """``seqq reproduce``: see the module docstring."""
-    from seqq.cli import UsageError, _Parser
+    from seqq.usage import Parser, UsageError
 
-    parser = _Parser(prog="seqq reproduce", description=__doc__.split("\n")[0])
+    parser = Parser(prog="seqq reproduce", description=__doc__.split("\n")[0])
     parser.add_argument("--out", type=Path, default=Path("results/paper"),
                         help="results folder (default: results/paper)")  # fmt: skip
     parser.add_argument("--quick", action="store_true", help="a small version, for smoke tests")

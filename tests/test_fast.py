@@ -13,10 +13,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from models.pursuit import fast
+from models.pursuit import fast, kernel
 from models.pursuit.agents import Predator, Prey
 from models.pursuit.model import PursuitModel
-from seqq import kernel
 from seqq.fpmath import ordered_sum
 from seqq.knowledge import RulesRepository
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for

@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from seqq import fpmath, kernel
+import models.pursuit.kernel as kernel
+from seqq import fpmath
 
 angles = st.floats(-fpmath.MAX_ANGLE * 0.999, fpmath.MAX_ANGLE * 0.999, allow_nan=False)
 small = st.floats(-20.0, 20.0, allow_nan=False)

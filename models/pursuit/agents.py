@@ -31,9 +31,15 @@ from seqq.surround import blocked_mask
 if TYPE_CHECKING:
     from models.pursuit.model import PursuitModel
 
-__all__ = ["Predator", "Prey", "Robot"]
+__all__ = ["ARENA", "LEARNING", "Predator", "Prey", "Robot"]
 
 TWO_PI = 2.0 * math.pi
+
+#: The parts of the state that ``engine="fast"`` holds twice, as arrays and as Python objects
+#: (:mod:`models.pursuit.fast`): the arena's cell list (and its copies of the positions),
+ARENA = "arena"
+#: and the learning state: the rules repository R, the robots' tables and reward sums, K.
+LEARNING = "learning"
 
 
 class Robot(ContinuousSpaceAgent):

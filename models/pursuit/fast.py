@@ -2,8 +2,9 @@
 
 The model, its Mesa agents, its DataCollector and its trial bookkeeping stay what they are;
 only the inner loop of a step (every predator's sense, act and learn, the preys' flight and the
-surround rule) runs in :func:`seqq.kernel.run_steps`, over the arrays held here. Both engines
-give the same run for the same seed and parameters, to the last bit (``tests/test_fast.py``).
+surround rule) runs in :func:`models.pursuit.kernel.run_steps`, over the arrays held here. Both
+engines give the same run for the same seed and parameters, to the last bit
+(``tests/test_fast.py``).
 
 Who holds the truth:
 
@@ -14,8 +15,8 @@ Who holds the truth:
 - The learning state (the rules repository, the robots' own tables and reward sums, the
   knowledge base K) and the arena's cell list are held twice, as Python objects and as arrays.
   After a kernel call the arrays are ahead; the first access to ``model.knowledge`` or
-  ``model.learner`` (one part, :data:`~models.pursuit.model.LEARNING`: the learner writes
-  into R) or to ``model.arena`` (:data:`~models.pursuit.model.ARENA`) brings those objects up
+  ``model.learner`` (one part, :data:`~models.pursuit.agents.LEARNING`: the learner writes
+  into R) or to ``model.arena`` (:data:`~models.pursuit.agents.ARENA`) brings those objects up
   to date (:meth:`FastEngine.pull`), and the next kernel call copies what was pulled back
   (:meth:`FastEngine.push`). So whatever the caller does with the objects between two steps
   is seen by the next one, and a run that does not look costs no copy at all: a trial's end
@@ -34,10 +35,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from models.pursuit.agents import Predator, Prey
-from models.pursuit.model import ARENA, LEARNING
+import models.pursuit.kernel as kernel
+from models.pursuit.agents import ARENA, LEARNING, Predator, Prey
 from seqq import fpmath
-from seqq import kernel as K  # noqa: N812 (the kernel's layout constants read as K.X)
 from seqq.guidance import cell_offsets, distance_floor
 from seqq.knowledge import Target
 
@@ -50,7 +50,7 @@ _log = logging.getLogger("seqq")
 
 #: Predator modes by their code in the engine's arrays.
 MODES = ("tracking", "guided", "searching")
-_TABLES = {"private": K.PRIVATE, "shared": K.SHARED, "team": K.TEAM}
+_TABLES = {"private": kernel.PRIVATE, "shared": kernel.SHARED, "team": kernel.TEAM}
 
 
 class FastEngine:
@@ -69,7 +69,7 @@ class FastEngine:
             if kernel_cached() is False:
                 _log.warning(
                     "seqq: compiling the fast engine's kernel, once per machine (20-40 s; "
-                    "`make install` or `python -m models.pursuit.fast` does it ahead)"
+                    "`make install` or `python -m models.pursuit.warmup` does it ahead)"
                 )
         p = model.params
         arena = model._arena
@@ -78,41 +78,41 @@ class FastEngine:
         s = model.n_sectors
         self.n = n
         self.max_rules = 2**s
-        fp = np.zeros(K.N_FP)
-        fp[K.F_WIDTH] = arena.width
-        fp[K.F_HEIGHT] = arena.height
-        fp[K.F_RADIUS] = model.sensing_radius
-        fp[K.F_R2] = model.sensing_radius * model.sensing_radius
-        fp[K.F_MAX_STEP] = model.max_step
-        fp[K.F_PREY_STEP] = model.prey_step
-        fp[K.F_MIN_DIST] = arena.min_distance
-        fp[K.F_BODY] = model.body_radius
-        fp[K.F_SECTOR_WIDTH] = model.sector_width
-        fp[K.F_CELL] = arena.cell_size
-        fp[K.F_ALPHA] = p["alpha"]
-        fp[K.F_GAMMA] = p["gamma"]
-        fp[K.F_R_APPROACH] = model.reward_approach
-        fp[K.F_R_AWAY] = model.reward_away
+        fp = np.zeros(kernel.N_FP)
+        fp[kernel.F_WIDTH] = arena.width
+        fp[kernel.F_HEIGHT] = arena.height
+        fp[kernel.F_RADIUS] = model.sensing_radius
+        fp[kernel.F_R2] = model.sensing_radius * model.sensing_radius
+        fp[kernel.F_MAX_STEP] = model.max_step
+        fp[kernel.F_PREY_STEP] = model.prey_step
+        fp[kernel.F_MIN_DIST] = arena.min_distance
+        fp[kernel.F_BODY] = model.body_radius
+        fp[kernel.F_SECTOR_WIDTH] = model.sector_width
+        fp[kernel.F_CELL] = arena.cell_size
+        fp[kernel.F_ALPHA] = p["alpha"]
+        fp[kernel.F_GAMMA] = p["gamma"]
+        fp[kernel.F_R_APPROACH] = model.reward_approach
+        fp[kernel.F_R_AWAY] = model.reward_away
         self.fp = fp
-        ip = np.zeros(K.N_IP, dtype=np.int64)
-        ip[K.I_PRED] = n_pred
-        ip[K.I_PREY] = n_prey
-        ip[K.I_SECTORS] = s
-        ip[K.I_NX] = arena.nx
-        ip[K.I_NY] = arena.ny
-        ip[K.I_EGO] = int(model.egocentric)
-        ip[K.I_HULL] = int(model.surround == "hull")
-        ip[K.I_TTL] = -1 if p["target_ttl"] is None else p["target_ttl"]
-        ip[K.I_MAX_TRIAL_STEPS] = model.max_trial_steps
-        ip[K.I_MAX_RULES] = self.max_rules
+        ip = np.zeros(kernel.N_IP, dtype=np.int64)
+        ip[kernel.I_PRED] = n_pred
+        ip[kernel.I_PREY] = n_prey
+        ip[kernel.I_SECTORS] = s
+        ip[kernel.I_NX] = arena.nx
+        ip[kernel.I_NY] = arena.ny
+        ip[kernel.I_EGO] = int(model.egocentric)
+        ip[kernel.I_HULL] = int(model.surround == "hull")
+        ip[kernel.I_TTL] = -1 if p["target_ttl"] is None else p["target_ttl"]
+        ip[kernel.I_MAX_TRIAL_STEPS] = model.max_trial_steps
+        ip[kernel.I_MAX_RULES] = self.max_rules
         self.ip = ip
-        self.cnt = np.zeros(K.N_CNT, dtype=np.int64)
+        self.cnt = np.zeros(kernel.N_CNT, dtype=np.int64)
         self.pos = model.space._agent_positions
         self.rf = np.zeros((n, 3))
-        self.ri = np.full((n, K.N_RI), -1, dtype=np.int64)
-        self.ri[:, K.R_SEEN] = 0
-        self.ri[:, K.R_STATE] = 0
-        self.ri[:, K.R_RULE] = 0
+        self.ri = np.full((n, kernel.N_RI), -1, dtype=np.int64)
+        self.ri[:, kernel.R_SEEN] = 0
+        self.ri[:, kernel.R_STATE] = 0
+        self.ri[:, kernel.R_RULE] = 0
         self.cl = np.full((arena.nx * arena.ny, 5), -1, dtype=np.int64)
         self.rl = np.full((n, 4), -1, dtype=np.int64)
         self.kf = np.zeros((n_prey, 2))
@@ -129,7 +129,10 @@ class FastEngine:
         self.lf = np.zeros((n_pred, 4))
         # the same floats as seqq.guidance's approach directions
         self.dirs = np.array(
-            [(fpmath.cos(k * K.TWO_PI / s), fpmath.sin(k * K.TWO_PI / s)) for k in range(s)]
+            [
+                (fpmath.cos(k * kernel.TWO_PI / s), fpmath.sin(k * kernel.TWO_PI / s))
+                for k in range(s)
+            ]
         )
         self.near = np.zeros(max(n, s), dtype=np.int64)
         #: Scratch rows for the kernel: sort keys or bearings, approach points (2), weights.
@@ -147,7 +150,7 @@ class FastEngine:
         self.ahead: set[str] = set()
 
     def _index_k(self, width: float, height: float, radius: float, n_pred: int, n_prey: int):
-        """The grid over K's targets and its cell offsets (see :func:`seqq.kernel.pick`).
+        """The grid over K's targets and its cell offsets (see :func:`models.pursuit.kernel.pick`).
 
         About one prey per cell, as :class:`seqq.guidance.TargetPicker` sizes its grid.
         """
@@ -165,13 +168,13 @@ class FastEngine:
                 np.array([(i, j) for _, i, j in offsets], dtype=np.int64).ravel(),
             ]
         )
-        self.fp[K.F_KCELL] = side
-        self.ip[K.I_KGX] = gx
-        self.ip[K.I_KGY] = gy
-        self.ip[K.I_KM] = len(offsets)
+        self.fp[kernel.F_KCELL] = side
+        self.ip[kernel.I_KGX] = gx
+        self.ip[kernel.I_KGY] = gy
+        self.ip[kernel.I_KM] = len(offsets)
 
     def _tables(self, rows: int, slots: int) -> None:
-        self.rows = np.zeros((rows, self.ip[K.I_SECTORS]))
+        self.rows = np.zeros((rows, self.ip[kernel.I_SECTORS]))
         self.slot_key = np.zeros(rows, dtype=np.int64)
         self.hkey = np.full(slots, -1, dtype=np.int64)
         self.hslot = np.zeros(slots, dtype=np.int64)
@@ -180,7 +183,7 @@ class FastEngine:
         """Room for ``rows`` own-table rows, with the hash at most half full."""
         if rows <= self.rows.shape[0] and 2 * rows <= self.hkey.size:
             return
-        used = int(self.cnt[K.C_ROWS_USED])
+        used = int(self.cnt[kernel.C_ROWS_USED])
         size = self.rows.shape[0]
         while size < rows:
             size *= 2
@@ -191,17 +194,17 @@ class FastEngine:
         self._tables(size, slots)
         self.rows[:used] = old_rows[:used]
         self.slot_key[:used] = old_keys[:used]
-        K.rebuild_hash(self.hkey, self.hslot, self.slot_key, used)
+        kernel.rebuild_hash(self.hkey, self.hslot, self.slot_key, used)
 
     # -- Python objects <-> arrays -------------------------------------------------------------
     def push(self, model: PursuitModel) -> None:
         """Copy the Python objects of the parts not :attr:`ahead` into the arrays."""
         cnt = self.cnt
-        cnt[K.C_MOVES] = 0
+        cnt[kernel.C_MOVES] = 0
         self.pm[:, 0] = -1  # the preys' cached masks may be stale
-        self.fp[K.F_EPSILON] = model._learner.epsilon
-        cnt[K.C_SURROUNDED] = model.n_preys - int(np.count_nonzero(self.free))
-        cnt[K.C_TRIAL_STEP] = model.trial_step
+        self.fp[kernel.F_EPSILON] = model._learner.epsilon
+        cnt[kernel.C_SURROUNDED] = model.n_preys - int(np.count_nonzero(self.free))
+        cnt[kernel.C_TRIAL_STEP] = model.trial_step
         if ARENA not in self.ahead:
             self._push_arena(model)
         if LEARNING not in self.ahead:
@@ -213,8 +216,8 @@ class FastEngine:
         cells = arena.cells
         order = np.fromiter((i for members in cells for i in members), np.int64, self.n)
         cell = np.repeat(np.arange(len(cells)), [len(members) for members in cells])
-        K.link_all(order, cell, self.cl, self.rl, model.n_predators)
-        self.ri[:, K.R_CELL] = arena.cell_of
+        kernel.link_all(order, cell, self.cl, self.rl, model.n_predators)
+        self.ri[:, kernel.R_CELL] = arena.cell_of
 
     def _push_learning(self, model: PursuitModel) -> None:
         rules = model._knowledge.rules
@@ -225,11 +228,11 @@ class FastEngine:
         self.rq[:count] = rules.q
         self.ruses[:count] = rules.uses
         cnt = self.cnt
-        cnt[K.C_RULES] = count
+        cnt[kernel.C_RULES] = count
         learner = model._learner
-        self.ip[K.I_TABLE] = _TABLES[learner.settings.table]
-        self.ip[K.I_USE_K] = int(learner.settings.knowledge_base)
-        self.ip[K.I_SEQUENTIAL] = int(learner.settings.sequential)
+        self.ip[kernel.I_TABLE] = _TABLES[learner.settings.table]
+        self.ip[kernel.I_USE_K] = int(learner.settings.knowledge_base)
+        self.ip[kernel.I_SEQUENTIAL] = int(learner.settings.sequential)
         keys: list[int] = []
         values: list[list[float]] = []
         m = self.max_rules
@@ -238,13 +241,13 @@ class FastEngine:
                 keys.append(i * m + rule)
                 values.append(row)
         used = len(keys)
-        cnt[K.C_ROWS_USED] = cnt[K.C_HASH_USED] = 0
+        cnt[kernel.C_ROWS_USED] = cnt[kernel.C_HASH_USED] = 0
         self._ensure(used + model.n_predators)
         if used:
             self.rows[:used] = values
             self.slot_key[:used] = keys
-        K.rebuild_hash(self.hkey, self.hslot, self.slot_key, used)
-        cnt[K.C_ROWS_USED] = cnt[K.C_HASH_USED] = used
+        kernel.rebuild_hash(self.hkey, self.hslot, self.slot_key, used)
+        cnt[kernel.C_ROWS_USED] = cnt[kernel.C_HASH_USED] = used
         if model.n_predators:
             self.lf[:, 0] = learner.reward_now
             self.lf[:, 1] = learner.pos_now
@@ -257,8 +260,8 @@ class FastEngine:
             p = prey - first
             self.kf[p] = (t.x, t.y)
             self.ki[p, :4] = (1, t.moving, t.seen_at, rank)
-        cnt[K.C_K_NEXT] = cnt[K.C_K_SIZE] = len(targets)
-        K.k_reindex(self.kf, self.ki, self.kh, self.claims, self.fp, self.ip)
+        cnt[kernel.C_K_NEXT] = cnt[kernel.C_K_SIZE] = len(targets)
+        kernel.k_reindex(self.kf, self.ki, self.kh, self.claims, self.fp, self.ip)
 
     def pull(self, model: PursuitModel, part: str) -> None:
         """Bring the Python objects of ``part`` up to date with the arrays, if they are behind."""
@@ -279,7 +282,7 @@ class FastEngine:
         n = self.n
         arena.x[:] = self.pos[:n, 0].tolist()
         arena.y[:] = self.pos[:n, 1].tolist()
-        arena.cell_of[:] = self.ri[:, K.R_CELL].tolist()
+        arena.cell_of[:] = self.ri[:, kernel.R_CELL].tolist()
         arena.cells[:] = _lists(self.cl, self.rl, 0)
         arena.layer[:] = _lists(self.cl, self.rl, 1)
         arena.moves += 1  # every cached prey mask is stale now
@@ -288,7 +291,7 @@ class FastEngine:
     def _pull_learning(self, model: PursuitModel) -> None:
         first = model.n_predators
         rules = model._knowledge.rules
-        count = int(self.cnt[K.C_RULES])
+        count = int(self.cnt[kernel.C_RULES])
         rules.keys = self.rkeys[:count].tolist()
         rules.index = {key: rule for rule, key in enumerate(rules.keys)}
         rules.q = self.rq[:count].tolist()
@@ -296,7 +299,7 @@ class FastEngine:
         learner = model._learner
         if learner.own:
             tables: list[dict[int, list[float]]] = [{} for _ in range(learner.n)]
-            used = int(self.cnt[K.C_ROWS_USED])
+            used = int(self.cnt[kernel.C_ROWS_USED])
             m = self.max_rules
             for key, row in zip(
                 self.slot_key[:used].tolist(), self.rows[:used].tolist(), strict=True
@@ -334,29 +337,29 @@ class FastEngine:
         learner.end_trial(trial, ArrayTables(self) if learner.own else None)
         lf[:, :3] = 0.0
         lf[:, 3] = learner._omega
-        self.fp[K.F_EPSILON] = learner.epsilon
+        self.fp[kernel.F_EPSILON] = learner.epsilon
 
     def clear_targets(self) -> None:
         """``model.knowledge.targets.clear()`` on the arrays."""
-        self.ki[:, K.K_IN] = 0
-        self.cnt[K.C_K_NEXT] = self.cnt[K.C_K_SIZE] = 0
-        K.k_reindex(self.kf, self.ki, self.kh, self.claims, self.fp, self.ip)
+        self.ki[:, kernel.K_IN] = 0
+        self.cnt[kernel.C_K_NEXT] = self.cnt[kernel.C_K_SIZE] = 0
+        kernel.k_reindex(self.kf, self.ki, self.kh, self.claims, self.fp, self.ip)
 
     # -- running --------------------------------------------------------------------------------
     def run(self, model: PursuitModel, u: np.ndarray, steps_before: int) -> tuple[int, int]:
         """Run up to ``len(u)`` steps (row ``t`` of ``u``: the uniforms of step ``t``).
 
         Returns:
-            ``(steps run, status)``; status :data:`seqq.kernel.ST_ENDED` when the last step
-            ended the trial (its reporters are not in :attr:`out`).
+            ``(steps run, status)``; status :data:`models.pursuit.kernel.ST_ENDED` when the last
+            step ended the trial (its reporters are not in :attr:`out`).
         """
         if self.ahead != {ARENA, LEARNING}:
             self.push(model)
-        self.cnt[K.C_STEPS] = steps_before
-        self.out = out = np.empty((len(u), K.N_OUT))
+        self.cnt[kernel.C_STEPS] = steps_before
+        self.out = out = np.empty((len(u), kernel.N_OUT))
         total = 0
         while True:
-            done, status = K.run_steps(
+            done, status = kernel.run_steps(
                 u[total:], self.pos, self.rf, self.ri, self.cl, self.rl, self.kf, self.ki,
                 self.kh, self.kfl, self.free, self.claims, self.taken, self.rindex, self.rkeys,
                 self.rq, self.ruses, self.hkey, self.hslot, self.slot_key, self.rows, self.lf,
@@ -364,13 +367,13 @@ class FastEngine:
                 self.scratch, self.seen, out[total:],
             )  # fmt: skip
             total += done
-            if status != K.ST_GROW:
+            if status != kernel.ST_GROW:
                 return total, status
-            self._ensure(int(self.cnt[K.C_ROWS_USED]) + 2 * model.n_predators)
+            self._ensure(int(self.cnt[kernel.C_ROWS_USED]) + 2 * model.n_predators)
 
     def weights(self, key: int) -> list[float]:
         """``PursuitModel.rule_weights(key)`` from the arrays."""
-        K.weights_of(
+        kernel.weights_of(
             self.rindex, self.rq, self.hkey, self.hslot, self.rows, self.fp, self.ip, key,
             self._w,
         )  # fmt: skip
@@ -387,11 +390,11 @@ class ArrayTables:
 
     def __init__(self, engine: FastEngine) -> None:
         self.engine = engine
-        used = int(engine.cnt[K.C_ROWS_USED])
+        used = int(engine.cnt[kernel.C_ROWS_USED])
         keys = engine.slot_key[:used]
         self.robot = keys // engine.max_rules
         self.rule = keys % engine.max_rules
-        self.n_rules = int(engine.cnt[K.C_RULES])
+        self.n_rules = int(engine.cnt[kernel.C_RULES])
 
     def known(self) -> list[int]:
         """:meth:`seqq.learners.DictTables.known`."""
@@ -402,7 +405,7 @@ class ArrayTables:
     ) -> Iterator[tuple[list[int], np.ndarray, np.ndarray]]:
         """:meth:`seqq.learners.DictTables.blocks`: the rows of each block's rules."""
         engine = self.engine
-        n = engine.ip[K.I_PRED]
+        n = engine.ip[kernel.I_PRED]
         wanted = np.asarray(rules, dtype=np.int64)
         column = np.searchsorted(wanted, self.rule)
         inside = column < wanted.size
@@ -435,13 +438,13 @@ class ArrayTables:
         if not columns.size:
             return
         cnt = engine.cnt
-        used = int(cnt[K.C_ROWS_USED])
+        used = int(cnt[kernel.C_ROWS_USED])
         total = used + columns.size
         engine._ensure(total)
         engine.rows[used:total] = mixed[robots, columns]
         engine.slot_key[used:total] = robots * engine.max_rules + np.asarray(block)[columns]
-        K.rebuild_hash(engine.hkey, engine.hslot, engine.slot_key, total)
-        cnt[K.C_ROWS_USED] = cnt[K.C_HASH_USED] = total
+        kernel.rebuild_hash(engine.hkey, engine.hslot, engine.slot_key, total)
+        cnt[kernel.C_ROWS_USED] = cnt[kernel.C_HASH_USED] = total
 
     def set_values(self, rule: int, values: np.ndarray) -> None:
         """:meth:`seqq.learners.DictTables.set_values`."""
@@ -451,7 +454,7 @@ class ArrayTables:
 def kernel_cached() -> bool | None:
     """True when numba's cache on disk holds the compiled kernel; None when that is unknown."""
     try:
-        index = K.run_steps._cache._cache_file._index_path  # numba's per-function index
+        index = kernel.run_steps._cache._cache_file._index_path  # numba's per-function index
     except AttributeError:
         return None
     return os.path.exists(index)
@@ -479,7 +482,7 @@ def seen_width(model: PursuitModel) -> int:
 
 def _lists(cl: np.ndarray, rl: np.ndarray, lst: int) -> list[list[int]]:
     """The members of every cell's list ``lst``, in order, as Python lists."""
-    flat, counts = K.dump_lists(cl, rl, lst)
+    flat, counts = kernel.dump_lists(cl, rl, lst)
     members = flat.tolist()
     ends = np.cumsum(counts).tolist()
     return [members[a:b] for a, b in zip([0, *ends[:-1]], ends, strict=True)]
@@ -502,30 +505,30 @@ class FastPredator(Predator):
 
     #: What it stands for: Mesa's ``model.agents_by_type`` files it under this class.
     public_type = Predator
-    heading = _field("rf", K.R_HEADING, float, "Heading, radians.")
-    _dist = _field("rf", K.R_DIST, float, "Distance to the nearest prey sensed.")
-    reward = _field("rf", K.R_REWARD, float, "Reward of the last learning step.")
-    state = _field("ri", K.R_STATE, int, "State key sensed last.")
-    rule = _field("ri", K.R_RULE, int, "Its rule number.")
-    action = _field("ri", K.R_ACTION, int, "Action of this step, or -1.")
-    prey = _field("ri", K.R_PREY, int, "Nearest sensed prey, or -1.")
-    goal = _field("ri", K.R_GOAL, int, "Prey of K it heads for, or -1.")
+    heading = _field("rf", kernel.R_HEADING, float, "Heading, radians.")
+    _dist = _field("rf", kernel.R_DIST, float, "Distance to the nearest prey sensed.")
+    reward = _field("rf", kernel.R_REWARD, float, "Reward of the last learning step.")
+    state = _field("ri", kernel.R_STATE, int, "State key sensed last.")
+    rule = _field("ri", kernel.R_RULE, int, "Its rule number.")
+    action = _field("ri", kernel.R_ACTION, int, "Action of this step, or -1.")
+    prey = _field("ri", kernel.R_PREY, int, "Nearest sensed prey, or -1.")
+    goal = _field("ri", kernel.R_GOAL, int, "Prey of K it heads for, or -1.")
 
     @property
     def mode(self) -> str:
         """``"tracking"``, ``"guided"`` or ``"searching"``."""
-        return MODES[int(self.model._fast.ri[self.index, K.R_MODE])]
+        return MODES[int(self.model._fast.ri[self.index, kernel.R_MODE])]
 
     @mode.setter
     def mode(self, value: str) -> None:
-        self.model._fast.ri[self.index, K.R_MODE] = MODES.index(value)
+        self.model._fast.ri[self.index, kernel.R_MODE] = MODES.index(value)
 
     @property
     def seen(self) -> list[int]:
         """The preys it sensed before acting in this step."""
         fast = self.model._fast
         row = fast.seen[self.index]
-        count = int(fast.ri[self.index, K.R_SEEN])
+        count = int(fast.ri[self.index, kernel.R_SEEN])
         if count > len(row):
             raise RuntimeError(
                 f"predator {self.index} sensed {count} preys at once, more than "
@@ -538,7 +541,7 @@ class FastPredator(Predator):
     def seen(self, value: list[int]) -> None:
         fast = self.model._fast
         fast.seen[self.index, : len(value)] = value
-        fast.ri[self.index, K.R_SEEN] = len(value)
+        fast.ri[self.index, kernel.R_SEEN] = len(value)
 
 
 class FastPrey(Prey):
@@ -546,8 +549,8 @@ class FastPrey(Prey):
 
     #: What it stands for: Mesa's ``model.agents_by_type`` files it under this class.
     public_type = Prey
-    heading = _field("rf", K.R_HEADING, float, "Heading, radians.")
-    state = _field("ri", K.R_STATE, int, "Last sensed mask.")
+    heading = _field("rf", kernel.R_HEADING, float, "Heading, radians.")
+    state = _field("ri", kernel.R_STATE, int, "Last sensed mask.")
 
     @property
     def surrounded(self) -> bool:
@@ -557,25 +560,3 @@ class FastPrey(Prey):
     @surrounded.setter
     def surrounded(self, value: bool) -> None:
         self.model._fast.free[self.index - self.model.n_predators] = not value
-
-
-def warm_up() -> float:
-    """Compile the kernel now (numba caches it on disk); returns the seconds it took.
-
-    ``make install`` calls it (``python -m models.pursuit.fast``), so that the first run of
-    the fast engine does not wait for the compiler; with a warm cache it takes about a second.
-    """
-    import time
-
-    from models.pursuit.model import PursuitModel
-
-    start = time.perf_counter()
-    for algorithm in ("improved", "conventional"):
-        model = PursuitModel(engine="fast", algorithm=algorithm, seed=0, n_trials=1)
-        model.advance(3)
-        model.step()
-    return time.perf_counter() - start
-
-
-if __name__ == "__main__":
-    print(f"seqq: the fast engine's kernel is ready ({warm_up():.1f} s)")

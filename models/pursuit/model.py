@@ -21,8 +21,10 @@ import mesa
 import numpy as np
 from mesa.experimental.continuous_space import ContinuousSpace
 
-from models.pursuit.agents import Predator, Prey, Robot
-from seqq import kernel, persist
+import models.pursuit.kernel as kernel
+from models.pursuit.agents import ARENA, LEARNING, Predator, Prey, Robot
+from models.pursuit.fast import FastEngine, FastPredator, FastPrey
+from seqq import persist
 from seqq.arena import Arena
 from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
@@ -165,13 +167,6 @@ MODEL_REPORTERS = {
 }
 
 TRIAL_COLUMNS = ["trial", "steps", "completed", "surrounded", "trial_epsilon", "rules", "end_step"]
-
-
-#: The parts of the state that ``engine="fast"`` holds twice, as arrays and as Python objects
-#: (:mod:`models.pursuit.fast`): the arena's cell list (and its copies of the positions),
-ARENA = "arena"
-#: and the learning state: the rules repository R, the robots' tables and reward sums, K.
-LEARNING = "learning"
 
 
 def _synced(name: str, part: str, doc: str) -> property:
@@ -338,9 +333,6 @@ class PursuitModel(mesa.Model):
         predator, prey = Predator, Prey
         self._engine = _choose_engine(type(self), p["engine"])
         if self._engine == "fast":
-            # imported here: `python -m models.pursuit.fast` (the compile step) finds it unloaded
-            from models.pursuit.fast import FastEngine, FastPredator, FastPrey
-
             self._fast = FastEngine(self)
             predator, prey = FastPredator, FastPrey
             #: Which preys are still free in this trial (shared with the fast engine).
@@ -938,7 +930,7 @@ class PursuitModel(mesa.Model):
 _COUNTS = ("s0", "searching", "sector1", "sector4")
 
 
-#: The Python methods whose work ``engine="fast"`` does compiled (:mod:`seqq.kernel`): a
+#: The Python methods whose work ``engine="fast"`` does compiled (:mod:`models.pursuit.kernel`): a
 #: subclass or a patch that changes one of them runs on the Mesa engine under ``"auto"``.
 STEP_METHODS: dict[type, tuple[str, ...]] = {
     PursuitModel: ("_agents_step", "_update_surrounded", "_inside_predator_hull"),

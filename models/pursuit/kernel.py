@@ -57,14 +57,16 @@ _SPLIT = 134217729.0  # 2 ** 27 + 1, Veltkamp's splitter
 
 
 def _drop_stale_cache() -> None:
-    """Delete the compiled cache when this module or :mod:`seqq.sensing` changed since.
+    """Delete the compiled cache when this module, or a module it compiles in, changed since.
 
-    numba checks only the source file of the function it caches. The kernel compiles the
-    sensing primitives into itself, so their file must count for its functions; and it
-    compiles them with its own bindings (:func:`_compile_sensing`), cached under
-    ``sensing.*``, so this file must count for theirs.
+    Those are :mod:`seqq.sensing` and :mod:`seqq.fpmath`. numba checks only the source file of
+    the function it caches. The kernel compiles the sensing primitives and the portable sine,
+    cosine and arctangent into itself, so their files must count for its functions; and it
+    compiles them with its own bindings (:func:`_compile_from`), cached beside their source as
+    ``sensing.*`` and ``fpmath.*``, so this file must count for theirs.
     """
     folder = Path(__file__).with_name("__pycache__")
+    theirs = Path(sensing.__file__).with_name("__pycache__")
     hasher = hashlib.sha256(Path(sensing.__file__).read_bytes())
     hasher.update(Path(fpmath.__file__).read_bytes())
     hasher.update(Path(__file__).read_bytes())
@@ -76,8 +78,12 @@ def _drop_stale_cache() -> None:
     except OSError:
         pass
     try:
-        for pattern in ("kernel.*.nb[ic]", "sensing.*.nb[ic]", "fpmath.*.nb[ic]"):
-            for path in folder.glob(pattern):
+        for where, pattern in (
+            (folder, "kernel.*.nb[ic]"),
+            (theirs, "sensing.*.nb[ic]"),
+            (theirs, "fpmath.*.nb[ic]"),
+        ):
+            for path in where.glob(pattern):
                 path.unlink()
         folder.mkdir(exist_ok=True)
         stamp.write_text(digest)
