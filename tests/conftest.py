@@ -36,8 +36,11 @@ def pytest_configure(config: pytest.Config) -> None:
     if engine != "auto":
         from models.pursuit import model
 
+        from seqq.params import keyword_signature
+
         param = model.PARAMETERS["engine"]
         model.PARAMETERS["engine"] = dataclasses.replace(param, default=engine)
+        model.PursuitModel.__signature__ = keyword_signature(model.PARAMETERS)
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
