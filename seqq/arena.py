@@ -8,7 +8,7 @@ geometry that the learning does not care about:
 - a cell list (a uniform grid of buckets) so that every neighbour query costs O(1) at a fixed
   density instead of O(N): the cell size is the sensing radius;
 - straight moves that are cut short where they would leave the arena or bring the mover closer
-  than ``min_distance`` to any other robot, checked along the whole segment (NOTES gap 9: a
+  than ``min_distance`` to any other robot, checked along the whole segment (algorithm.md gap 9: a
   diagonal step must not pass between two robots);
 - random placement that keeps ``min_distance`` and fails fast, with a clear message, when the
   arena is too crowded.
@@ -244,7 +244,7 @@ class Arena:
                             return False
         return True
 
-    # -- movement (NOTES gap 9) --------------------------------------------------------------
+    # -- movement (algorithm.md gap 9) ------------------------------------------------------------
     def free_travel(self, i: int, ux: float, uy: float, length: float) -> float:
         """How far robot ``i`` can go along the unit vector ``(ux, uy)``, up to ``length``.
 

@@ -1,4 +1,4 @@
-"""How a predator that senses nothing uses the knowledge base K (NOTES gap 6).
+"""How a predator that senses nothing uses the knowledge base K (algorithm.md gap 6).
 
 The paper: "Once a predator detects the prey, all of them will track it on the basis of
 knowledge sharing." Sending every predator without a sighting to the same nearest entry of K

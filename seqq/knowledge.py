@@ -10,8 +10,8 @@
   (eq. 5), which is the random search.
 - :class:`SharedKnowledge` bundles the two: the model-level object ``model.knowledge``.
 
-Forgetting targets (NOTES gap 6). Targets move, so an entry of K is refreshed on every sighting
-and dropped when it can no longer be right:
+Forgetting targets (algorithm.md gap 6). Targets move, so an entry of K is refreshed on every
+sighting and dropped when it can no longer be right:
 
 1. its prey is surrounded (it is caught; it no longer needs following);
 2. a predator that was heading for it comes within sensing range of the stored position and does

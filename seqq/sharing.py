@@ -5,7 +5,7 @@ cooperative Q-learning" (IEEE Trans. SMC-B 32(1), 2002). There, each robot learn
 with eq. (11) at every step, and from time to time a *sharing step* replaces every robot's table
 by a weighted mean of the team's tables, ``Q_i <- sum_j W_ij Q_j``. Read literally, eqs. (14)-(15)
 would replace eq. (11) and so learn nothing from rewards; they are read as that sharing step
-(NOTES gap 4).
+(algorithm.md gap 4).
 
 Eq. (13) as printed, ``W_ij = (e_j - e_i) / sum_k e_k`` for ``e_j > e_i``, gives rows that do not
 sum to 1 and divides by zero or by a negative sum when the expertise values are not all positive.

@@ -1,4 +1,4 @@
-"""When a prey counts as surrounded (NOTES gap 8), and what a prey senses around it.
+"""When a prey counts as surrounded (algorithm.md gap 8), and what a prey senses around it.
 
 The paper never defines "surround". Two rules are offered; the model's ``surround`` parameter
 picks one, and the reproduction reports both, because the choice changes the results a lot.
@@ -13,7 +13,7 @@ picks one, and the reproduction reports both, because the choice changes the res
     The prey lies strictly inside the convex hull of the predators within the sensing radius,
     that is, the largest angular gap between their bearings is below pi. Walls do not help.
 
-A prey's own state (NOTES gap 2) marks the sectors holding a robot or a wall: the same mask.
+A prey's own state (algorithm.md gap 2) marks the sectors holding a robot or a wall: the same mask.
 """
 
 from __future__ import annotations

@@ -35,7 +35,6 @@ def pytest_configure(config: pytest.Config) -> None:
     engine = config.getoption("--engine")
     if engine != "auto":
         from models.pursuit import model
-
         from seqq.params import keyword_signature
 
         param = model.PARAMETERS["engine"]

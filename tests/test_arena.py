@@ -112,7 +112,7 @@ def test_is_free_is_strict():
     assert arena.is_free(5.0, 5.0, 0.5, exclude=0)
 
 
-# --- moves (NOTES gap 9) -------------------------------------------------------------------
+# --- moves (algorithm.md gap 9) ------------------------------------------------------------------
 
 
 def test_straight_move_is_cut_at_the_contact_point():

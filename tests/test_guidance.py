@@ -1,4 +1,5 @@
-"""Specification of seqq.guidance: how a predator that senses nothing uses K (NOTES gap 6)."""
+"""Specification of seqq.guidance: how a predator that senses nothing uses K (algorithm.md
+gap 6)."""
 
 from __future__ import annotations
 

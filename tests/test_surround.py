@@ -1,4 +1,4 @@
-"""Specification of seqq.surround: when a prey counts as surrounded (NOTES gap 8)."""
+"""Specification of seqq.surround: when a prey counts as surrounded (algorithm.md gap 8)."""
 
 from __future__ import annotations
 
@@ -140,7 +140,7 @@ def test_six_robots_sixty_degrees_apart_block_every_sector():
 def test_four_or_five_robots_also_block_every_sector(count):
     # a sector is blocked when a disc overlaps it: a disc centred within 30 degrees of a
     # 45-degree sector overlaps it, so centres 90 (or 72) degrees apart leave no sector
-    # without one, although gaps remain between the discs (NOTES gap 8: 16 predators can
+    # without one, although gaps remain between the discs (algorithm.md gap 8: 16 predators can
     # surround 4 preys)
     for offset in (0.0, 0.1, 0.4):
         assert mask_of([(5.0, 5.0), *ring(5.0, 5.0, count, 0.6, offset)]) == FULL

@@ -52,7 +52,7 @@ class Robot(ContinuousSpaceAgent):
     Attributes:
         index: Row in the arena.
         heading: Direction of the last commanded move, radians; sectors and actions are
-            counted from it (NOTES gap 1). Always 0 with ``frame="world"``.
+            counted from it (algorithm.md gap 1). Always 0 with ``frame="world"``.
     """
 
     def __init__(self, model: PursuitModel, index: int) -> None:
@@ -113,7 +113,7 @@ class Predator(Robot):
         self._dist = 0.0
 
     def _observe(self, first: bool) -> int:
-        """Sense the free preys within the radius; return the state key (NOTES gap 2).
+        """Sense the free preys within the radius; return the state key (algorithm.md gap 2).
 
         With ``first`` (before acting) it also remembers the preys seen and the nearest one,
         and, when the algorithm uses K, records every sighting there.

@@ -3,8 +3,8 @@
 Twenty predators learn to follow and surround four preys in a bounded 10 x 10 arena. Each step,
 the predators act one at a time in a fixed order (index order), then the preys flee. A trial ends
 when every prey is surrounded or after ``max_trial_steps`` steps; the robots are then placed at
-random again and the learned rules carry over (NOTES gap 10). After ``n_trials`` trials the run
-ends.
+random again and the learned rules carry over (algorithm.md gap 10). After ``n_trials`` trials
+the run ends.
 
 Every random number comes from ``model.rng`` (a :class:`numpy.random.Generator` seeded by Mesa):
 the placement draws one point per attempt, and every step draws one uniform number per robot
@@ -422,7 +422,7 @@ class PursuitModel(mesa.Model):
 
     # -- trials ------------------------------------------------------------------------------
     def _start_trial(self) -> None:
-        """Place every robot at random again; the learned rules carry over (NOTES gap 10)."""
+        """Place every robot at random again; the rules carry over (algorithm.md gap 10)."""
         self.trial += 1
         self.trial_step = 0
         self._trial_over = False
@@ -657,7 +657,7 @@ class PursuitModel(mesa.Model):
     # -- reporters ---------------------------------------------------------------------------
     @property
     def searching(self) -> int:
-        """Predators with no target information this step (Figure 4; NOTES gap 11).
+        """Predators with no target information this step (Figure 4; algorithm.md gap 11).
 
         They sensed no prey and K had no target for them, so they searched at random.
         """
