@@ -1,0 +1,44 @@
+"""The names users import, where the README and docs put them, keep working."""
+
+from __future__ import annotations
+
+import importlib
+
+import pytest
+
+DOCUMENTED = [
+    ("models.pursuit", ["PursuitModel", "Predator", "Prey", "PARAMETERS"]),
+    ("models.foraging", ["ForagingModel", "Forager", "PARAMETERS"]),
+    ("seqq.batch", ["run_sweep", "load_results", "plan_runs", "dask_executor"]),
+    ("seqq.sensing", ["sector_bits", "sector_of", "bits_to_key"]),
+    ("seqq.sharing", ["wss_weights", "wss_mix", "expertise", "team_weights"]),
+    ("seqq.knowledge", ["SharedKnowledge", "RulesRepository", "KnowledgeBase", "Target"]),
+    ("seqq.learners", ["ALGORITHMS", "TeamLearner", "settings_for"]),
+    ("seqq.fpmath", ["sin", "cos", "atan2", "ordered_sum"]),
+    ("seqq.toolkit", ["LearningModel", "LearningRobot", "moore_bits", "sector_key"]),
+    ("seqq.cli", ["main", "UsageError"]),
+]
+
+
+@pytest.mark.parametrize(("module", "names"), DOCUMENTED)
+def test_documented_names_import(module: str, names: list[str]) -> None:
+    imported = importlib.import_module(module)
+    missing = [name for name in names if not hasattr(imported, name)]
+    assert not missing, f"{module} lacks {missing}"
+
+
+def test_every_public_name_is_defined() -> None:
+    for module, _ in DOCUMENTED:
+        imported = importlib.import_module(module)
+        for name in getattr(imported, "__all__", []):
+            assert hasattr(imported, name), f"{module}.__all__ names {name}, which is not there"
+
+
+def test_knowledge_loads_through_its_documented_method(tmp_path) -> None:
+    from models.pursuit import PursuitModel
+    from seqq.knowledge import SharedKnowledge
+
+    model = PursuitModel(seed=1, n_trials=1, max_trial_steps=10)
+    model.run_model()
+    loaded = SharedKnowledge.load(model.knowledge.save(tmp_path / "team.json"))
+    assert loaded.rules.keys == model.knowledge.rules.keys
