@@ -7,6 +7,7 @@
 - State providers: :func:`moore_bits` (the 8 Moore directions of a Mesa grid) and
   :func:`sector_key` (the paper's sectors on a continuous space).
 - :func:`model_params`: the inputs of Mesa's ``SolaraViz`` made from the parameter table.
+- :mod:`seqq.toolkit.env`: a model as a PettingZoo environment (the ``marl`` extra).
 
 docs/toolkit.md builds a model with them step by step; ``models/foraging`` is a full one.
 """
