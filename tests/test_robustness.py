@@ -15,6 +15,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from test_model import run_checked
 
+from models.foraging import PARAMETERS as FORAGING_PARAMETERS
 from models.pursuit import PARAMETERS, PursuitModel
 from seqq.arena import max_random_packing
 from seqq.cli import main
@@ -310,6 +311,20 @@ def workdir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 @given(tokens=st.lists(TOKENS, max_size=8))
 def test_fuzzed_run_command_lines_never_trace_back(workdir: Path, tokens: list[str]) -> None:
     check_outcome(*call(["run", *tokens, *QUICK]))
+
+
+FORAGING_FLAGS = [f"--{name.replace('_', '-')}" for name in FORAGING_PARAMETERS]
+FORAGING_TOKENS = st.one_of(
+    st.sampled_from(FORAGING_FLAGS), st.sampled_from(VALUES), st.text(max_size=8)
+)
+FORAGING_QUICK = ["--model", "models.foraging:ForagingModel", "--max-steps", "4"]
+
+
+@FUZZ
+@given(tokens=st.lists(FORAGING_TOKENS, max_size=8))
+def test_fuzzed_foraging_command_lines_never_trace_back(workdir: Path, tokens: list[str]) -> None:
+    """The second model's flags and values too: one line and status 2 for any bad one."""
+    check_outcome(*call(["run", *FORAGING_QUICK, *tokens, "--max-trial-steps", "3"]))
 
 
 @FUZZ
