@@ -13,9 +13,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["app_command", "app_path"]
+from seqq.usage import EXIT_BAD_INPUT
 
-EXIT_BAD_INPUT = 2
+__all__ = ["app_command", "app_path"]
 
 
 def app_path() -> Path:

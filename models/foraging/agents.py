@@ -48,8 +48,6 @@ class Forager(LearningRobot, CellAgent):
         if self.carrying:
             x, y = self.cell.coordinate
             nx, ny = model.nest
-            if (x, y) == (nx, ny):
-                return CARRYING | 1
             return CARRYING | (1 << moore_direction(nx - x, ny - y))
         food = model.food
         record = model.learner.settings.knowledge_base
