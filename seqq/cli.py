@@ -38,9 +38,6 @@ NEEDS = {
 ALIASES = {"n_trials": ["--trials"], "knowledge": ["--load-knowledge"]}
 
 
-_Parser = Parser  # the name the commands used before seqq.usage
-
-
 def missing_modules(names: Sequence[str]) -> list[str]:
     """The modules of ``names`` that cannot be imported here."""
     return [name for name in names if importlib.util.find_spec(name) is None]
@@ -133,8 +130,8 @@ def _write_frame(frame: Any, path: Path) -> None:
 
 
 # -- seqq run ------------------------------------------------------------------------------
-def _run_parser(table: dict[str, Param]) -> _Parser:
-    parser = _Parser(
+def _run_parser(table: dict[str, Param]) -> Parser:
+    parser = Parser(
         prog="seqq run",
         description="Run one model and print its trials (steps, completed) and a summary.",
     )
@@ -167,7 +164,7 @@ def _run_parser(table: dict[str, Param]) -> _Parser:
 
 def run_command(argv: Sequence[str]) -> int:
     """``seqq run``: build the model from flags, run it, print and optionally save the data."""
-    pre = _Parser(add_help=False)
+    pre = Parser(add_help=False)
     pre.add_argument("--model", default=DEFAULT_MODEL)
     known, _ = pre.parse_known_args(argv)
     model_cls = load_model_class(known.model)
@@ -294,7 +291,7 @@ def _report_command(argv: Sequence[str]) -> int:
 def _sweep_command(argv: Sequence[str]) -> int:
     from seqq.sweepfile import add_sweep_arguments, sweep_command
 
-    parser = _Parser(prog="seqq sweep", description="Run a sweep file into a results folder.")
+    parser = Parser(prog="seqq sweep", description="Run a sweep file into a results folder.")
     add_sweep_arguments(parser)
     return sweep_command(parser.parse_args(argv))
 
