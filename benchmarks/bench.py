@@ -329,7 +329,7 @@ def reproduce_seconds(quick: bool = True) -> float:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (env.get("PYTHONPATH"), str(ROOT)) if p)
     with tempfile.TemporaryDirectory() as out:
-        args = [sys.executable, "-m", "seqq.cli", "reproduce", "--out", out, "--no-progress"]
+        args = [sys.executable, "-m", "seqq", "reproduce", "--out", out, "--no-progress"]
         start = time.perf_counter()
         subprocess.run(
             [*args, *(["--quick"] if quick else [])],

@@ -1,4 +1,4 @@
-"""Tests of seqq.batch: seeds, tables, executors, resume and failures."""
+"""Tests of seqq.experiments.batch: seeds, tables, executors, resume and failures."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from seqq.batch import (
+from seqq.experiments.batch import (
     MAX_SEED,
     Results,
     SweepAbortedError,
@@ -248,7 +248,7 @@ def test_processes_give_the_same_results_as_serial(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_dask_local_cluster_gives_the_same_results_as_serial(tmp_path: Path) -> None:
     pytest.importorskip("distributed", reason="the dask extra is not installed")
-    from seqq.batch import dask_executor
+    from seqq.experiments.batch import dask_executor
 
     sweep(tmp_path / "serial")
     with dask_executor(n_workers=2) as executor:
@@ -392,7 +392,7 @@ def test_killed_driver_resumes_without_loss_or_duplicates(tmp_path: Path) -> Non
         textwrap.dedent(
             f"""
             import sys
-            from seqq.batch import run_sweep
+            from seqq.experiments.batch import run_sweep
             from tests.toy_model import ToyModel
 
             if __name__ == "__main__":

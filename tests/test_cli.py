@@ -8,7 +8,7 @@ import sys
 import pandas as pd
 import pytest
 
-from seqq.cli import main
+from seqq.experiments.cli import main
 
 
 def test_run_prints_trials_and_summary(capsys: pytest.CaptureFixture) -> None:
@@ -70,7 +70,7 @@ def test_help_shows_defaults_and_ranges(capsys) -> None:
 
 def test_console_script_entry_point_runs() -> None:
     proc = subprocess.run(
-        [sys.executable, "-m", "seqq.cli", "run", "--n-trials", "0"],
+        [sys.executable, "-m", "seqq.experiments.cli", "run", "--n-trials", "0"],
         capture_output=True,
         text=True,
         timeout=120,
@@ -84,9 +84,9 @@ def test_console_script_entry_point_runs() -> None:
 def test_a_missing_dependency_is_one_line_before_any_work(
     command: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture, tmp_path
 ) -> None:
-    import seqq.cli
+    import seqq.experiments.cli
 
-    monkeypatch.setitem(seqq.cli.NEEDS, command, ("numpy", "seqq_no_such_module"))
+    monkeypatch.setitem(seqq.experiments.cli.NEEDS, command, ("numpy", "seqq_no_such_module"))
     assert main([command, "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
     assert err == (

@@ -198,7 +198,7 @@ def test_a_checkpoint_resumes_on_another_cpu_as_the_run_that_never_stopped(tmp_p
 
 def _reproduce(args: tuple[str, dict[str, str]]) -> Path:
     out, setting = args
-    _python(setting, "-m", "seqq.cli", "reproduce", "--quick", "--out", out, "--no-progress")
+    _python(setting, "-m", "seqq", "reproduce", "--quick", "--out", out, "--no-progress")
     return Path(out)
 
 

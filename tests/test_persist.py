@@ -15,7 +15,7 @@ import pytest
 
 from models.pursuit import PursuitModel
 from seqq import __version__
-from seqq.cli import main
+from seqq.experiments.cli import main
 from seqq.knowledge import SharedKnowledge
 from seqq.persist import (
     FORMAT,

@@ -10,13 +10,16 @@ DOCUMENTED = [
     ("models.pursuit", ["PursuitModel", "Predator", "Prey", "PARAMETERS"]),
     ("models.foraging", ["ForagingModel", "Forager", "PARAMETERS"]),
     ("seqq.batch", ["run_sweep", "load_results", "plan_runs", "dask_executor"]),
+    ("seqq.experiments.batch", ["run_sweep", "load_results", "plan_runs", "dask_executor"]),
+    ("seqq.sweepfile", ["load_sweep"]),
+    ("seqq.experiments.sweepfile", ["load_sweep", "SweepSpec"]),
     ("seqq.sensing", ["sector_bits", "sector_of", "bits_to_key"]),
     ("seqq.sharing", ["wss_weights", "wss_mix", "expertise", "team_weights"]),
     ("seqq.knowledge", ["SharedKnowledge", "RulesRepository", "KnowledgeBase", "Target"]),
     ("seqq.learners", ["ALGORITHMS", "TeamLearner", "settings_for"]),
     ("seqq.fpmath", ["sin", "cos", "atan2", "ordered_sum"]),
     ("seqq.toolkit", ["LearningModel", "LearningRobot", "moore_bits", "sector_key"]),
-    ("seqq.cli", ["main", "UsageError"]),
+    ("seqq.experiments.cli", ["main", "UsageError"]),
 ]
 
 

@@ -8,8 +8,8 @@ import re
 import pandas as pd
 import pytest
 
-from seqq.cli import main
-from seqq.reproduce import QUICK, SWEEPS, sweep_spec
+from seqq.experiments.cli import main
+from seqq.experiments.reproduce import QUICK, SWEEPS, sweep_spec
 
 pytestmark = pytest.mark.slow
 

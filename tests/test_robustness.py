@@ -18,8 +18,8 @@ from test_model import run_checked
 from models.foraging import PARAMETERS as FORAGING_PARAMETERS
 from models.pursuit import PARAMETERS, PursuitModel
 from seqq.arena import max_random_packing
-from seqq.cli import main
-from seqq.sweepfile import SweepFileError, load_sweep
+from seqq.experiments.cli import main
+from seqq.experiments.sweepfile import SweepFileError, load_sweep
 
 FUZZ = settings(
     max_examples=60,
@@ -248,7 +248,7 @@ def test_step_data_last_keeps_the_latest_row_and_every_trial() -> None:
 
 
 def test_seqq_batch_refuses_step_data_last_clearly(tmp_path) -> None:
-    from seqq.batch import run_sweep
+    from seqq.experiments.batch import run_sweep
 
     summary = run_sweep(
         PursuitModel,

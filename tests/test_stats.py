@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from seqq.stats import bootstrap_median_ratio, mann_whitney, mean_band, summarize
+from seqq.experiments.stats import bootstrap_median_ratio, mann_whitney, mean_band, summarize
 
 
 def test_summarize_by_hand() -> None:

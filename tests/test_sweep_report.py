@@ -7,7 +7,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from seqq.cli import main
+from seqq.experiments.cli import main
 
 SWEEP = """
 model = "models.foraging:ForagingModel"

@@ -1,4 +1,4 @@
-"""Tests of seqq.sweepfile: checking sweep files and the ``seqq sweep`` command."""
+"""Tests of seqq.experiments.sweepfile: checking sweep files and the ``seqq sweep`` command."""
 
 from __future__ import annotations
 
@@ -14,8 +14,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from seqq.batch import load_results
-from seqq.sweepfile import (
+from seqq.experiments.batch import load_results
+from seqq.experiments.sweepfile import (
     SweepFileError,
     SweepSpec,
     add_sweep_arguments,
@@ -295,7 +295,7 @@ def test_bad_input_from_a_real_process_prints_no_traceback(tmp_path: Path) -> No
     path = write(tmp_path, '[fixed]\nrate = 0.5\nmodel = "tests.toy_model:ToyModel"\n')
     code = (
         "import argparse, sys\n"
-        "from seqq.sweepfile import add_sweep_arguments, sweep_command\n"
+        "from seqq.experiments.sweepfile import add_sweep_arguments, sweep_command\n"
         "parser = argparse.ArgumentParser(prog='seqq sweep')\n"
         "add_sweep_arguments(parser)\n"
         "sys.exit(sweep_command(parser.parse_args(sys.argv[1:])))\n"

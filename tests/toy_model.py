@@ -1,4 +1,4 @@
-"""A tiny Mesa model for the tests of seqq.batch and seqq.sweepfile.
+"""A tiny Mesa model for the tests of seqq.experiments.batch and seqq.experiments.sweepfile.
 
 Each step draws one number from ``self.rng``; a draw below ``rate`` ends the current
 trial, and the model stops after ``n_trials`` trials. It collects the Mesa way: model

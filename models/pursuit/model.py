@@ -190,8 +190,8 @@ class LastRowCollector(mesa.DataCollector):
     """A DataCollector that keeps only the latest row of the model reporters.
 
     ``step_data="last"``: per-step memory stays constant in a long run; the tables (trials)
-    keep every row. ``mesa.batch_run`` and :mod:`seqq.batch` need one row per step, so they
-    need ``step_data="all"`` (their ``data_collection_period`` thins what they keep).
+    keep every row. ``mesa.batch_run`` and :mod:`seqq.experiments.batch` need one row per
+    step, so they need ``step_data="all"`` (their ``data_collection_period`` thins what they keep).
     """
 
     def collect(self, model: mesa.Model) -> None:
@@ -263,8 +263,8 @@ class PursuitModel(mesa.Model):
             (:data:`STEP_METHODS`): then it is ``"mesa"``, so that the change takes effect.
             :attr:`engine` tells which one runs.
         step_data: ``"all"`` (default) keeps one row of the model reporters per step, which
-            ``mesa.batch_run`` and :mod:`seqq.batch` need; ``"last"`` keeps only the latest
-            row, so a long run's memory stays bounded (the trials table is always complete).
+            ``mesa.batch_run`` and :mod:`seqq.experiments.batch` need; ``"last"`` keeps only the
+            latest row, so a long run's memory stays bounded (the trials table is always complete).
         seed: Integer seed, or None for a random one.
 
     Raises:

@@ -9,8 +9,8 @@
    between the two algorithms);
 2. one run per algorithm that records every robot's position in the first 20 trials
    (Figure 3);
-3. :func:`seqq.report.build_report` on the folder, which works on the data alone, so a sweep run
-   on a cluster can be reported on a laptop with ``seqq report DIR``.
+3. :func:`seqq.experiments.report.build_report` on the folder, which works on the data
+   alone, so a sweep run on a cluster can be reported on a laptop with ``seqq report DIR``.
 
 ``--quick`` keeps the pipeline and shrinks the work (3 replicates of 4 trials of at most 120
 steps) for smoke tests. Runs resume: running the command again into the same folder skips the
@@ -30,7 +30,7 @@ from typing import Any
 
 import pandas as pd
 
-from seqq.sweepfile import SweepSpec, load_sweep
+from seqq.experiments.sweepfile import SweepSpec, load_sweep
 
 __all__ = [
     "DEFAULT_SWEEPS",
@@ -110,9 +110,9 @@ def _write_trajectories(out: Path, quick: bool) -> tuple[float, list[str]]:
     """Record Figure 3's trajectories into ``out/trajectories.parquet``; draw Figure 3.
 
     A thread of this process runs it while the sweeps run. Returns its seconds and the paths of
-    Figure 3 (:func:`seqq.report.draw_figure3`).
+    Figure 3 (:func:`seqq.experiments.report.draw_figure3`).
     """
-    from seqq.report import arena_of, draw_figure3
+    from seqq.experiments.report import arena_of, draw_figure3
 
     t0 = time.perf_counter()
     paper = sweep_spec("paper", quick=quick)
@@ -160,7 +160,7 @@ def reproduce(
         executor: Any :class:`concurrent.futures.Executor` instead of local processes.
         display_progress: Show progress bars and summaries.
     """
-    from seqq.report import build_report
+    from seqq.experiments.report import build_report
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -219,7 +219,7 @@ def reproduce(
 
 def reproduce_command(argv: list[str]) -> int:
     """``seqq reproduce``: see the module docstring."""
-    from seqq.usage import Parser, UsageError
+    from seqq.experiments.usage import Parser, UsageError
 
     parser = Parser(prog="seqq reproduce", description=__doc__.split("\n")[0])
     parser.add_argument("--out", type=Path, default=Path("results/paper"),

@@ -1,7 +1,7 @@
 """Command-line input errors: reported in one line, exit status 2.
 
-The leaf that every command's module imports (:mod:`seqq.cli`, :mod:`seqq.reproduce`, the
-report commands), so that none of them imports another for it.
+The leaf that every command's module imports (:mod:`seqq.experiments.cli`,
+:mod:`seqq.experiments.reproduce`, the report commands), so that none of them imports another.
 """
 
 from __future__ import annotations

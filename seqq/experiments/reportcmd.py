@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from seqq.report import build_report
-from seqq.sweep_report import build_sweep_report
-from seqq.usage import Parser, UsageError
+from seqq.experiments.report import build_report
+from seqq.experiments.sweep_report import build_sweep_report
+from seqq.experiments.usage import Parser, UsageError
 
 __all__ = ["report_command"]
 

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from seqq.report import (
+from seqq.experiments.report import (
     ALPHA,
     COLORS,
     LABELS,
@@ -42,7 +42,7 @@ from seqq.report import (
     figure_ablation,
     trial_curves,
 )
-from seqq.stats import bootstrap_median_ratio, mann_whitney, mean_band
+from seqq.experiments.stats import bootstrap_median_ratio, mann_whitney, mean_band
 
 __all__ = ["build_sweep_report", "verdicts"]
 

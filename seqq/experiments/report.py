@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from seqq.batch import load_results
-from seqq.stats import bootstrap_median_ratio, mann_whitney, mean_band, summarize
+from seqq.experiments.batch import load_results
+from seqq.experiments.stats import bootstrap_median_ratio, mann_whitney, mean_band, summarize
 
 __all__ = ["arena_of", "build_report", "draw_figure3", "trial_curves"]
 

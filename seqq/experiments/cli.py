@@ -19,8 +19,8 @@ from typing import Any
 
 from seqq import __version__
 from seqq.atomic import atomic_write
+from seqq.experiments.usage import EXIT_BAD_INPUT, Parser, UsageError
 from seqq.params import Param, describe_range
-from seqq.usage import EXIT_BAD_INPUT, Parser, UsageError
 
 __all__ = ["load_model_class", "main"]
 
@@ -271,25 +271,25 @@ def _commands() -> dict[str, tuple[str, Callable[[Sequence[str]], int]]]:
         ),
         "app": (
             "serve the interactive Solara app",
-            lambda argv: importlib.import_module("seqq.appcmd").app_command(argv),
+            lambda argv: importlib.import_module("seqq.experiments.appcmd").app_command(argv),
         ),
     }
 
 
 def _reproduce_command(argv: Sequence[str]) -> int:
-    from seqq.reproduce import reproduce_command
+    from seqq.experiments.reproduce import reproduce_command
 
     return reproduce_command(list(argv))
 
 
 def _report_command(argv: Sequence[str]) -> int:
-    from seqq.reportcmd import report_command
+    from seqq.experiments.reportcmd import report_command
 
     return report_command(list(argv))
 
 
 def _sweep_command(argv: Sequence[str]) -> int:
-    from seqq.sweepfile import add_sweep_arguments, sweep_command
+    from seqq.experiments.sweepfile import add_sweep_arguments, sweep_command
 
     parser = Parser(prog="seqq sweep", description="Run a sweep file into a results folder.")
     add_sweep_arguments(parser)

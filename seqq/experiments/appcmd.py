@@ -2,7 +2,7 @@
 
 It runs ``solara run`` on ``models/pursuit/app.py``, found through the installed ``models``
 package, so it works from any folder. Solara is one of seqq's dependencies; ``seqq`` checks
-that it is there before it starts the command (:data:`seqq.cli.NEEDS`).
+that it is there before it starts the command (:data:`seqq.experiments.cli.NEEDS`).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from seqq.usage import EXIT_BAD_INPUT
+from seqq.experiments.usage import EXIT_BAD_INPUT
 
 __all__ = ["app_command", "app_path"]
 

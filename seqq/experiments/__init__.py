@@ -1,0 +1,13 @@
+"""The experiment tooling: sweeps, sweep files, reports, the reproduction and the command line.
+
+It runs any seqq model (:mod:`seqq.toolkit`) many times and reads the results:
+
+- :mod:`seqq.experiments.batch`: parameter sweeps in the manner of ``mesa.batch_run``, written to
+  a folder run by run (resumable, on local processes or Dask);
+- :mod:`seqq.experiments.sweepfile`: sweeps declared in TOML (the files in ``batch/``);
+- :mod:`seqq.experiments.stats`: the statistics of the reports (bootstrap CIs, Mann-Whitney);
+- :mod:`seqq.experiments.report` and :mod:`seqq.experiments.sweep_report`: reports with figures
+  and verdicts;
+- :mod:`seqq.experiments.reproduce`: the paper's reproduction;
+- :mod:`seqq.experiments.cli`: the ``seqq`` command.
+"""
