@@ -260,7 +260,7 @@ def test_fast_seen_room_is_the_packing_bound() -> None:
     for k, prey in enumerate(model.preys[: width + 5]):
         prey.position = (min(max(x + 0.02 * (k - 12), 0.0), 100.0), y)
     model.step()
-    assert model._fast.ri[0, kernel.R_SEEN] > width
+    assert model._fast.robot_ints[0, kernel.R_SEEN] > width
     with pytest.raises(RuntimeError, match="closer than min_distance"):
         _ = model.predators[0].seen
 

@@ -78,57 +78,59 @@ class FastEngine:
         s = model.n_sectors
         self.n = n
         self.max_rules = 2**s
-        fp = np.zeros(kernel.N_FP)
-        fp[kernel.F_WIDTH] = arena.width
-        fp[kernel.F_HEIGHT] = arena.height
-        fp[kernel.F_RADIUS] = model.sensing_radius
-        fp[kernel.F_R2] = model.sensing_radius * model.sensing_radius
-        fp[kernel.F_MAX_STEP] = model.max_step
-        fp[kernel.F_PREY_STEP] = model.prey_step
-        fp[kernel.F_MIN_DIST] = arena.min_distance
-        fp[kernel.F_BODY] = model.body_radius
-        fp[kernel.F_SECTOR_WIDTH] = model.sector_width
-        fp[kernel.F_CELL] = arena.cell_size
-        fp[kernel.F_ALPHA] = p["alpha"]
-        fp[kernel.F_GAMMA] = p["gamma"]
-        fp[kernel.F_R_APPROACH] = model.reward_approach
-        fp[kernel.F_R_AWAY] = model.reward_away
-        self.fp = fp
-        ip = np.zeros(kernel.N_IP, dtype=np.int64)
-        ip[kernel.I_PRED] = n_pred
-        ip[kernel.I_PREY] = n_prey
-        ip[kernel.I_SECTORS] = s
-        ip[kernel.I_NX] = arena.nx
-        ip[kernel.I_NY] = arena.ny
-        ip[kernel.I_EGO] = int(model.egocentric)
-        ip[kernel.I_HULL] = int(model.surround == "hull")
-        ip[kernel.I_TTL] = -1 if p["target_ttl"] is None else p["target_ttl"]
-        ip[kernel.I_MAX_TRIAL_STEPS] = model.max_trial_steps
-        ip[kernel.I_MAX_RULES] = self.max_rules
-        self.ip = ip
+        float_params = np.zeros(kernel.N_FLOAT_PARAMS)
+        float_params[kernel.F_WIDTH] = arena.width
+        float_params[kernel.F_HEIGHT] = arena.height
+        float_params[kernel.F_RADIUS] = model.sensing_radius
+        float_params[kernel.F_R2] = model.sensing_radius * model.sensing_radius
+        float_params[kernel.F_MAX_STEP] = model.max_step
+        float_params[kernel.F_PREY_STEP] = model.prey_step
+        float_params[kernel.F_MIN_DIST] = arena.min_distance
+        float_params[kernel.F_BODY] = model.body_radius
+        float_params[kernel.F_SECTOR_WIDTH] = model.sector_width
+        float_params[kernel.F_CELL] = arena.cell_size
+        float_params[kernel.F_ALPHA] = p["alpha"]
+        float_params[kernel.F_GAMMA] = p["gamma"]
+        float_params[kernel.F_R_APPROACH] = model.reward_approach
+        float_params[kernel.F_R_AWAY] = model.reward_away
+        self.float_params = float_params
+        int_params = np.zeros(kernel.N_INT_PARAMS, dtype=np.int64)
+        int_params[kernel.I_PRED] = n_pred
+        int_params[kernel.I_PREY] = n_prey
+        int_params[kernel.I_SECTORS] = s
+        int_params[kernel.I_NX] = arena.nx
+        int_params[kernel.I_NY] = arena.ny
+        int_params[kernel.I_EGO] = int(model.egocentric)
+        int_params[kernel.I_HULL] = int(model.surround == "hull")
+        int_params[kernel.I_TTL] = -1 if p["target_ttl"] is None else p["target_ttl"]
+        int_params[kernel.I_MAX_TRIAL_STEPS] = model.max_trial_steps
+        int_params[kernel.I_MAX_RULES] = self.max_rules
+        self.int_params = int_params
         self.cnt = np.zeros(kernel.N_CNT, dtype=np.int64)
         self.pos = model.space._agent_positions
-        self.rf = np.zeros((n, 3))
-        self.ri = np.full((n, kernel.N_RI), -1, dtype=np.int64)
-        self.ri[:, kernel.R_SEEN] = 0
-        self.ri[:, kernel.R_STATE] = 0
-        self.ri[:, kernel.R_RULE] = 0
-        self.cl = np.full((arena.nx * arena.ny, 5), -1, dtype=np.int64)
-        self.rl = np.full((n, 4), -1, dtype=np.int64)
-        self.kf = np.zeros((n_prey, 2))
-        self.ki = np.zeros((n_prey, 9), dtype=np.int64)
+        self.robot_floats = np.zeros((n, kernel.N_ROBOT_FLOATS))
+        self.robot_ints = np.full((n, kernel.N_ROBOT_INTS), -1, dtype=np.int64)
+        self.robot_ints[:, kernel.R_SEEN] = 0
+        self.robot_ints[:, kernel.R_STATE] = 0
+        self.robot_ints[:, kernel.R_RULE] = 0
+        self.cell_lists = np.full((arena.nx * arena.ny, kernel.N_CELL_COLUMNS), -1, dtype=np.int64)
+        self.robot_links = np.full((n, kernel.N_LINK_COLUMNS), -1, dtype=np.int64)
+        self.target_xy = np.zeros((n_prey, 2))
+        self.target_fields = np.zeros((n_prey, kernel.N_TARGET_FIELDS), dtype=np.int64)
         self._index_k(arena.width, arena.height, model.sensing_radius, n_pred, n_prey)
         self.free = np.ones(n_prey, dtype=np.bool_)
         self.claims = np.zeros(n_prey, dtype=np.int64)
         self.taken = np.zeros((n_prey, s), dtype=np.uint8)
-        self.rindex = np.full(self.max_rules, -1, dtype=np.int64)
-        self.rkeys = np.zeros(self.max_rules, dtype=np.int64)
-        self.rq = np.zeros((self.max_rules, s))
-        self.ruses = np.zeros(self.max_rules, dtype=np.int64)
+        self.rule_index = np.full(self.max_rules, -1, dtype=np.int64)
+        self.rule_keys = np.zeros(self.max_rules, dtype=np.int64)
+        self.rule_q = np.zeros((self.max_rules, s))
+        self.rule_uses = np.zeros(self.max_rules, dtype=np.int64)
         self._tables(64, 256)
-        self.lf = np.zeros((n_pred, 4))
+        #: Each predator's reward sums of the trial (all, positive, negative), and its team
+        #: weight omega.
+        self.learner_floats = np.zeros((n_pred, 4))
         # the same floats as seqq.guidance's approach directions
-        self.dirs = np.array(
+        self.approach_dirs = np.array(
             [
                 (fpmath.cos(k * kernel.TWO_PI / s), fpmath.sin(k * kernel.TWO_PI / s))
                 for k in range(s)
@@ -138,13 +140,13 @@ class FastEngine:
         #: Scratch rows for the kernel: sort keys or bearings, approach points (2), weights.
         self.scratch = np.zeros((4, max(n, s)))
         #: Each prey's cached mask: x, y, heading it was computed at; the heading of its
-        #: cached boundary rays (``pr``; NaN: none).
-        self.pc = np.zeros((n_prey, 4))
-        self.pc[:, 3] = np.nan
-        self.pr = np.zeros((n_prey, 2, s))
-        self.pm = np.full((n_prey, 2), -1, dtype=np.int64)
-        self._w = np.zeros(s)
-        #: Row i: the preys predator i sensed before acting (``ri[i, R_SEEN]`` of them).
+        #: cached boundary rays (``prey_rays``; NaN: none).
+        self.prey_cached_at = np.zeros((n_prey, 4))
+        self.prey_cached_at[:, 3] = np.nan
+        self.prey_rays = np.zeros((n_prey, 2, s))
+        self.prey_masks = np.full((n_prey, 2), -1, dtype=np.int64)
+        self._weights = np.zeros(s)
+        #: Row i: the preys predator i sensed before acting (``robot_ints[i, R_SEEN]`` of them).
         self.seen = np.zeros((n_pred, seen_width(model)), dtype=np.int32)
         #: The parts (:data:`ARENA`, :data:`LEARNING`) whose arrays are ahead of the objects.
         self.ahead: set[str] = set()
@@ -159,50 +161,50 @@ class FastEngine:
         gy = max(1, math.ceil(height / side))
         offsets = cell_offsets(gx, gy)
         margin = 1e-9 * (side + width + height)
-        self.kfl = np.array([distance_floor(b, side, margin) for b, _, _ in offsets])
+        self.offset_floors = np.array([distance_floor(b, side, margin) for b, _, _ in offsets])
         levels = n_pred + 2
-        self.kh = np.concatenate(
+        self.target_index = np.concatenate(
             [
                 np.full(gx * gy + levels, -1, dtype=np.int64),
                 np.zeros(levels, dtype=np.int64),
                 np.array([(i, j) for _, i, j in offsets], dtype=np.int64).ravel(),
             ]
         )
-        self.fp[kernel.F_KCELL] = side
-        self.ip[kernel.I_KGX] = gx
-        self.ip[kernel.I_KGY] = gy
-        self.ip[kernel.I_KM] = len(offsets)
+        self.float_params[kernel.F_KCELL] = side
+        self.int_params[kernel.I_KGX] = gx
+        self.int_params[kernel.I_KGY] = gy
+        self.int_params[kernel.I_KM] = len(offsets)
 
     def _tables(self, rows: int, slots: int) -> None:
-        self.rows = np.zeros((rows, self.ip[kernel.I_SECTORS]))
+        self.rows = np.zeros((rows, self.int_params[kernel.I_SECTORS]))
         self.slot_key = np.zeros(rows, dtype=np.int64)
-        self.hkey = np.full(slots, -1, dtype=np.int64)
-        self.hslot = np.zeros(slots, dtype=np.int64)
+        self.hash_keys = np.full(slots, -1, dtype=np.int64)
+        self.hash_slots = np.zeros(slots, dtype=np.int64)
 
     def _ensure(self, rows: int) -> None:
         """Room for ``rows`` own-table rows, with the hash at most half full."""
-        if rows <= self.rows.shape[0] and 2 * rows <= self.hkey.size:
+        if rows <= self.rows.shape[0] and 2 * rows <= self.hash_keys.size:
             return
         used = int(self.cnt[kernel.C_ROWS_USED])
         size = self.rows.shape[0]
         while size < rows:
             size *= 2
-        slots = self.hkey.size
+        slots = self.hash_keys.size
         while slots < 2 * rows:
             slots *= 2
         old_rows, old_keys = self.rows, self.slot_key
         self._tables(size, slots)
         self.rows[:used] = old_rows[:used]
         self.slot_key[:used] = old_keys[:used]
-        kernel.rebuild_hash(self.hkey, self.hslot, self.slot_key, used)
+        kernel.rebuild_hash(self.hash_keys, self.hash_slots, self.slot_key, used)
 
     # -- Python objects <-> arrays -------------------------------------------------------------
     def push(self, model: PursuitModel) -> None:
         """Copy the Python objects of the parts not :attr:`ahead` into the arrays."""
         cnt = self.cnt
         cnt[kernel.C_MOVES] = 0
-        self.pm[:, 0] = -1  # the preys' cached masks may be stale
-        self.fp[kernel.F_EPSILON] = model._learner.epsilon
+        self.prey_masks[:, 0] = -1  # the preys' cached masks may be stale
+        self.float_params[kernel.F_EPSILON] = model._learner.epsilon
         cnt[kernel.C_SURROUNDED] = model.n_preys - int(np.count_nonzero(self.free))
         cnt[kernel.C_TRIAL_STEP] = model.trial_step
         if ARENA not in self.ahead:
@@ -216,23 +218,23 @@ class FastEngine:
         cells = arena.cells
         order = np.fromiter((i for members in cells for i in members), np.int64, self.n)
         cell = np.repeat(np.arange(len(cells)), [len(members) for members in cells])
-        kernel.link_all(order, cell, self.cl, self.rl, model.n_predators)
-        self.ri[:, kernel.R_CELL] = arena.cell_of
+        kernel.link_all(order, cell, self.cell_lists, self.robot_links, model.n_predators)
+        self.robot_ints[:, kernel.R_CELL] = arena.cell_of
 
     def _push_learning(self, model: PursuitModel) -> None:
         rules = model._knowledge.rules
         count = len(rules)
-        self.rindex[:] = -1
-        self.rindex[rules.keys] = np.arange(count)
-        self.rkeys[:count] = rules.keys
-        self.rq[:count] = rules.q
-        self.ruses[:count] = rules.uses
+        self.rule_index[:] = -1
+        self.rule_index[rules.keys] = np.arange(count)
+        self.rule_keys[:count] = rules.keys
+        self.rule_q[:count] = rules.q
+        self.rule_uses[:count] = rules.uses
         cnt = self.cnt
         cnt[kernel.C_RULES] = count
         learner = model._learner
-        self.ip[kernel.I_TABLE] = _TABLES[learner.settings.table]
-        self.ip[kernel.I_USE_K] = int(learner.settings.knowledge_base)
-        self.ip[kernel.I_SEQUENTIAL] = int(learner.settings.sequential)
+        self.int_params[kernel.I_TABLE] = _TABLES[learner.settings.table]
+        self.int_params[kernel.I_USE_K] = int(learner.settings.knowledge_base)
+        self.int_params[kernel.I_SEQUENTIAL] = int(learner.settings.sequential)
         keys: list[int] = []
         values: list[list[float]] = []
         m = self.max_rules
@@ -246,22 +248,29 @@ class FastEngine:
         if used:
             self.rows[:used] = values
             self.slot_key[:used] = keys
-        kernel.rebuild_hash(self.hkey, self.hslot, self.slot_key, used)
+        kernel.rebuild_hash(self.hash_keys, self.hash_slots, self.slot_key, used)
         cnt[kernel.C_ROWS_USED] = cnt[kernel.C_HASH_USED] = used
         if model.n_predators:
-            self.lf[:, 0] = learner.reward_now
-            self.lf[:, 1] = learner.pos_now
-            self.lf[:, 2] = learner.neg_now
-            self.lf[:, 3] = learner._omega
+            self.learner_floats[:, 0] = learner.reward_now
+            self.learner_floats[:, 1] = learner.pos_now
+            self.learner_floats[:, 2] = learner.neg_now
+            self.learner_floats[:, 3] = learner._omega
         targets = model._knowledge.targets.targets
         first = model.n_predators
-        self.ki[:, 0] = 0
+        fields = self.target_fields
+        fields[:, kernel.K_IN] = 0
         for rank, (prey, t) in enumerate(targets.items()):
             p = prey - first
-            self.kf[p] = (t.x, t.y)
-            self.ki[p, :4] = (1, t.moving, t.seen_at, rank)
+            self.target_xy[p] = (t.x, t.y)
+            fields[p, kernel.K_IN : kernel.K_ORDER + 1] = (1, t.moving, t.seen_at, rank)
         cnt[kernel.C_K_NEXT] = cnt[kernel.C_K_SIZE] = len(targets)
-        kernel.k_reindex(self.kf, self.ki, self.kh, self.claims, self.fp, self.ip)
+        self._reindex_targets()
+
+    def _reindex_targets(self) -> None:
+        kernel.k_reindex(
+            self.target_xy, self.target_fields, self.target_index, self.claims,
+            self.float_params, self.int_params,
+        )  # fmt: skip
 
     def pull(self, model: PursuitModel, part: str) -> None:
         """Bring the Python objects of ``part`` up to date with the arrays, if they are behind."""
@@ -282,9 +291,9 @@ class FastEngine:
         n = self.n
         arena.x[:] = self.pos[:n, 0].tolist()
         arena.y[:] = self.pos[:n, 1].tolist()
-        arena.cell_of[:] = self.ri[:, kernel.R_CELL].tolist()
-        arena.cells[:] = _lists(self.cl, self.rl, 0)
-        arena.layer[:] = _lists(self.cl, self.rl, 1)
+        arena.cell_of[:] = self.robot_ints[:, kernel.R_CELL].tolist()
+        arena.cells[:] = _lists(self.cell_lists, self.robot_links, 0)
+        arena.layer[:] = _lists(self.cell_lists, self.robot_links, 1)
         arena.moves += 1  # every cached prey mask is stale now
         arena.stamp = [arena.moves] * len(arena.stamp)
 
@@ -292,10 +301,10 @@ class FastEngine:
         first = model.n_predators
         rules = model._knowledge.rules
         count = int(self.cnt[kernel.C_RULES])
-        rules.keys = self.rkeys[:count].tolist()
+        rules.keys = self.rule_keys[:count].tolist()
         rules.index = {key: rule for rule, key in enumerate(rules.keys)}
-        rules.q = self.rq[:count].tolist()
-        rules.uses = self.ruses[:count].tolist()
+        rules.q = self.rule_q[:count].tolist()
+        rules.uses = self.rule_uses[:count].tolist()
         learner = model._learner
         if learner.own:
             tables: list[dict[int, list[float]]] = [{} for _ in range(learner.n)]
@@ -306,19 +315,20 @@ class FastEngine:
             ):
                 tables[key // m][key % m] = row
             learner.tables = tables
-        learner.reward_now = self.lf[:, 0].tolist()
-        learner.pos_now = self.lf[:, 1].tolist()
-        learner.neg_now = self.lf[:, 2].tolist()
+        learner.reward_now = self.learner_floats[:, 0].tolist()
+        learner.pos_now = self.learner_floats[:, 1].tolist()
+        learner.neg_now = self.learner_floats[:, 2].tolist()
         targets = model._knowledge.targets.targets
         targets.clear()
-        known = np.flatnonzero(self.ki[:, 0])
-        for p in known[np.argsort(self.ki[known, 3], kind="stable")].tolist():
+        fields = self.target_fields
+        known = np.flatnonzero(fields[:, kernel.K_IN])
+        for p in known[np.argsort(fields[known, kernel.K_ORDER], kind="stable")].tolist():
             targets[first + p] = Target(
                 first + p,
-                float(self.kf[p, 0]),
-                float(self.kf[p, 1]),
-                int(self.ki[p, 1]),
-                int(self.ki[p, 2]),
+                float(self.target_xy[p, 0]),
+                float(self.target_xy[p, 1]),
+                int(fields[p, kernel.K_MOVING]),
+                int(fields[p, kernel.K_SEEN]),
             )
 
     # -- trials on the arrays -------------------------------------------------------------------
@@ -330,20 +340,20 @@ class FastEngine:
         are brought over, and back.
         """
         learner = model._learner
-        lf = self.lf
-        learner.reward_now = lf[:, 0].tolist()
-        learner.pos_now = lf[:, 1].tolist()
-        learner.neg_now = lf[:, 2].tolist()
+        learner_floats = self.learner_floats
+        learner.reward_now = learner_floats[:, 0].tolist()
+        learner.pos_now = learner_floats[:, 1].tolist()
+        learner.neg_now = learner_floats[:, 2].tolist()
         learner.end_trial(trial, ArrayTables(self) if learner.own else None)
-        lf[:, :3] = 0.0
-        lf[:, 3] = learner._omega
-        self.fp[kernel.F_EPSILON] = learner.epsilon
+        learner_floats[:, :3] = 0.0
+        learner_floats[:, 3] = learner._omega
+        self.float_params[kernel.F_EPSILON] = learner.epsilon
 
     def clear_targets(self) -> None:
         """``model.knowledge.targets.clear()`` on the arrays."""
-        self.ki[:, kernel.K_IN] = 0
+        self.target_fields[:, kernel.K_IN] = 0
         self.cnt[kernel.C_K_NEXT] = self.cnt[kernel.C_K_SIZE] = 0
-        kernel.k_reindex(self.kf, self.ki, self.kh, self.claims, self.fp, self.ip)
+        self._reindex_targets()
 
     # -- running --------------------------------------------------------------------------------
     def run(self, model: PursuitModel, u: np.ndarray, steps_before: int) -> tuple[int, int]:
@@ -360,11 +370,13 @@ class FastEngine:
         total = 0
         while True:
             done, status = kernel.run_steps(
-                u[total:], self.pos, self.rf, self.ri, self.cl, self.rl, self.kf, self.ki,
-                self.kh, self.kfl, self.free, self.claims, self.taken, self.rindex, self.rkeys,
-                self.rq, self.ruses, self.hkey, self.hslot, self.slot_key, self.rows, self.lf,
-                self.dirs, self.cnt, self.fp, self.ip, self.near, self.pr, self.pc, self.pm,
-                self.scratch, self.seen, out[total:],
+                u[total:], self.pos, self.robot_floats, self.robot_ints, self.cell_lists,
+                self.robot_links, self.target_xy, self.target_fields, self.target_index,
+                self.offset_floors, self.free, self.claims, self.taken, self.rule_index,
+                self.rule_keys, self.rule_q, self.rule_uses, self.hash_keys, self.hash_slots,
+                self.slot_key, self.rows, self.learner_floats, self.approach_dirs, self.cnt,
+                self.float_params, self.int_params, self.near, self.prey_rays, self.prey_cached_at,
+                self.prey_masks, self.scratch, self.seen, out[total:],
             )  # fmt: skip
             total += done
             if status != kernel.ST_GROW:
@@ -374,10 +386,10 @@ class FastEngine:
     def weights(self, key: int) -> list[float]:
         """``PursuitModel.rule_weights(key)`` from the arrays."""
         kernel.weights_of(
-            self.rindex, self.rq, self.hkey, self.hslot, self.rows, self.fp, self.ip, key,
-            self._w,
+            self.rule_index, self.rule_q, self.hash_keys, self.hash_slots, self.rows,
+            self.float_params, self.int_params, key, self._weights,
         )  # fmt: skip
-        return self._w.tolist()
+        return self._weights.tolist()
 
 
 class ArrayTables:
@@ -405,7 +417,7 @@ class ArrayTables:
     ) -> Iterator[tuple[list[int], np.ndarray, np.ndarray]]:
         """:meth:`seqq.learners.DictTables.blocks`: the rows of each block's rules."""
         engine = self.engine
-        n = engine.ip[kernel.I_PRED]
+        n = engine.int_params[kernel.I_PRED]
         wanted = np.asarray(rules, dtype=np.int64)
         column = np.searchsorted(wanted, self.rule)
         inside = column < wanted.size
@@ -443,12 +455,12 @@ class ArrayTables:
         engine._ensure(total)
         engine.rows[used:total] = mixed[robots, columns]
         engine.slot_key[used:total] = robots * engine.max_rules + np.asarray(block)[columns]
-        kernel.rebuild_hash(engine.hkey, engine.hslot, engine.slot_key, total)
+        kernel.rebuild_hash(engine.hash_keys, engine.hash_slots, engine.slot_key, total)
         cnt[kernel.C_ROWS_USED] = cnt[kernel.C_HASH_USED] = total
 
     def set_values(self, rule: int, values: np.ndarray) -> None:
         """:meth:`seqq.learners.DictTables.set_values`."""
-        self.engine.rq[rule] = values
+        self.engine.rule_q[rule] = values
 
 
 def kernel_cached() -> bool | None:
@@ -480,9 +492,9 @@ def seen_width(model: PursuitModel) -> int:
     return int(min(n_prey, 4.0 * r * (r + d) / (d * d) + 2.0))
 
 
-def _lists(cl: np.ndarray, rl: np.ndarray, lst: int) -> list[list[int]]:
+def _lists(cell_lists: np.ndarray, robot_links: np.ndarray, lst: int) -> list[list[int]]:
     """The members of every cell's list ``lst``, in order, as Python lists."""
-    flat, counts = kernel.dump_lists(cl, rl, lst)
+    flat, counts = kernel.dump_lists(cell_lists, robot_links, lst)
     members = flat.tolist()
     ends = np.cumsum(counts).tolist()
     return [members[a:b] for a, b in zip([0, *ends[:-1]], ends, strict=True)]
@@ -505,30 +517,30 @@ class FastPredator(Predator):
 
     #: What it stands for: Mesa's ``model.agents_by_type`` files it under this class.
     public_type = Predator
-    heading = _field("rf", kernel.R_HEADING, float, "Heading, radians.")
-    _dist = _field("rf", kernel.R_DIST, float, "Distance to the nearest prey sensed.")
-    reward = _field("rf", kernel.R_REWARD, float, "Reward of the last learning step.")
-    state = _field("ri", kernel.R_STATE, int, "State key sensed last.")
-    rule = _field("ri", kernel.R_RULE, int, "Its rule number.")
-    action = _field("ri", kernel.R_ACTION, int, "Action of this step, or -1.")
-    prey = _field("ri", kernel.R_PREY, int, "Nearest sensed prey, or -1.")
-    goal = _field("ri", kernel.R_GOAL, int, "Prey of K it heads for, or -1.")
+    heading = _field("robot_floats", kernel.R_HEADING, float, "Heading, radians.")
+    _dist = _field("robot_floats", kernel.R_DIST, float, "Distance to the nearest prey sensed.")
+    reward = _field("robot_floats", kernel.R_REWARD, float, "Reward of the last learning step.")
+    state = _field("robot_ints", kernel.R_STATE, int, "State key sensed last.")
+    rule = _field("robot_ints", kernel.R_RULE, int, "Its rule number.")
+    action = _field("robot_ints", kernel.R_ACTION, int, "Action of this step, or -1.")
+    prey = _field("robot_ints", kernel.R_PREY, int, "Nearest sensed prey, or -1.")
+    goal = _field("robot_ints", kernel.R_GOAL, int, "Prey of K it heads for, or -1.")
 
     @property
     def mode(self) -> str:
         """``"tracking"``, ``"guided"`` or ``"searching"``."""
-        return MODES[int(self.model._fast.ri[self.index, kernel.R_MODE])]
+        return MODES[int(self.model._fast.robot_ints[self.index, kernel.R_MODE])]
 
     @mode.setter
     def mode(self, value: str) -> None:
-        self.model._fast.ri[self.index, kernel.R_MODE] = MODES.index(value)
+        self.model._fast.robot_ints[self.index, kernel.R_MODE] = MODES.index(value)
 
     @property
     def seen(self) -> list[int]:
         """The preys it sensed before acting in this step."""
         fast = self.model._fast
         row = fast.seen[self.index]
-        count = int(fast.ri[self.index, kernel.R_SEEN])
+        count = int(fast.robot_ints[self.index, kernel.R_SEEN])
         if count > len(row):
             raise RuntimeError(
                 f"predator {self.index} sensed {count} preys at once, more than "
@@ -541,7 +553,7 @@ class FastPredator(Predator):
     def seen(self, value: list[int]) -> None:
         fast = self.model._fast
         fast.seen[self.index, : len(value)] = value
-        fast.ri[self.index, kernel.R_SEEN] = len(value)
+        fast.robot_ints[self.index, kernel.R_SEEN] = len(value)
 
 
 class FastPrey(Prey):
@@ -549,8 +561,8 @@ class FastPrey(Prey):
 
     #: What it stands for: Mesa's ``model.agents_by_type`` files it under this class.
     public_type = Prey
-    heading = _field("rf", kernel.R_HEADING, float, "Heading, radians.")
-    state = _field("ri", kernel.R_STATE, int, "Last sensed mask.")
+    heading = _field("robot_floats", kernel.R_HEADING, float, "Heading, radians.")
+    state = _field("robot_ints", kernel.R_STATE, int, "Last sensed mask.")
 
     @property
     def surrounded(self) -> bool:

@@ -104,16 +104,16 @@ _jit_nrt = numba.njit(cache=True, nogil=True, _nrt=True)
 _inline = numba.njit(cache=True, nogil=True, inline="always", _nrt=False)
 
 # -- column layout, shared with models.pursuit.fast -------------------------------------------
-# fp (float parameters)
+# float_params: the model's float parameters, and the epsilon of the trial
 F_WIDTH, F_HEIGHT, F_RADIUS, F_R2, F_MAX_STEP, F_PREY_STEP, F_MIN_DIST = range(7)
 F_BODY, F_SECTOR_WIDTH, F_CELL, F_ALPHA, F_GAMMA, F_R_APPROACH, F_R_AWAY = range(7, 14)
 F_EPSILON, F_KCELL = 14, 16  # 15 is free
-N_FP = 17
-# ip (integer parameters)
+N_FLOAT_PARAMS = 17
+# int_params: the model's integer parameters and switches, and the size of the grid of K
 I_PRED, I_PREY, I_SECTORS, I_NX, I_NY, I_TABLE, I_USE_K, I_SEQUENTIAL = range(8)
 I_EGO, I_HULL, I_TTL, I_MAX_TRIAL_STEPS, I_MAX_RULES, I_KGX, I_KGY, I_KM = range(8, 16)
-N_IP = 16
-# cnt (counters)
+N_INT_PARAMS = 16
+# cnt: counters of the run, the trial and the step (the step's reporters among them)
 C_S0, C_SEARCHING, C_SECTOR1, C_SECTOR4, C_RULES, C_K_NEXT, C_K_SIZE = range(7)
 C_STEPS, C_TRIAL_STEP, C_HASH_USED, C_ROWS_USED, C_SURROUNDED, C_MOVES = range(7, 13)
 #: No claim level below this one holds a target of K (see :func:`pick`).
@@ -122,15 +122,22 @@ C_K_LOW = 13
 #: how many targets it held when it was built (see :func:`k_grid`).
 C_K_GRID, C_K_COARSE, C_K_BUILT = 14, 15, 16
 N_CNT = 17
-# cl (per cell): heads and tails of the two lists, and the cell's stamp (seqq.arena)
+# cell_lists, one row per arena cell: head and tail of its list of robots (columns 0, 1) and
+# of its list of preys (2, 3), and the cell's stamp (seqq.arena); robot_links, one row per
+# robot: its next and previous member in the two lists
 L_STAMP = 4
-# rf (robot floats), ri (robot ints)
+N_CELL_COLUMNS = 5
+N_LINK_COLUMNS = 4
+# robot_floats and robot_ints: each robot's fields (a prey uses the heading and the state)
 R_HEADING, R_DIST, R_REWARD = range(3)
+N_ROBOT_FLOATS = 3
 R_STATE, R_RULE, R_ACTION, R_MODE, R_PREY, R_GOAL, R_CELL, R_SEEN = range(8)
-N_RI = 8
-# ki (per prey): in K, moving, seen at, order in K; and its place in the index of K: grid
-# cell, next and previous in that cell, next and previous in its claim level
+N_ROBOT_INTS = 8
+# target_xy, one row per prey: the position K holds for it; target_fields: whether it is in
+# K, moving, seen at, order in K, and its place in target_index: grid cell, next and previous
+# in that cell, next and previous in its claim level
 K_IN, K_MOVING, K_SEEN, K_ORDER, K_CELL, K_GNEXT, K_GPREV, K_LNEXT, K_LPREV = range(9)
+N_TARGET_FIELDS = 9
 # predator modes
 TRACKING, GUIDED, SEARCHING = 0, 1, 2
 # tables
@@ -148,8 +155,10 @@ ST_LIMIT, ST_ENDED, ST_GROW = 0, 1, 2
 #: (:func:`_by_ref`): a call with k arrays would otherwise copy 7 to 9 words for each.
 World = namedtuple(
     "World",
-    "pos rf ri cl rl kf ki kh kfl free claims taken rindex rkeys rq ruses hkey hslot slot_key "
-    "rows lf dirs cnt fp ip near pr pc pm scratch seen",
+    "pos robot_floats robot_ints cell_lists robot_links target_xy target_fields target_index "
+    "offset_floors free claims taken rule_index rule_keys rule_q rule_uses hash_keys hash_slots "
+    "slot_key rows learner_floats approach_dirs cnt float_params int_params near prey_rays "
+    "prey_cached_at prey_masks scratch seen",
 )
 
 
@@ -354,7 +363,7 @@ def _compile_from(module: pytypes.ModuleType, space: dict, names: tuple[str, ...
 
 
 #: :mod:`seqq.fpmath`'s sine, cosine and arctangent, compiled from its source.
-_FP = _compile_from(
+_FPMATH = _compile_from(
     fpmath,
     dict(vars(fpmath)),
     (
@@ -370,9 +379,9 @@ _FP = _compile_from(
         "atan2",
     ),
 )
-_sin = _FP["sin"]
-_cos = _FP["cos"]
-_atan2 = _FP["atan2"]
+_sin = _FPMATH["sin"]
+_cos = _FPMATH["cos"]
+_atan2 = _FPMATH["atan2"]
 
 
 def _compile_sensing() -> dict:
@@ -402,12 +411,12 @@ def _compile_sensing() -> dict:
     return _compile_from(sensing, space, names)
 
 
-_S = _compile_sensing()
-sector_of = _S["sector_of"]
-disc_mask_rays = _S["disc_mask_rays"]
-wall_mask = _S["wall_mask"]
-count_bits = _S["count_bits"]
-nth_free_sector = _S["nth_free_sector"]
+_SENSING = _compile_sensing()
+sector_of = _SENSING["sector_of"]
+disc_mask_rays = _SENSING["disc_mask_rays"]
+wall_mask = _SENSING["wall_mask"]
+count_bits = _SENSING["count_bits"]
+nth_free_sector = _SENSING["nth_free_sector"]
 
 
 # -- the cell lists (seqq.arena) ----------------------------------------------------------------
@@ -424,58 +433,58 @@ def cell_range(x, y, reach, size, nx, ny):
 
 
 @_inline
-def _unlink(cl, rl, c, i, lst):
-    prev = rl[i, 2 * lst + 1]
-    nxt = rl[i, 2 * lst]
+def _unlink(cell_lists, robot_links, c, i, lst):
+    prev = robot_links[i, 2 * lst + 1]
+    nxt = robot_links[i, 2 * lst]
     if prev >= 0:
-        rl[prev, 2 * lst] = nxt
+        robot_links[prev, 2 * lst] = nxt
     else:
-        cl[c, 2 * lst] = nxt
+        cell_lists[c, 2 * lst] = nxt
     if nxt >= 0:
-        rl[nxt, 2 * lst + 1] = prev
+        robot_links[nxt, 2 * lst + 1] = prev
     else:
-        cl[c, 2 * lst + 1] = prev
+        cell_lists[c, 2 * lst + 1] = prev
 
 
 @_inline
-def _append(cl, rl, c, i, lst):
-    tail = cl[c, 2 * lst + 1]
-    rl[i, 2 * lst] = -1
-    rl[i, 2 * lst + 1] = tail
+def _append(cell_lists, robot_links, c, i, lst):
+    tail = cell_lists[c, 2 * lst + 1]
+    robot_links[i, 2 * lst] = -1
+    robot_links[i, 2 * lst + 1] = tail
     if tail >= 0:
-        rl[tail, 2 * lst] = i
+        robot_links[tail, 2 * lst] = i
     else:
-        cl[c, 2 * lst] = i
-    cl[c, 2 * lst + 1] = i
+        cell_lists[c, 2 * lst] = i
+    cell_lists[c, 2 * lst + 1] = i
 
 
 @_jit
-def link_all(order, cell, cl, rl, n_pred):
+def link_all(order, cell, cell_lists, robot_links, n_pred):
     """Build the lists from scratch: robot ``order[k]`` goes into cell ``cell[k]``, in order."""
-    cl[:, :] = -1
-    cl[:, L_STAMP] = 0
-    rl[:, :] = -1
+    cell_lists[:, :] = -1
+    cell_lists[:, L_STAMP] = 0
+    robot_links[:, :] = -1
     for k in range(order.size):
         i = order[k]
         c = cell[k]
-        _append(cl, rl, c, i, 0)
+        _append(cell_lists, robot_links, c, i, 0)
         if i >= n_pred:
-            _append(cl, rl, c, i, 1)
+            _append(cell_lists, robot_links, c, i, 1)
 
 
 @_jit_nrt
-def dump_lists(cl, rl, lst):
+def dump_lists(cell_lists, robot_links, lst):
     """Every cell's list ``lst`` in order: ``(members, counts)``, cell after cell."""
-    members = np.empty(rl.shape[0], dtype=np.int64)
-    counts = np.zeros(cl.shape[0], dtype=np.int64)
+    members = np.empty(robot_links.shape[0], dtype=np.int64)
+    counts = np.zeros(cell_lists.shape[0], dtype=np.int64)
     m = 0
-    for c in range(cl.shape[0]):
-        j = cl[c, 2 * lst]
+    for c in range(cell_lists.shape[0]):
+        j = cell_lists[c, 2 * lst]
         while j >= 0:
             members[m] = j
             m += 1
             counts[c] += 1
-            j = rl[j, 2 * lst]
+            j = robot_links[j, 2 * lst]
     return members[:m], counts
 
 
@@ -483,51 +492,53 @@ def dump_lists(cl, rl, lst):
 def set_position(world, i, x, y):
     """:meth:`seqq.arena.Arena.set_position`."""
     w = _deref(world)
-    pos, ri, cl, rl, cnt, fp, ip = w.pos, w.ri, w.cl, w.rl, w.cnt, w.fp, w.ip
+    pos, robot_ints, cell_lists, robot_links = w.pos, w.robot_ints, w.cell_lists, w.robot_links
+    cnt, float_params, int_params = w.cnt, w.float_params, w.int_params
     pos[i, 0] = x
     pos[i, 1] = y
-    size = fp[F_CELL]
-    nx = ip[I_NX]
-    ny = ip[I_NY]
+    size = float_params[F_CELL]
+    nx = int_params[I_NX]
+    ny = int_params[I_NY]
     cx = int(x / size)
     cy = int(y / size)
     c = (cx if cx < nx else nx - 1) * ny + (cy if cy < ny else ny - 1)
-    old = ri[i, R_CELL]
+    old = robot_ints[i, R_CELL]
     cnt[C_MOVES] += 1
     moves = cnt[C_MOVES]
     if c != old:
-        layer = i >= ip[I_PRED]
+        layer = i >= int_params[I_PRED]
         if old >= 0:
-            _unlink(cl, rl, old, i, 0)
-            cl[old, L_STAMP] = moves
+            _unlink(cell_lists, robot_links, old, i, 0)
+            cell_lists[old, L_STAMP] = moves
             if layer:
-                _unlink(cl, rl, old, i, 1)
-        _append(cl, rl, c, i, 0)
+                _unlink(cell_lists, robot_links, old, i, 1)
+        _append(cell_lists, robot_links, c, i, 0)
         if layer:
-            _append(cl, rl, c, i, 1)
-        ri[i, R_CELL] = c
-    cl[c, L_STAMP] = moves
+            _append(cell_lists, robot_links, c, i, 1)
+        robot_ints[i, R_CELL] = c
+    cell_lists[c, L_STAMP] = moves
 
 
 @_jit
 def is_free(world, x, y, clearance, exclude):
     """:meth:`seqq.arena.Arena.is_free`."""
     w = _deref(world)
-    pos, cl, rl, fp, ip = w.pos, w.cl, w.rl, w.fp, w.ip
+    pos, cell_lists, robot_links = w.pos, w.cell_lists, w.robot_links
+    float_params, int_params = w.float_params, w.int_params
     c2 = clearance * clearance
-    ny = ip[I_NY]
-    cx0, cx1, cy0, cy1 = cell_range(x, y, clearance, fp[F_CELL], ip[I_NX], ny)
+    ny = int_params[I_NY]
+    cx0, cx1, cy0, cy1 = cell_range(x, y, clearance, float_params[F_CELL], int_params[I_NX], ny)
     for cx in range(cx0, cx1 + 1):
         base = cx * ny
         for c in range(base + cy0, base + cy1 + 1):
-            j = cl[c, 0]
+            j = cell_lists[c, 0]
             while j >= 0:
                 if j != exclude:
                     dx = pos[j, 0] - x
                     dy = pos[j, 1] - y
                     if dx * dx + dy * dy < c2:
                         return False
-                j = rl[j, 0]
+                j = robot_links[j, 0]
     return True
 
 
@@ -535,17 +546,18 @@ def is_free(world, x, y, clearance, exclude):
 def neighbours(world, i, reach, out):
     """:meth:`seqq.arena.Arena.neighbours` into ``out`` (one entry per robot); returns how many."""
     w = _deref(world)
-    pos, cl, rl, fp, ip = w.pos, w.cl, w.rl, w.fp, w.ip
+    pos, cell_lists, robot_links = w.pos, w.cell_lists, w.robot_links
+    float_params, int_params = w.float_params, w.int_params
     x = pos[i, 0]
     y = pos[i, 1]
     r2 = reach * reach
-    ny = ip[I_NY]
-    cx0, cx1, cy0, cy1 = cell_range(x, y, reach, fp[F_CELL], ip[I_NX], ny)
+    ny = int_params[I_NY]
+    cx0, cx1, cy0, cy1 = cell_range(x, y, reach, float_params[F_CELL], int_params[I_NX], ny)
     n = 0
     for cx in range(cx0, cx1 + 1):
         base = cx * ny
         for c in range(base + cy0, base + cy1 + 1):
-            j = cl[c, 0]
+            j = cell_lists[c, 0]
             while j >= 0:
                 if j != i:
                     dx = pos[j, 0] - x
@@ -553,7 +565,7 @@ def neighbours(world, i, reach, out):
                     if dx * dx + dy * dy <= r2:
                         out[n] = j
                         n += 1
-                j = rl[j, 0]
+                j = robot_links[j, 0]
     return n
 
 
@@ -561,11 +573,12 @@ def neighbours(world, i, reach, out):
 def free_travel(world, i, ux, uy, length):
     """:meth:`seqq.arena.Arena.free_travel`."""
     w = _deref(world)
-    pos, cl, rl, fp, ip = w.pos, w.cl, w.rl, w.fp, w.ip
+    pos, cell_lists, robot_links = w.pos, w.cell_lists, w.robot_links
+    float_params, int_params = w.float_params, w.int_params
     x = pos[i, 0]
     y = pos[i, 1]
-    width = fp[F_WIDTH]
-    height = fp[F_HEIGHT]
+    width = float_params[F_WIDTH]
+    height = float_params[F_HEIGHT]
     t = length
     if ux > AXIS_TOLERANCE:
         t = _min(t, (width - x) / ux)
@@ -575,13 +588,13 @@ def free_travel(world, i, ux, uy, length):
         t = _min(t, (height - y) / uy)
     elif uy < -AXIS_TOLERANCE:
         t = _min(t, -y / uy)
-    d = fp[F_MIN_DIST]
+    d = float_params[F_MIN_DIST]
     if d > 0.0 and t > 0.0:
         d2 = d * d
         reach = t + d
-        size = fp[F_CELL]
-        ny = ip[I_NY]
-        cx0, cx1, cy0, cy1 = cell_range(x, y, reach, size, ip[I_NX], ny)
+        size = float_params[F_CELL]
+        ny = int_params[I_NY]
+        cx0, cx1, cy0, cy1 = cell_range(x, y, reach, size, int_params[I_NX], ny)
         margin = 1e-9 * (reach + width + height)
         grow = d + margin
         ex = x + t * ux
@@ -606,7 +619,7 @@ def free_travel(world, i, ux, uy, length):
         for cx in range(cx0, cx1 + 1):
             base = cx * ny
             for c in range(base + cy0, base + cy1 + 1):
-                j = cl[c, 0]
+                j = cell_lists[c, 0]
                 while j >= 0:
                     if j != i:
                         fx = x - pos[j, 0]
@@ -618,7 +631,7 @@ def free_travel(world, i, ux, uy, length):
                                 t_hit = -b - math.sqrt(disc)
                                 if t_hit < t:
                                     t = t_hit
-                    j = rl[j, 0]
+                    j = robot_links[j, 0]
     if t < length:
         return _max(0.0, t - CONTACT_MARGIN)
     return t
@@ -628,212 +641,216 @@ def free_travel(world, i, ux, uy, length):
 def move(world, i, angle, length):
     """:meth:`seqq.arena.Arena.move`."""
     w = _deref(world)
-    pos, fp = w.pos, w.fp
+    pos, float_params = w.pos, w.float_params
     ux = _cos(angle)
     uy = _sin(angle)
     t = free_travel(world, i, ux, uy, length)
     if t > 0.0:
-        nx = _min(_max(pos[i, 0] + t * ux, 0.0), fp[F_WIDTH])
-        ny = _min(_max(pos[i, 1] + t * uy, 0.0), fp[F_HEIGHT])
-        set_position(world, i, nx, ny)
+        new_x = _min(_max(pos[i, 0] + t * ux, 0.0), float_params[F_WIDTH])
+        new_y = _min(_max(pos[i, 1] + t * uy, 0.0), float_params[F_HEIGHT])
+        set_position(world, i, new_x, new_y)
 
 
 @_jit
 def go(world, i, action, length):
     """``Robot._go``: move along the centre of sector ``action`` and face that way."""
     w = _deref(world)
-    rf, fp, ip = w.rf, w.fp, w.ip
-    angle = rf[i, R_HEADING] + (action + 0.5) * fp[F_SECTOR_WIDTH]
+    robot_floats, float_params, int_params = w.robot_floats, w.float_params, w.int_params
+    angle = robot_floats[i, R_HEADING] + (action + 0.5) * float_params[F_SECTOR_WIDTH]
     move(world, i, angle, length)
-    if ip[I_EGO]:
-        rf[i, R_HEADING] = _mod_two_pi(angle)
+    if int_params[I_EGO]:
+        robot_floats[i, R_HEADING] = _mod_two_pi(angle)
 
 
 # -- the knowledge base K and the rules repository R ------------------------------------------
 # K is indexed two ways, so that choosing a target does not scan it: a list per claim count
-# (heads kh[G:G+L], counts kh[G+L:G+2L]) and a grid by position (heads kh[0:G]) of the targets
-# of one claim level, cnt[C_K_GRID]: only the least-claimed targets are ever searched, and
-# they are a small part of K once the predators have claimed K's targets a few times over.
-# The grid's cells are c x c cells of the finest grid, which has about one prey per cell, with
-# c = cnt[C_K_COARSE] chosen for about one target per cell when it is built (for cnt[C_K_BUILT]
-# targets; pick builds it again when the level holds four times fewer or more). kh[G+2L:]
-# holds the finest grid's cell offsets, nearest first, and kfl their distance floors (times
-# c ** 2 for coarser ones).
+# (heads target_index[G:G+L], counts target_index[G+L:G+2L]) and a grid by position (heads
+# target_index[0:G]) of the targets of one claim level, cnt[C_K_GRID]: only the least-claimed
+# targets are ever searched, and they are a small part of K once the predators have claimed
+# K's targets a few times over. The grid's cells are c x c cells of the finest grid, which
+# has about one prey per cell, with c = cnt[C_K_COARSE] chosen for about one target per cell
+# when it is built (for cnt[C_K_BUILT] targets; pick builds it again when the level holds
+# four times fewer or more). target_index[G+2L:] holds the finest grid's cell offsets,
+# nearest first, and offset_floors their distance floors (times c ** 2 for coarser ones).
 @_inline
-def _k_dims(ip, coarse):
+def _k_dims(int_params, coarse):
     """``(columns, rows)`` of the grid of K when its cells are ``coarse`` cells wide."""
-    return (ip[I_KGX] + coarse - 1) // coarse, (ip[I_KGY] + coarse - 1) // coarse
+    return (int_params[I_KGX] + coarse - 1) // coarse, (int_params[I_KGY] + coarse - 1) // coarse
 
 
 @_inline
-def _k_cell(cnt, fp, ip, x, y):
+def _k_cell(cnt, float_params, int_params, x, y):
     coarse = cnt[C_K_COARSE]
-    gx, gy = _k_dims(ip, coarse)
-    size = fp[F_KCELL] * coarse
+    gx, gy = _k_dims(int_params, coarse)
+    size = float_params[F_KCELL] * coarse
     cx = min(max(int(x / size), 0), gx - 1)
     cy = min(max(int(y / size), 0), gy - 1)
     return cx * gy + cy
 
 
 @_inline
-def _k_grid_add(kf, ki, kh, cnt, fp, ip, p):
-    cell = _k_cell(cnt, fp, ip, kf[p, 0], kf[p, 1])
-    ki[p, K_CELL] = cell
-    _k_link(ki, kh, p, cell, K_GNEXT, K_GPREV)
+def _k_grid_add(target_xy, target_fields, target_index, cnt, float_params, int_params, p):
+    cell = _k_cell(cnt, float_params, int_params, target_xy[p, 0], target_xy[p, 1])
+    target_fields[p, K_CELL] = cell
+    _k_link(target_fields, target_index, p, cell, K_GNEXT, K_GPREV)
 
 
 @_inline
-def _k_link(ki, kh, p, head, nxt, prv):
-    first = kh[head]
-    ki[p, nxt] = first
-    ki[p, prv] = -1
+def _k_link(target_fields, target_index, p, head, nxt, prv):
+    first = target_index[head]
+    target_fields[p, nxt] = first
+    target_fields[p, prv] = -1
     if first >= 0:
-        ki[first, prv] = p
-    kh[head] = p
+        target_fields[first, prv] = p
+    target_index[head] = p
 
 
 @_inline
-def _k_unlink(ki, kh, p, head, nxt, prv):
-    a = ki[p, prv]
-    b = ki[p, nxt]
+def _k_unlink(target_fields, target_index, p, head, nxt, prv):
+    a = target_fields[p, prv]
+    b = target_fields[p, nxt]
     if a >= 0:
-        ki[a, nxt] = b
+        target_fields[a, nxt] = b
     else:
-        kh[head] = b
+        target_index[head] = b
     if b >= 0:
-        ki[b, prv] = a
+        target_fields[b, prv] = a
 
 
 @_inline
-def _k_levels(ip):
-    """``(first level head, first level count, levels)`` in kh."""
-    g = ip[I_KGX] * ip[I_KGY]
-    levels = ip[I_PRED] + 2
+def _k_levels(int_params):
+    """``(first level head, first level count, levels)`` in target_index."""
+    g = int_params[I_KGX] * int_params[I_KGY]
+    levels = int_params[I_PRED] + 2
     return g, g + levels, levels
 
 
 @_inline
-def k_level_add(ki, kh, ip, p, level):
-    heads, counts, _ = _k_levels(ip)
-    _k_link(ki, kh, p, heads + level, K_LNEXT, K_LPREV)
-    kh[counts + level] += 1
+def k_level_add(target_fields, target_index, int_params, p, level):
+    heads, counts, _ = _k_levels(int_params)
+    _k_link(target_fields, target_index, p, heads + level, K_LNEXT, K_LPREV)
+    target_index[counts + level] += 1
 
 
 @_inline
-def k_level_remove(ki, kh, ip, p, level):
-    heads, counts, _ = _k_levels(ip)
-    _k_unlink(ki, kh, p, heads + level, K_LNEXT, K_LPREV)
-    kh[counts + level] -= 1
+def k_level_remove(target_fields, target_index, int_params, p, level):
+    heads, counts, _ = _k_levels(int_params)
+    _k_unlink(target_fields, target_index, p, heads + level, K_LNEXT, K_LPREV)
+    target_index[counts + level] -= 1
 
 
 @_inline
-def claim(kf, ki, kh, claims, cnt, fp, ip, p):
+def claim(target_xy, target_fields, target_index, claims, cnt, float_params, int_params, p):
     """One more claim on prey number ``p`` in this step (``TargetPicker.claim``)."""
     level = claims[p]
     claims[p] = level + 1
-    if ki[p, K_IN]:
+    if target_fields[p, K_IN]:
         if level == cnt[C_K_GRID]:
-            _k_unlink(ki, kh, p, ki[p, K_CELL], K_GNEXT, K_GPREV)
+            _k_unlink(target_fields, target_index, p, target_fields[p, K_CELL], K_GNEXT, K_GPREV)
         elif level + 1 == cnt[C_K_GRID]:
-            _k_grid_add(kf, ki, kh, cnt, fp, ip, p)
-        k_level_remove(ki, kh, ip, p, level)
-        k_level_add(ki, kh, ip, p, level + 1)
+            _k_grid_add(target_xy, target_fields, target_index, cnt, float_params, int_params, p)
+        k_level_remove(target_fields, target_index, int_params, p, level)
+        k_level_add(target_fields, target_index, int_params, p, level + 1)
 
 
 @_inline
-def k_relevel(ki, kh, ip):
+def k_relevel(target_fields, target_index, int_params):
     """Every target of K back to claim level 0 (the claims were reset)."""
-    heads, counts, levels = _k_levels(ip)
-    kh[heads : heads + levels] = -1
-    kh[counts : counts + levels] = 0
-    for p in range(ip[I_PREY]):
-        if ki[p, K_IN]:
-            k_level_add(ki, kh, ip, p, 0)
+    heads, counts, levels = _k_levels(int_params)
+    target_index[heads : heads + levels] = -1
+    target_index[counts : counts + levels] = 0
+    for p in range(int_params[I_PREY]):
+        if target_fields[p, K_IN]:
+            k_level_add(target_fields, target_index, int_params, p, 0)
 
 
 @_jit
-def k_reindex(kf, ki, kh, claims, fp, ip):
+def k_reindex(target_xy, target_fields, target_index, claims, float_params, int_params):
     """Build the claim lists of K from scratch (after a push).
 
     The grid is left to :func:`pick`, which builds it when it needs it: every step starts
     without one (:func:`run_steps`).
     """
-    heads, _, levels = _k_levels(ip)
-    kh[: heads + 2 * levels] = -1
-    kh[heads + levels : heads + 2 * levels] = 0
-    for p in range(ip[I_PREY]):
-        if ki[p, K_IN]:
-            k_level_add(ki, kh, ip, p, claims[p])
+    heads, _, levels = _k_levels(int_params)
+    target_index[: heads + 2 * levels] = -1
+    target_index[heads + levels : heads + 2 * levels] = 0
+    for p in range(int_params[I_PREY]):
+        if target_fields[p, K_IN]:
+            k_level_add(target_fields, target_index, int_params, p, claims[p])
 
 
 @_inline
-def k_grid(kf, ki, kh, cnt, fp, ip, level, group):
+def k_grid(target_xy, target_fields, target_index, cnt, float_params, int_params, level, group):
     """Grid the ``group`` targets of claim level ``level``, about one per cell."""
-    coarse = max(1, int(math.sqrt(ip[I_KGX] * ip[I_KGY] / group)))
-    gx, gy = _k_dims(ip, coarse)
-    kh[: gx * gy] = -1
+    coarse = max(1, int(math.sqrt(int_params[I_KGX] * int_params[I_KGY] / group)))
+    gx, gy = _k_dims(int_params, coarse)
+    target_index[: gx * gy] = -1
     cnt[C_K_GRID] = level
     cnt[C_K_COARSE] = coarse
     cnt[C_K_BUILT] = group
-    heads, _, _ = _k_levels(ip)
-    p = kh[heads + level]
+    heads, _, _ = _k_levels(int_params)
+    p = target_index[heads + level]
     while p >= 0:
-        _k_grid_add(kf, ki, kh, cnt, fp, ip, p)
-        p = ki[p, K_LNEXT]
+        _k_grid_add(target_xy, target_fields, target_index, cnt, float_params, int_params, p)
+        p = target_fields[p, K_LNEXT]
 
 
 @_inline
-def k_observe(kf, ki, kh, claims, cnt, fp, ip, p, x, y, step):
+def k_observe(
+    target_xy, target_fields, target_index, claims, cnt, float_params, int_params, p, x, y, step
+):
     """:meth:`seqq.knowledge.KnowledgeBase.observe` for prey number ``p``."""
-    if ki[p, K_IN] == 0:
-        ki[p, K_IN] = 1
-        kf[p, 0] = x
-        kf[p, 1] = y
-        ki[p, K_MOVING] = 0
-        ki[p, K_SEEN] = step
-        ki[p, K_ORDER] = cnt[C_K_NEXT]
+    if target_fields[p, K_IN] == 0:
+        target_fields[p, K_IN] = 1
+        target_xy[p, 0] = x
+        target_xy[p, 1] = y
+        target_fields[p, K_MOVING] = 0
+        target_fields[p, K_SEEN] = step
+        target_fields[p, K_ORDER] = cnt[C_K_NEXT]
         cnt[C_K_NEXT] += 1
         cnt[C_K_SIZE] += 1
         level = claims[p]
-        k_level_add(ki, kh, ip, p, level)
+        k_level_add(target_fields, target_index, int_params, p, level)
         if level < cnt[C_K_LOW]:
             cnt[C_K_LOW] = level
         if level == cnt[C_K_GRID]:
-            _k_grid_add(kf, ki, kh, cnt, fp, ip, p)
+            _k_grid_add(target_xy, target_fields, target_index, cnt, float_params, int_params, p)
     else:
-        ki[p, K_MOVING] = 1 if (kf[p, 0] != x or kf[p, 1] != y) else 0
-        kf[p, 0] = x
-        kf[p, 1] = y
-        ki[p, K_SEEN] = step
+        target_fields[p, K_MOVING] = 1 if (target_xy[p, 0] != x or target_xy[p, 1] != y) else 0
+        target_xy[p, 0] = x
+        target_xy[p, 1] = y
+        target_fields[p, K_SEEN] = step
         if claims[p] == cnt[C_K_GRID]:
-            cell = _k_cell(cnt, fp, ip, x, y)
-            if cell != ki[p, K_CELL]:
-                _k_unlink(ki, kh, p, ki[p, K_CELL], K_GNEXT, K_GPREV)
-                ki[p, K_CELL] = cell
-                _k_link(ki, kh, p, cell, K_GNEXT, K_GPREV)
+            cell = _k_cell(cnt, float_params, int_params, x, y)
+            if cell != target_fields[p, K_CELL]:
+                _k_unlink(
+                    target_fields, target_index, p, target_fields[p, K_CELL], K_GNEXT, K_GPREV
+                )
+                target_fields[p, K_CELL] = cell
+                _k_link(target_fields, target_index, p, cell, K_GNEXT, K_GPREV)
 
 
 @_inline
-def k_forget(ki, kh, claims, cnt, ip, p):
+def k_forget(target_fields, target_index, claims, cnt, int_params, p):
     """:meth:`seqq.knowledge.KnowledgeBase.forget` for prey number ``p``."""
-    if ki[p, K_IN]:
-        ki[p, K_IN] = 0
+    if target_fields[p, K_IN]:
+        target_fields[p, K_IN] = 0
         cnt[C_K_SIZE] -= 1
         if claims[p] == cnt[C_K_GRID]:
-            _k_unlink(ki, kh, p, ki[p, K_CELL], K_GNEXT, K_GPREV)
-        k_level_remove(ki, kh, ip, p, claims[p])
+            _k_unlink(target_fields, target_index, p, target_fields[p, K_CELL], K_GNEXT, K_GPREV)
+        k_level_remove(target_fields, target_index, int_params, p, claims[p])
 
 
 @_inline
-def lookup(rindex, rkeys, rq, ruses, cnt, key):
+def lookup(rule_index, rule_keys, rule_q, rule_uses, cnt, key):
     """:meth:`seqq.knowledge.RulesRepository.lookup`."""
-    rule = rindex[key]
+    rule = rule_index[key]
     if rule < 0:
         rule = cnt[C_RULES]
-        rindex[key] = rule
-        rkeys[rule] = key
-        rq[rule, :] = 0.0
-        ruses[rule] = 0
+        rule_index[key] = rule
+        rule_keys[rule] = key
+        rule_q[rule, :] = 0.0
+        rule_uses[rule] = 0
         cnt[C_RULES] += 1
     return rule
 
@@ -844,50 +861,50 @@ def _hash(key, mask):
 
 
 @_inline
-def find_row(hkey, hslot, max_rules, i, rule):
+def find_row(hash_keys, hash_slots, max_rules, i, rule):
     """The row of robot ``i``'s own table for ``rule``, or -1."""
     key = i * max_rules + rule
-    mask = hkey.size - 1
+    mask = hash_keys.size - 1
     h = _hash(key, mask)
     while True:
-        k = hkey[h]
+        k = hash_keys[h]
         if k == key:
-            return hslot[h]
+            return hash_slots[h]
         if k < 0:
             return -1
         h = (h + 1) & mask
 
 
 @_jit
-def add_row(hkey, hslot, slot_key, rows, cnt, max_rules, i, rule):
+def add_row(hash_keys, hash_slots, slot_key, rows, cnt, max_rules, i, rule):
     """A new zero row of robot ``i``'s own table for ``rule`` (the caller checked space)."""
     key = i * max_rules + rule
-    mask = hkey.size - 1
+    mask = hash_keys.size - 1
     h = _hash(key, mask)
-    while hkey[h] >= 0:
+    while hash_keys[h] >= 0:
         h = (h + 1) & mask
     slot = cnt[C_ROWS_USED]
     cnt[C_ROWS_USED] += 1
     cnt[C_HASH_USED] += 1
-    hkey[h] = key
-    hslot[h] = slot
+    hash_keys[h] = key
+    hash_slots[h] = slot
     slot_key[slot] = key
     rows[slot, :] = 0.0
     return slot
 
 
 @_jit
-def rebuild_hash(hkey, hslot, slot_key, used):
+def rebuild_hash(hash_keys, hash_slots, slot_key, used):
     """Index rows ``0 .. used - 1`` by their keys."""
-    hkey[:] = -1
-    mask = hkey.size - 1
+    hash_keys[:] = -1
+    mask = hash_keys.size - 1
     for slot in range(used):
         key = slot_key[slot]
         h = _hash(key, mask)
-        while hkey[h] >= 0:
+        while hash_keys[h] >= 0:
             h = (h + 1) & mask
-        hkey[h] = key
-        hslot[h] = slot
+        hash_keys[h] = key
+        hash_slots[h] = slot
 
 
 @_inline
@@ -941,7 +958,9 @@ def _add_weights(total, q, epsilon):
 
 
 @_jit
-def rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, key, out, slots):
+def rule_weights(
+    rule_index, rule_q, hash_keys, hash_slots, rows, float_params, int_params, key, out, slots
+):
     """:meth:`models.pursuit.model.PursuitModel.rule_weights` into ``out``.
 
     Under private tables every predator's row of the rule is looked up, at a place in the
@@ -949,24 +968,24 @@ def rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, key, out, slots):
     one entry per predator) and the reads of the rows are each fetched :data:`AHEAD`
     predators in advance, so that their cache misses overlap.
     """
-    n = ip[I_SECTORS]
-    eps = fp[F_EPSILON]
-    rule = rindex[key]
+    n = int_params[I_SECTORS]
+    eps = float_params[F_EPSILON]
+    rule = rule_index[key]
     out[:] = 0.0
-    if rule >= 0 and ip[I_TABLE] != PRIVATE:
-        _add_weights(out, rq[rule], eps)
+    if rule >= 0 and int_params[I_TABLE] != PRIVATE:
+        _add_weights(out, rule_q[rule], eps)
         return
     count = 0
     if rule >= 0:
-        n_pred = ip[I_PRED]
-        max_rules = ip[I_MAX_RULES]
-        mask = hkey.size - 1
+        n_pred = int_params[I_PRED]
+        max_rules = int_params[I_MAX_RULES]
+        mask = hash_keys.size - 1
         for i in range(n_pred):
             if i + AHEAD < n_pred:
                 h = _hash((i + AHEAD) * max_rules + rule, mask)
-                _prefetch(hkey, h)
-                _prefetch(hslot, h)
-            slots[i] = find_row(hkey, hslot, max_rules, i, rule)
+                _prefetch(hash_keys, h)
+                _prefetch(hash_slots, h)
+            slots[i] = find_row(hash_keys, hash_slots, max_rules, i, rule)
         for i in range(n_pred):
             if i + AHEAD < n_pred and slots[i + AHEAD] >= 0:
                 ahead = rows[slots[i + AHEAD]]
@@ -990,30 +1009,34 @@ def observe(world, i, record, goal, keep):
     """``Predator._observe``: returns ``(key, nearest, best_d2, goal_seen)``.
 
     With ``keep`` (before acting) the preys sensed go into row i of ``seen``, in the order
-    ``Predator.seen`` lists them, and their number into ``ri[i, R_SEEN]`` (a row that sensing
-    writes anyway: the count of a predator that senses nothing touches no other memory).
+    ``Predator.seen`` lists them, and their number into ``robot_ints[i, R_SEEN]`` (a row that
+    sensing writes anyway: the count of a predator that senses nothing touches no other memory).
     """
     w = _deref(world)
     seen = w.seen
     kept = 0
-    pos, rf, cl, rl, kf, ki, kh, claims = w.pos, w.rf, w.cl, w.rl, w.kf, w.ki, w.kh, w.claims
-    free, cnt, fp, ip = w.free, w.cnt, w.fp, w.ip
+    pos, robot_floats, cell_lists, robot_links = w.pos, w.robot_floats, w.cell_lists, w.robot_links
+    target_xy, target_fields, target_index = w.target_xy, w.target_fields, w.target_index
+    claims, free, cnt = w.claims, w.free, w.cnt
+    float_params, int_params = w.float_params, w.int_params
     x = pos[i, 0]
     y = pos[i, 1]
-    r2 = fp[F_R2]
-    n = ip[I_SECTORS]
-    heading = rf[i, R_HEADING]
-    first_prey = ip[I_PRED]
-    ny = ip[I_NY]
+    r2 = float_params[F_R2]
+    n = int_params[I_SECTORS]
+    heading = robot_floats[i, R_HEADING]
+    first_prey = int_params[I_PRED]
+    ny = int_params[I_NY]
     key = 0
     nearest = -1
     best = math.inf
     goal_seen = False
-    cx0, cx1, cy0, cy1 = cell_range(x, y, fp[F_RADIUS], fp[F_CELL], ip[I_NX], ny)
+    cx0, cx1, cy0, cy1 = cell_range(
+        x, y, float_params[F_RADIUS], float_params[F_CELL], int_params[I_NX], ny
+    )
     for cx in range(cx0, cx1 + 1):
         base = cx * ny
         for c in range(base + cy0, base + cy1 + 1):
-            j = cl[c, 2]
+            j = cell_lists[c, 2]
             while j >= 0:
                 if free[j - first_prey]:
                     dx = pos[j, 0] - x
@@ -1032,12 +1055,12 @@ def observe(world, i, record, goal, keep):
                             nearest = j
                         if record:
                             k_observe(
-                                kf, ki, kh, claims, cnt, fp, ip, j - first_prey, pos[j, 0],
-                                pos[j, 1], cnt[C_STEPS],
+                                target_xy, target_fields, target_index, claims, cnt, float_params,
+                                int_params, j - first_prey, pos[j, 0], pos[j, 1], cnt[C_STEPS],
                             )  # fmt: skip
-                j = rl[j, 2]
+                j = robot_links[j, 2]
     if keep:
-        w.ri[i, R_SEEN] = kept
+        w.robot_ints[i, R_SEEN] = kept
     return key, nearest, best, goal_seen
 
 
@@ -1045,22 +1068,25 @@ def observe(world, i, record, goal, keep):
 def sense(world, i):
     """``Predator.sense``: steps (3.1)-(3.3)."""
     w = _deref(world)
-    pos, rf, ri, kf, ki, kh, claims = w.pos, w.rf, w.ri, w.kf, w.ki, w.kh, w.claims
-    rindex, rkeys, rq, ruses, cnt, fp, ip = w.rindex, w.rkeys, w.rq, w.ruses, w.cnt, w.fp, w.ip
-    use_k = ip[I_USE_K] != 0
-    goal = ri[i, R_GOAL]
+    pos, robot_floats, robot_ints = w.pos, w.robot_floats, w.robot_ints
+    target_xy, target_fields, target_index = w.target_xy, w.target_fields, w.target_index
+    claims, cnt = w.claims, w.cnt
+    rule_index, rule_keys, rule_q, rule_uses = w.rule_index, w.rule_keys, w.rule_q, w.rule_uses
+    float_params, int_params = w.float_params, w.int_params
+    use_k = int_params[I_USE_K] != 0
+    goal = robot_ints[i, R_GOAL]
     key, nearest, best, goal_seen = observe(world, i, use_k, goal, True)
-    ri[i, R_STATE] = key
-    ri[i, R_PREY] = nearest
-    rf[i, R_DIST] = math.sqrt(best) if nearest >= 0 else 0.0
-    ri[i, R_RULE] = lookup(rindex, rkeys, rq, ruses, cnt, key)
-    first_prey = ip[I_PRED]
-    if use_k and goal >= 0 and not goal_seen and ki[goal - first_prey, 0]:
+    robot_ints[i, R_STATE] = key
+    robot_ints[i, R_PREY] = nearest
+    robot_floats[i, R_DIST] = math.sqrt(best) if nearest >= 0 else 0.0
+    robot_ints[i, R_RULE] = lookup(rule_index, rule_keys, rule_q, rule_uses, cnt, key)
+    first_prey = int_params[I_PRED]
+    if use_k and goal >= 0 and not goal_seen and target_fields[goal - first_prey, K_IN]:
         g = goal - first_prey
-        dx = kf[g, 0] - pos[i, 0]
-        dy = kf[g, 1] - pos[i, 1]
-        if dx * dx + dy * dy <= fp[F_R2]:
-            k_forget(ki, kh, claims, cnt, ip, g)
+        dx = target_xy[g, 0] - pos[i, 0]
+        dy = target_xy[g, 1] - pos[i, 1]
+        if dx * dx + dy * dy <= float_params[F_R2]:
+            k_forget(target_fields, target_index, claims, cnt, int_params, g)
     if key == 0:
         cnt[C_S0] += 1
         if not (use_k and cnt[C_K_SIZE] > 0):
@@ -1070,19 +1096,22 @@ def sense(world, i):
             cnt[C_SECTOR1] += 1
         if key & 8:
             cnt[C_SECTOR4] += 1
-        claim(kf, ki, kh, claims, cnt, fp, ip, nearest - first_prey)
+        claim(
+            target_xy, target_fields, target_index, claims, cnt, float_params, int_params,
+            nearest - first_prey,
+        )  # fmt: skip
 
 
 @_inline
-def _nearer(kf, ki, x, y, p, best, best_d2, best_order):
+def _nearer(target_xy, target_fields, x, y, p, best, best_d2, best_order):
     """``(best, best_d2, best_order)`` after comparing target ``p`` (same claims).
 
     The nearer by ``dx * dx + dy * dy`` wins, the earlier entry of K on a tie.
     """
-    dx = kf[p, 0] - x
-    dy = kf[p, 1] - y
+    dx = target_xy[p, 0] - x
+    dy = target_xy[p, 1] - y
     d2 = dx * dx + dy * dy
-    order = ki[p, K_ORDER]
+    order = target_fields[p, K_ORDER]
     if best < 0 or d2 < best_d2 or (d2 == best_d2 and order < best_order):
         return p, d2, order
     return best, best_d2, best_order
@@ -1096,91 +1125,99 @@ def pick(world, x, y):
     targets of the lowest claim level are scanned when they are few; otherwise they are
     gridded (:func:`k_grid`, unless the grid holds them already and was built for a group
     within four times of this one's size), the grid is searched nearest cell first, and the
-    search stops when no unvisited cell can hold a target as near (``kfl``: lower bounds of
-    the distance to each cell offset, with a margin far above rounding).
+    search stops when no unvisited cell can hold a target as near (``offset_floors``: lower
+    bounds of the distance to each cell offset, with a margin far above rounding).
 
     The lowest claimed level is looked for from ``cnt[C_K_LOW]`` up, not from 0: there are
     as many levels as predators, and when K holds few targets they climb high within a step.
     K is not empty, so a level at or above it holds a target.
     """
     w = _deref(world)
-    kf, ki, kh, kfl, cnt, fp, ip = w.kf, w.ki, w.kh, w.kfl, w.cnt, w.fp, w.ip
+    target_xy, target_fields, target_index = w.target_xy, w.target_fields, w.target_index
+    offset_floors, cnt = w.offset_floors, w.cnt
+    float_params, int_params = w.float_params, w.int_params
     if cnt[C_K_SIZE] == 0:
         return -1
-    heads, counts, levels = _k_levels(ip)
+    heads, counts, levels = _k_levels(int_params)
     level = cnt[C_K_LOW]
-    while kh[counts + level] == 0:
+    while target_index[counts + level] == 0:
         level += 1
     cnt[C_K_LOW] = level
     best = -1
     best_d2 = 0.0
     best_order = 0
-    group = kh[counts + level]
+    group = target_index[counts + level]
     if group <= 12:
-        p = kh[heads + level]
+        p = target_index[heads + level]
         while p >= 0:
-            best, best_d2, best_order = _nearer(kf, ki, x, y, p, best, best_d2, best_order)
-            p = ki[p, K_LNEXT]
+            best, best_d2, best_order = _nearer(
+                target_xy, target_fields, x, y, p, best, best_d2, best_order
+            )
+            p = target_fields[p, K_LNEXT]
         return best
     built = cnt[C_K_BUILT]
     if cnt[C_K_GRID] != level or 4 * group <= built or group >= 4 * built:
         # a grid for this level, built anew once claims have thinned it (or filled it)
         # fourfold: a search then visits a few cells however few targets are left, and the
         # rebuilds cost one look at each target per fourfold change
-        k_grid(kf, ki, kh, cnt, fp, ip, level, group)
+        k_grid(target_xy, target_fields, target_index, cnt, float_params, int_params, level, group)
     coarse = cnt[C_K_COARSE]
-    gx, gy = _k_dims(ip, coarse)
-    size = fp[F_KCELL] * coarse
+    gx, gy = _k_dims(int_params, coarse)
+    size = float_params[F_KCELL] * coarse
     floor = float(coarse * coarse)
     qx = min(max(int(x / size), 0), gx - 1)
     qy = min(max(int(y / size), 0), gy - 1)
     offsets = heads + 2 * levels
-    for k in range(ip[I_KM]):
-        if best >= 0 and floor * kfl[k] > best_d2:
+    for k in range(int_params[I_KM]):
+        if best >= 0 and floor * offset_floors[k] > best_d2:
             break
-        cx = qx + kh[offsets + 2 * k]
-        cy = qy + kh[offsets + 2 * k + 1]
+        cx = qx + target_index[offsets + 2 * k]
+        cy = qy + target_index[offsets + 2 * k + 1]
         if cx < 0 or cx >= gx or cy < 0 or cy >= gy:
             continue
-        p = kh[cx * gy + cy]
+        p = target_index[cx * gy + cy]
         while p >= 0:
-            best, best_d2, best_order = _nearer(kf, ki, x, y, p, best, best_d2, best_order)
-            p = ki[p, K_GNEXT]
+            best, best_d2, best_order = _nearer(
+                target_xy, target_fields, x, y, p, best, best_d2, best_order
+            )
+            p = target_fields[p, K_GNEXT]
     return best
 
 
 @_inline
-def _insert(keys, ks, pxs, pys, lo, at, key, k, px, py):
+def _insert(keys, sectors, pxs, pys, lo, at, key, k, px, py):
     """Put ``(key, k, px, py)`` into the sorted rows ``lo .. at - 1``, ordered by ``(key, k)``."""
-    while at > lo and (keys[at - 1] > key or (keys[at - 1] == key and ks[at - 1] > k)):
+    while at > lo and (keys[at - 1] > key or (keys[at - 1] == key and sectors[at - 1] > k)):
         keys[at] = keys[at - 1]
-        ks[at] = ks[at - 1]
+        sectors[at] = sectors[at - 1]
         pxs[at] = pxs[at - 1]
         pys[at] = pys[at - 1]
         at -= 1
     keys[at] = key
-    ks[at] = k
+    sectors[at] = k
     pxs[at] = px
     pys[at] = py
 
 
 @_jit
-def approach_point(world, i, p, ks):
+def approach_point(world, i, p, sectors):
     """:func:`seqq.guidance.approach_point` for prey number ``p``.
 
     The points are sorted by ``(key, k)`` with the key ``(px - x) ** 2 + (py - y) ** 2`` (as
-    products), as :mod:`seqq.guidance` sorts them.
+    products), as :mod:`seqq.guidance` sorts them; ``sectors`` is room for their sector
+    numbers, one entry per sector.
     """
     w = _deref(world)
-    pos, kf, taken, dirs, fp, ip, scratch = w.pos, w.kf, w.taken, w.dirs, w.fp, w.ip, w.scratch
-    d = fp[F_MIN_DIST]
+    pos, target_xy, taken, approach_dirs = w.pos, w.target_xy, w.taken, w.approach_dirs
+    float_params, int_params, scratch = w.float_params, w.int_params, w.scratch
+    d = float_params[F_MIN_DIST]
     x = pos[i, 0]
     y = pos[i, 1]
-    w = fp[F_WIDTH]
-    h = fp[F_HEIGHT]
-    tx = kf[p, 0]
-    ty = kf[p, 1]
-    n = ip[I_SECTORS]
+    width = float_params[F_WIDTH]
+    height = float_params[F_HEIGHT]
+    tx = target_xy[p, 0]
+    ty = target_xy[p, 1]
+    n = int_params[I_SECTORS]
     keys = scratch[0]
     pxs = scratch[1]
     pys = scratch[2]
@@ -1188,16 +1225,16 @@ def approach_point(world, i, p, ks):
     for k in range(n):
         if taken[p, k]:
             continue
-        px = tx + d * dirs[k, 0]
-        py = ty + d * dirs[k, 1]
-        if 0.0 <= px <= w and 0.0 <= py <= h:
+        px = tx + d * approach_dirs[k, 0]
+        py = ty + d * approach_dirs[k, 1]
+        if 0.0 <= px <= width and 0.0 <= py <= height:
             ex = px - x
             ey = py - y
-            _insert(keys, ks, pxs, pys, 0, m, ex * ex + ey * ey, k, px, py)
+            _insert(keys, sectors, pxs, pys, 0, m, ex * ex + ey * ey, k, px, py)
             m += 1
     for a in range(m):
         if is_free(world, pxs[a], pys[a], d / 2.0, i):
-            taken[p, ks[a]] = 1
+            taken[p, sectors[a]] = 1
             return pxs[a], pys[a]
     return tx, ty
 
@@ -1206,97 +1243,102 @@ def approach_point(world, i, p, ks):
 def act(world, i, u):
     """``Predator.act``: step (3.4)."""
     w = _deref(world)
-    pos, rf, ri, kf, ki, kh, claims, rq = w.pos, w.rf, w.ri, w.kf, w.ki, w.kh, w.claims, w.rq
-    ruses, hkey, hslot, rows, cnt, fp, ip = w.ruses, w.hkey, w.hslot, w.rows, w.cnt, w.fp, w.ip
-    near = w.near
-    n = ip[I_SECTORS]
-    if ri[i, R_STATE] != 0:
-        ri[i, R_MODE] = TRACKING
-        ri[i, R_GOAL] = -1
-        rule = ri[i, R_RULE]
-        ruses[rule] += 1
-        if ip[I_TABLE] == PRIVATE:
-            slot = find_row(hkey, hslot, ip[I_MAX_RULES], i, rule)
-            q = rows[slot] if slot >= 0 else rq[0]
+    pos, robot_floats, robot_ints = w.pos, w.robot_floats, w.robot_ints
+    target_xy, target_fields, target_index = w.target_xy, w.target_fields, w.target_index
+    claims, cnt, near = w.claims, w.cnt, w.near
+    rule_q, rule_uses = w.rule_q, w.rule_uses
+    hash_keys, hash_slots, rows = w.hash_keys, w.hash_slots, w.rows
+    float_params, int_params = w.float_params, w.int_params
+    n = int_params[I_SECTORS]
+    if robot_ints[i, R_STATE] != 0:
+        robot_ints[i, R_MODE] = TRACKING
+        robot_ints[i, R_GOAL] = -1
+        rule = robot_ints[i, R_RULE]
+        rule_uses[rule] += 1
+        if int_params[I_TABLE] == PRIVATE:
+            slot = find_row(hash_keys, hash_slots, int_params[I_MAX_RULES], i, rule)
+            q = rows[slot] if slot >= 0 else rule_q[0]
         else:
-            q = rq[rule]
-        action = sample_action(q, fp[F_EPSILON], u)
-        ri[i, R_ACTION] = action
-        go(world, i, action, fp[F_MAX_STEP])
+            q = rule_q[rule]
+        action = sample_action(q, float_params[F_EPSILON], u)
+        robot_ints[i, R_ACTION] = action
+        go(world, i, action, float_params[F_MAX_STEP])
         return
     x = pos[i, 0]
     y = pos[i, 1]
-    target = pick(world, x, y) if ip[I_USE_K] else -1
+    target = pick(world, x, y) if int_params[I_USE_K] else -1
     if target < 0:
-        ri[i, R_MODE] = SEARCHING
-        ri[i, R_GOAL] = -1
+        robot_ints[i, R_MODE] = SEARCHING
+        robot_ints[i, R_GOAL] = -1
         action = min(int(u * n), n - 1)
-        ri[i, R_ACTION] = action
-        go(world, i, action, fp[F_MAX_STEP])
+        robot_ints[i, R_ACTION] = action
+        go(world, i, action, float_params[F_MAX_STEP])
         return
-    ri[i, R_MODE] = GUIDED
-    ri[i, R_GOAL] = target + ip[I_PRED]
-    claim(kf, ki, kh, claims, cnt, fp, ip, target)
+    robot_ints[i, R_MODE] = GUIDED
+    robot_ints[i, R_GOAL] = target + int_params[I_PRED]
+    claim(target_xy, target_fields, target_index, claims, cnt, float_params, int_params, target)
     ax, ay = approach_point(world, i, target, near)
     # nearest_action (seqq.guidance)
     width = TWO_PI / n
-    rel = _mod_two_pi(_atan2(ay - y, ax - x) - rf[i, R_HEADING])
+    rel = _mod_two_pi(_atan2(ay - y, ax - x) - robot_floats[i, R_HEADING])
     action = int(rel / width) % n
-    ri[i, R_ACTION] = action
-    go(world, i, action, _min(fp[F_MAX_STEP], _hypot(ax - x, ay - y)))
+    robot_ints[i, R_ACTION] = action
+    go(world, i, action, _min(float_params[F_MAX_STEP], _hypot(ax - x, ay - y)))
 
 
 @_jit
 def learn(world, i):
     """``Predator.learn`` and :meth:`seqq.learners.TeamLearner.learn`: step (3.5)."""
     w = _deref(world)
-    pos, rf, ri, rindex, rkeys, rq, ruses = w.pos, w.rf, w.ri, w.rindex, w.rkeys, w.rq, w.ruses
-    hkey, hslot, slot_key, rows, lf, cnt = w.hkey, w.hslot, w.slot_key, w.rows, w.lf, w.cnt
-    fp, ip = w.fp, w.ip
-    if ri[i, R_STATE] == 0:
-        rf[i, R_REWARD] = 0.0
+    pos, robot_floats, robot_ints = w.pos, w.robot_floats, w.robot_ints
+    rule_index, rule_keys, rule_q, rule_uses = w.rule_index, w.rule_keys, w.rule_q, w.rule_uses
+    hash_keys, hash_slots, slot_key, rows = w.hash_keys, w.hash_slots, w.slot_key, w.rows
+    learner_floats, cnt = w.learner_floats, w.cnt
+    float_params, int_params = w.float_params, w.int_params
+    if robot_ints[i, R_STATE] == 0:
+        robot_floats[i, R_REWARD] = 0.0
         return
     key, _, _, _ = observe(world, i, False, -1, False)
-    next_rule = lookup(rindex, rkeys, rq, ruses, cnt, key)
-    j = ri[i, R_PREY]
+    next_rule = lookup(rule_index, rule_keys, rule_q, rule_uses, cnt, key)
+    j = robot_ints[i, R_PREY]
     now = _hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
-    dist = rf[i, R_DIST]
+    dist = robot_floats[i, R_DIST]
     if now < dist:
-        reward = fp[F_R_APPROACH]
+        reward = float_params[F_R_APPROACH]
     elif now > dist:
-        reward = fp[F_R_AWAY]
+        reward = float_params[F_R_AWAY]
     else:
         reward = 0.0
-    rf[i, R_REWARD] = reward
-    lf[i, 0] += reward
+    robot_floats[i, R_REWARD] = reward
+    learner_floats[i, 0] += reward
     if reward > 0.0:
-        lf[i, 1] += reward
+        learner_floats[i, 1] += reward
     elif reward < 0.0:
-        lf[i, 2] -= reward
-    rule = ri[i, R_RULE]
+        learner_floats[i, 2] -= reward
+    rule = robot_ints[i, R_RULE]
     if rule == 0:
         return
-    action = ri[i, R_ACTION]
-    alpha = fp[F_ALPHA]
-    gamma = fp[F_GAMMA]
-    table = ip[I_TABLE]
+    action = robot_ints[i, R_ACTION]
+    alpha = float_params[F_ALPHA]
+    gamma = float_params[F_GAMMA]
+    table = int_params[I_TABLE]
     if table == SHARED:
-        row = rq[rule]
+        row = rule_q[rule]
         row[action] = (1.0 - alpha) * row[action] + alpha * (
-            reward + gamma * _row_max(rq[next_rule])
+            reward + gamma * _row_max(rule_q[next_rule])
         )
         return
-    max_rules = ip[I_MAX_RULES]
-    slot = find_row(hkey, hslot, max_rules, i, rule)
+    max_rules = int_params[I_MAX_RULES]
+    slot = find_row(hash_keys, hash_slots, max_rules, i, rule)
     if slot < 0:
-        slot = add_row(hkey, hslot, slot_key, rows, cnt, max_rules, i, rule)
-    nxt = find_row(hkey, hslot, max_rules, i, next_rule)
+        slot = add_row(hash_keys, hash_slots, slot_key, rows, cnt, max_rules, i, rule)
+    nxt = find_row(hash_keys, hash_slots, max_rules, i, next_rule)
     next_max = _row_max(rows[nxt]) if nxt >= 0 else 0.0
     old = rows[slot, action]
     new = (1.0 - alpha) * old + alpha * (reward + gamma * next_max)
     rows[slot, action] = new
     if table == TEAM:
-        rq[rule, action] += lf[i, 3] * (new - old)
+        rule_q[rule, action] += learner_floats[i, 3] * (new - old)
 
 
 # -- the preys (models.pursuit.agents.Prey) and the surround rules -----------------------------
@@ -1304,15 +1346,17 @@ def learn(world, i):
 def blocked_mask(world, j):
     """:func:`seqq.surround.blocked_mask` for robot ``j``."""
     w = _deref(world)
-    pos, rf, fp, ip, pr, pc, near = w.pos, w.rf, w.fp, w.ip, w.pr, w.pc, w.near
+    pos, robot_floats, near = w.pos, w.robot_floats, w.near
+    prey_rays, prey_cached_at = w.prey_rays, w.prey_cached_at
+    float_params, int_params = w.float_params, w.int_params
     x = pos[j, 0]
     y = pos[j, 1]
-    width = fp[F_WIDTH]
-    height = fp[F_HEIGHT]
-    radius = fp[F_RADIUS]
-    body = fp[F_BODY]
-    heading = rf[j, R_HEADING]
-    n = ip[I_SECTORS]
+    width = float_params[F_WIDTH]
+    height = float_params[F_HEIGHT]
+    radius = float_params[F_RADIUS]
+    body = float_params[F_BODY]
+    heading = robot_floats[j, R_HEADING]
+    n = int_params[I_SECTORS]
     if x >= radius and width - x >= radius and y >= radius and height - y >= radius:
         mask = 0
     else:
@@ -1320,13 +1364,15 @@ def blocked_mask(world, j):
     full = (1 << n) - 1
     if body > 0.0:
         count = neighbours(world, j, radius + body, near)
-        p = j - ip[I_PRED]
-        rays = pr[p]  # this prey's boundary rays, kept while its heading stays (pc[p, 3])
+        p = j - int_params[I_PRED]
+        rays = prey_rays[
+            p
+        ]  # this prey's boundary rays, kept while its heading stays (prey_cached_at[p, 3])
         for a in range(count):
             if mask == full:
                 break
             k = near[a]
-            if pc[p, 3] != heading:  # seqq.sensing.boundary_rays; NaN: none yet
+            if prey_cached_at[p, 3] != heading:  # seqq.sensing.boundary_rays; NaN: none yet
                 step = TWO_PI / n
                 rays[0, 0] = _cos(heading)
                 rays[1, 0] = _sin(heading)
@@ -1334,7 +1380,7 @@ def blocked_mask(world, j):
                     angle = heading + s * step
                     rays[0, s] = _cos(angle)
                     rays[1, s] = _sin(angle)
-                pc[p, 3] = heading
+                prey_cached_at[p, 3] = heading
             mask |= disc_mask_rays(
                 pos[k, 0] - x, pos[k, 1] - y, body, radius, heading, n, rays[0], rays[1]
             )
@@ -1350,14 +1396,14 @@ def blocked_mask(world, j):
 def inside_hull(world, j, bearings):
     """``PursuitModel._inside_predator_hull`` with :func:`seqq.surround.inside_hull`."""
     w = _deref(world)
-    pos, fp, ip, near = w.pos, w.fp, w.ip, w.near
-    count = neighbours(world, j, fp[F_RADIUS], near)
+    pos, float_params, int_params, near = w.pos, w.float_params, w.int_params, w.near
+    count = neighbours(world, j, float_params[F_RADIUS], near)
     x = pos[j, 0]
     y = pos[j, 1]
     m = 0
     for a in range(count):
         k = near[a]
-        if k < ip[I_PRED]:
+        if k < int_params[I_PRED]:
             px = pos[k, 0]
             py = pos[k, 1]
             if px != x or py != y:
@@ -1377,15 +1423,15 @@ def inside_hull(world, j, bearings):
 def changed(world, x, y, reach, since):
     """:meth:`seqq.arena.Arena.changed`."""
     w = _deref(world)
-    cl, cnt, fp, ip = w.cl, w.cnt, w.fp, w.ip
+    cell_lists, cnt, float_params, int_params = w.cell_lists, w.cnt, w.float_params, w.int_params
     if cnt[C_MOVES] <= since:
         return False
-    ny = ip[I_NY]
-    cx0, cx1, cy0, cy1 = cell_range(x, y, reach, fp[F_CELL], ip[I_NX], ny)
+    ny = int_params[I_NY]
+    cx0, cx1, cy0, cy1 = cell_range(x, y, reach, float_params[F_CELL], int_params[I_NX], ny)
     for cx in range(cx0, cx1 + 1):
         base = cx * ny
         for c in range(base + cy0, base + cy1 + 1):
-            if cl[c, L_STAMP] > since:
+            if cell_lists[c, L_STAMP] > since:
                 return True
     return False
 
@@ -1394,33 +1440,35 @@ def changed(world, x, y, reach, since):
 def prey_mask(world, j):
     """``Prey.sense``: :func:`blocked_mask`, computed again only when something near moved.
 
-    ``pc[p]`` holds the prey's ``(x, y, heading)`` and ``pm[p]`` the move count and the
-    mask of its last computation (move count -1: none).
+    ``prey_cached_at[p, :3]`` holds the prey's ``(x, y, heading)`` and ``prey_masks[p]`` the
+    move count and the mask of its last computation (move count -1: none).
     """
     w = _deref(world)
-    pos, rf, cnt, fp, ip, pc, pm = w.pos, w.rf, w.cnt, w.fp, w.ip, w.pc, w.pm
-    p = j - ip[I_PRED]
+    pos, robot_floats, cnt = w.pos, w.robot_floats, w.cnt
+    prey_cached_at, prey_masks = w.prey_cached_at, w.prey_masks
+    float_params, int_params = w.float_params, w.int_params
+    p = j - int_params[I_PRED]
     x = pos[j, 0]
     y = pos[j, 1]
-    heading = rf[j, R_HEADING]
-    since = pm[p, 0]
-    body = fp[F_BODY]
-    reach = fp[F_RADIUS] + body if body > 0.0 else fp[F_RADIUS]
+    heading = robot_floats[j, R_HEADING]
+    since = prey_masks[p, 0]
+    body = float_params[F_BODY]
+    reach = float_params[F_RADIUS] + body if body > 0.0 else float_params[F_RADIUS]
     if (
         since >= 0
-        and pc[p, 0] == x
-        and pc[p, 1] == y
-        and pc[p, 2] == heading
+        and prey_cached_at[p, 0] == x
+        and prey_cached_at[p, 1] == y
+        and prey_cached_at[p, 2] == heading
         and not changed(world, x, y, reach, since)
     ):
-        return pm[p, 1], 0
+        return prey_masks[p, 1], 0
     mask, count = blocked_mask(world, j)
     if count >= 0:
-        pc[p, 0] = x
-        pc[p, 1] = y
-        pc[p, 2] = heading
-        pm[p, 0] = cnt[C_MOVES]
-        pm[p, 1] = mask
+        prey_cached_at[p, 0] = x
+        prey_cached_at[p, 1] = y
+        prey_cached_at[p, 2] = heading
+        prey_masks[p, 0] = cnt[C_MOVES]
+        prey_masks[p, 1] = mask
     return mask, count
 
 
@@ -1428,49 +1476,51 @@ def prey_mask(world, j):
 def update_surrounded(world):
     """``PursuitModel._update_surrounded``."""
     w = _deref(world)
-    ri, ki, kh, claims, free, cnt, ip = w.ri, w.ki, w.kh, w.claims, w.free, w.cnt, w.ip
-    scratch = w.scratch
-    first_prey = ip[I_PRED]
-    full = (1 << ip[I_SECTORS]) - 1
-    for p in range(ip[I_PREY]):
+    robot_ints, free, cnt, scratch = w.robot_ints, w.free, w.cnt, w.scratch
+    target_fields, target_index, claims = w.target_fields, w.target_index, w.claims
+    int_params = w.int_params
+    first_prey = int_params[I_PRED]
+    full = (1 << int_params[I_SECTORS]) - 1
+    for p in range(int_params[I_PREY]):
         if not free[p]:
             continue
         j = first_prey + p
-        if ip[I_HULL]:
+        if int_params[I_HULL]:
             caught, _ = inside_hull(world, j, scratch[0])
         else:
             mask, _ = prey_mask(world, j)
-            ri[j, R_STATE] = mask
+            robot_ints[j, R_STATE] = mask
             caught = mask == full
         if caught:
             free[p] = False
             cnt[C_SURROUNDED] += 1
-            k_forget(ki, kh, claims, cnt, ip, p)
+            k_forget(target_fields, target_index, claims, cnt, int_params, p)
 
 
 @_jit
 def prey_act(world, j, u):
     """``Prey.act``: flee into a free sector."""
     w = _deref(world)
-    ri, free, fp, ip = w.ri, w.free, w.fp, w.ip
-    if not free[j - ip[I_PRED]]:
+    robot_ints, free, float_params, int_params = w.robot_ints, w.free, w.float_params, w.int_params
+    if not free[j - int_params[I_PRED]]:
         return
-    n = ip[I_SECTORS]
+    n = int_params[I_SECTORS]
     mask, _ = prey_mask(world, j)
-    ri[j, R_STATE] = mask
+    robot_ints[j, R_STATE] = mask
     n_free = n - count_bits(mask)
     if mask == 0 or n_free == 0:
         return
     sector = nth_free_sector(mask, n, min(int(u * n_free), n_free - 1))
-    go(world, j, sector, fp[F_PREY_STEP])
+    go(world, j, sector, float_params[F_PREY_STEP])
 
 
 # -- whole steps -------------------------------------------------------------------------------
 @_jit
 def run_steps(
-    uniforms, pos, rf, ri, cl, rl, kf, ki, kh, kfl, free, claims, taken, rindex, rkeys, rq,
-    ruses, hkey, hslot, slot_key, rows, lf, dirs, cnt, fp, ip, near, pr, pc, pm, scratch, seen,
-    out,
+    uniforms, pos, robot_floats, robot_ints, cell_lists, robot_links, target_xy, target_fields,
+    target_index, offset_floors, free, claims, taken, rule_index, rule_keys, rule_q, rule_uses,
+    hash_keys, hash_slots, slot_key, rows, learner_floats, approach_dirs, cnt, float_params,
+    int_params, near, prey_rays, prey_cached_at, prey_masks, scratch, seen, out,
 ):  # fmt: skip
     """Run up to ``len(uniforms)`` steps; row t of ``uniforms`` has step t's uniform numbers.
 
@@ -1480,22 +1530,25 @@ def run_steps(
     scratch buffer of at least one entry per robot.
     """
     world = _by_ref(
-        World(pos, rf, ri, cl, rl, kf, ki, kh, kfl, free, claims, taken, rindex, rkeys, rq, ruses,
-              hkey, hslot, slot_key, rows, lf, dirs, cnt, fp, ip, near, pr, pc, pm, scratch,
-              seen)
+        World(
+            pos, robot_floats, robot_ints, cell_lists, robot_links, target_xy, target_fields,
+            target_index, offset_floors, free, claims, taken, rule_index, rule_keys, rule_q,
+            rule_uses, hash_keys, hash_slots, slot_key, rows, learner_floats, approach_dirs, cnt,
+            float_params, int_params, near, prey_rays, prey_cached_at, prey_masks, scratch, seen
+        )
     )  # fmt: skip
-    n_pred = ip[I_PRED]
-    n_prey = ip[I_PREY]
+    n_pred = int_params[I_PRED]
+    n_prey = int_params[I_PREY]
     n = n_pred + n_prey
-    max_trial = ip[I_MAX_TRIAL_STEPS]
-    ttl = ip[I_TTL]
+    max_trial = int_params[I_MAX_TRIAL_STEPS]
+    ttl = int_params[I_TTL]
     weights = scratch[3]
-    sequential = ip[I_SEQUENTIAL] != 0
-    own = ip[I_TABLE] != SHARED
+    sequential = int_params[I_SEQUENTIAL] != 0
+    own = int_params[I_TABLE] != SHARED
     for s in range(uniforms.shape[0]):
         if own and (
             cnt[C_ROWS_USED] + n_pred > rows.shape[0]
-            or 2 * (cnt[C_HASH_USED] + n_pred) > hkey.size
+            or 2 * (cnt[C_HASH_USED] + n_pred) > hash_keys.size
         ):
             return s, ST_GROW
         u = uniforms[s]
@@ -1506,7 +1559,7 @@ def run_steps(
         cnt[C_SECTOR4] = 0
         claims[:] = 0
         taken[:, :] = 0
-        k_relevel(ki, kh, ip)
+        k_relevel(target_fields, target_index, int_params)
         cnt[C_K_LOW] = 0
         cnt[C_K_GRID] = -1
         for k in range(3 * n_pred):
@@ -1533,8 +1586,8 @@ def run_steps(
         if ttl >= 0:
             step = cnt[C_STEPS]
             for p in range(n_prey):
-                if ki[p, 0] and step - ki[p, 2] > ttl:
-                    k_forget(ki, kh, claims, cnt, ip, p)
+                if target_fields[p, K_IN] and step - target_fields[p, K_SEEN] > ttl:
+                    k_forget(target_fields, target_index, claims, cnt, int_params, p)
         cnt[C_TRIAL_STEP] += 1
         if cnt[C_SURROUNDED] == n_prey or cnt[C_TRIAL_STEP] >= max_trial:
             return s + 1, ST_ENDED
@@ -1547,14 +1600,19 @@ def run_steps(
         row[O_TARGETS] = cnt[C_K_SIZE]
         row[O_SECTOR1] = cnt[C_SECTOR1]
         row[O_SECTOR4] = cnt[C_SECTOR4]
-        report_weights(rindex, rq, hkey, hslot, rows, fp, ip, weights, near, row)
+        report_weights(
+            rule_index, rule_q, hash_keys, hash_slots, rows, float_params, int_params, weights,
+            near, row,
+        )  # fmt: skip
     return uniforms.shape[0], ST_LIMIT
 
 
 @_jit
-def report_weights(rindex, rq, hkey, hslot, rows, fp, ip, weights, slots, row):
+def report_weights(
+    rule_index, rule_q, hash_keys, hash_slots, rows, float_params, int_params, weights, slots, row
+):
     """The Figure 5 reporters W1_a1, W1_a8, W4_a4 and W4_a5 into ``row``."""
-    n = ip[I_SECTORS]
+    n = int_params[I_SECTORS]
     columns = (O_W1_A1, O_W1_A8, O_W4_A4, O_W4_A5)
     sectors = (1, 1, 4, 4)
     actions = (1, 8, 4, 5)
@@ -1566,13 +1624,20 @@ def report_weights(rindex, rq, hkey, hslot, rows, fp, ip, weights, slots, row):
             row[columns[c]] = math.nan
             continue
         if sector != done:
-            rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, 1 << (sector - 1), weights, slots)
+            rule_weights(
+                rule_index, rule_q, hash_keys, hash_slots, rows, float_params, int_params,
+                1 << (sector - 1), weights, slots,
+            )  # fmt: skip
             done = sector
         row[columns[c]] = weights[action - 1]
 
 
 @_jit_nrt
-def weights_of(rindex, rq, hkey, hslot, rows, fp, ip, key, out):
+def weights_of(
+    rule_index, rule_q, hash_keys, hash_slots, rows, float_params, int_params, key, out
+):
     """:func:`rule_weights`, for callers outside the kernel."""
-    slots = np.empty(ip[I_PRED], dtype=np.int64)
-    rule_weights(rindex, rq, hkey, hslot, rows, fp, ip, key, out, slots)
+    slots = np.empty(int_params[I_PRED], dtype=np.int64)
+    rule_weights(
+        rule_index, rule_q, hash_keys, hash_slots, rows, float_params, int_params, key, out, slots
+    )
