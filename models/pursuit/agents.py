@@ -112,6 +112,10 @@ class Predator(Robot):
         self.seen: list[int] = []
         self._dist = 0.0
 
+    def reset(self) -> None:
+        """At the start of every trial: no target of K to head for."""
+        self.goal = -1
+
     def _observe(self, first: bool) -> int:
         """Sense the free preys within the radius; return the state key (algorithm.md gap 2).
 

@@ -9,10 +9,16 @@ the run ends.
 Every random number comes from ``model.rng`` (a :class:`numpy.random.Generator` seeded by Mesa):
 the placement draws one point per attempt, and every step draws one uniform number per robot
 (``rng.random(n_robots)``), used by that robot whatever it does. The same seed gives the same run.
+
+The model is built on the toolkit's :class:`~seqq.toolkit.LearningModel`, which runs the trial
+loop, the learner, the reporters every model shares and the ``trials`` table; this module
+writes the task (placement, the preys' flight, the surround rule) and its compiled engine
+(:mod:`models.pursuit.fast`), which stands in for the agents' Python methods.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from typing import Any
@@ -28,16 +34,14 @@ from seqq import persist
 from seqq.arena import Arena
 from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
-from seqq.learners import ALGORITHMS, TeamLearner, settings_for
+from seqq.learners import ALGORITHMS
 from seqq.learning import action_weights, mean_action_weights
-from seqq.params import Param, check_values, keyword_signature
-from seqq.sharing import EXPERTISE_MEASURES
+from seqq.params import Param
 from seqq.surround import SURROUND_RULES, inside_hull
+from seqq.toolkit.model import LEARNING_PARAMETERS, LastRowCollector, LearningModel
 
 __all__ = ["PARAMETERS", "PursuitModel"]
 
-#: Values of the ``step_data`` parameter.
-STEP_DATA = ("all", "last")
 #: Values of the ``engine`` parameter: ``auto`` is ``fast`` unless a step method was changed.
 ENGINES = ("auto", "fast", "mesa")
 #: Parameters that may differ between a saved run and the model that resumes it.
@@ -52,11 +56,15 @@ _BIG = 1e9
 CHUNK_NUMBERS = 1 << 21
 _P = Param
 
-#: Every parameter of :class:`PursuitModel`: type, default, allowed range and meaning.
+_L = LEARNING_PARAMETERS
+
+#: Every parameter of :class:`PursuitModel`: type, default, allowed range and meaning. The
+#: learning parameters are the toolkit's (:data:`seqq.toolkit.LEARNING_PARAMETERS`), with the
+#: paper's 50 trials.
 PARAMETERS: dict[str, Param] = {
     p.name: p
     for p in [
-        _P("algorithm", str, "improved", "learning algorithm", choices=tuple(ALGORITHMS)),
+        _L["algorithm"],
         _P("n_predators", int, 20, "number of predators", low=1, high=1_000_000),
         _P("n_preys", int, 4, "number of preys", low=1, high=1_000_000),
         _P("width", float, 10.0, "arena width", low=0, high=_BIG, low_open=True),
@@ -66,11 +74,7 @@ PARAMETERS: dict[str, Param] = {
         _P("prey_step", float, 1.0, "longest prey step", low=0, high=_BIG),
         _P("min_distance", float, 0.6, "no two robots come closer than this", low=0, high=_BIG),
         _P("n_sectors", int, 8, "sensing sectors, and actions", low=2, high=16),
-        _P("alpha", float, 0.3, "learning rate (eq. 11)", low=0, high=1),
-        _P("gamma", float, 0.95, "discount factor (eq. 11)", low=0, high=1),
-        _P("epsilon", float, 0.5, "exploration probability in trial 1", low=0, high=1),
-        _P("epsilon_decay", float, 0.95, "epsilon factor per trial", low=0, high=1, low_open=True),
-        _P("epsilon_min", float, 0.01, "lowest epsilon", low=0, high=1),
+        *(_L[name] for name in ("alpha", "gamma", "epsilon", "epsilon_decay", "epsilon_min")),
         _P("reward_approach", float, 0.2, "reward for moving nearer a prey", low=-_BIG, high=_BIG),
         _P("reward_away", float, -0.2, "reward for moving away from a prey", low=-_BIG, high=_BIG),
         _P("surround", str, "disc", "when a prey counts as surrounded", choices=SURROUND_RULES),
@@ -90,13 +94,8 @@ PARAMETERS: dict[str, Param] = {
             "sectors from the heading or the x axis",
             choices=("egocentric", "world"),
         ),
-        _P("n_trials", int, 50, "trials in a run", low=1, high=10_000_000),
-        _P("max_trial_steps", int, 500, "step limit of a trial", low=1, high=10_000_000),
-        _P(
-            "share_every", int, 1, "WSS sharing step every this many trials", low=1, high=1_000_000
-        ),
-        _P("impressibility", float, 0.5, "share a robot takes from experts (WSS)", low=0, high=1),
-        _P("expertise", str, "paper", "expertise measure (eq. 12)", choices=EXPERTISE_MEASURES),
+        dataclasses.replace(_L["n_trials"], default=50),
+        *(_L[name] for name in ("max_trial_steps", "share_every", "impressibility", "expertise")),
         _P(
             "target_ttl",
             int,
@@ -106,33 +105,15 @@ PARAMETERS: dict[str, Param] = {
             high=10_000_000,
             allow_none=True,
         ),
-        _P(
-            "closing_step",
-            bool,
-            True,
-            "after the last trial, one more step that moves nothing and repeats the final row",
-        ),
-        _P(
-            "knowledge",
-            str,
-            None,
-            "knowledge file (or loaded SharedKnowledge) to warm-start the team from",
-            allow_none=True,
-            accepts=(os.PathLike, SharedKnowledge),
-        ),
+        _L["closing_step"],
+        _L["knowledge"],
         _P(
             "resume",
             bool,
             False,
             "continue exactly the run saved in knowledge at a trial boundary",
         ),
-        _P(
-            "step_data",
-            str,
-            "all",
-            "per-step rows kept: all (one per step) or last (only the latest row)",
-            choices=STEP_DATA,
-        ),
+        _L["step_data"],
         _P(
             "engine",
             str,
@@ -141,7 +122,7 @@ PARAMETERS: dict[str, Param] = {
             "auto (fast, unless a subclass or patch changed a step method)",
             choices=ENGINES,
         ),
-        _P("seed", int, None, "random seed", low=0, high=2**63 - 1, allow_none=True),
+        _L["seed"],
     ]
 }
 
@@ -186,22 +167,7 @@ def _synced(name: str, part: str, doc: str) -> property:
     return property(get, put, doc=doc)
 
 
-class LastRowCollector(mesa.DataCollector):
-    """A DataCollector that keeps only the latest row of the model reporters.
-
-    ``step_data="last"``: per-step memory stays constant in a long run; the tables (trials)
-    keep every row. ``mesa.batch_run`` and :mod:`seqq.experiments.batch` need one row per
-    step, so they need ``step_data="all"`` (their ``data_collection_period`` thins what they keep).
-    """
-
-    def collect(self, model: mesa.Model) -> None:
-        """Collect the current row, then drop the older ones."""
-        super().collect(model)
-        for column in self.model_vars.values():
-            del column[:-1]
-
-
-class PursuitModel(mesa.Model):
+class PursuitModel(LearningModel):
     """Predators learning to follow and surround preys (Song et al. 2014, section 5).
 
     Args:
@@ -273,23 +239,17 @@ class PursuitModel(mesa.Model):
     """
 
     PARAMETERS = PARAMETERS
-    __signature__ = keyword_signature(PARAMETERS)
+    MODEL_REPORTERS = MODEL_REPORTERS
+    TRIAL_COLUMNS = TRIAL_COLUMNS
+    UNSAVED = ("seed", "knowledge", "resume", "engine")
 
     def __init__(self, **kwargs: Any) -> None:
-        p = check_values(PARAMETERS, kwargs)
-        if p["epsilon_min"] > p["epsilon"]:
-            raise ValueError(
-                f"epsilon_min must be in [0, epsilon={p['epsilon']}], "
-                f"actual value: {p['epsilon_min']}"
-            )
-        loaded = self._prepare_knowledge(p)
-        run = loaded.saved.run if loaded is not None and p["resume"] else None
-        super().__init__(seed=p["seed"])
-        self.params = p
+        super().__init__(**kwargs)
+        p = self.params
         for name in (
             "n_predators", "n_preys", "sensing_radius", "max_step", "prey_step",
             "min_distance", "n_sectors", "reward_approach", "reward_away", "surround",
-            "n_trials", "max_trial_steps", "algorithm",
+            "algorithm",
         ):  # fmt: skip
             setattr(self, name, p[name])
         self.body_radius = (
@@ -300,21 +260,10 @@ class PursuitModel(mesa.Model):
         n = self.n_predators + self.n_preys
 
         self._fast = None
-        self.knowledge = SharedKnowledge(self.n_sectors, p["target_ttl"])
-        settings = settings_for(
-            p["algorithm"],
-            **{k: p[k] for k in (
-                "alpha", "gamma", "epsilon", "epsilon_decay", "epsilon_min",
-                "share_every", "impressibility", "expertise",
-            )},
-        )  # fmt: skip
-        self.learner = TeamLearner(settings, self.n_predators, self.knowledge.rules)
-        if loaded is not None:
-            persist.transfer(loaded, self.knowledge, self.learner)
-        saved_params = {
-            k: v for k, v in p.items() if k not in ("seed", "knowledge", "resume", "engine")
-        }
-        self.knowledge.attach(self.learner, saved_params, self._run_state)
+        loaded = self.build_learning(
+            self.n_sectors, self.n_sectors, self.n_predators, target_ttl=p["target_ttl"]
+        )
+        self._run = loaded.saved.run if loaded is not None and p["resume"] else None
 
         self.space = ContinuousSpace(
             [[0.0, p["width"]], [0.0, p["height"]]], torus=False, random=self.random, n_agents=n
@@ -343,30 +292,16 @@ class PursuitModel(mesa.Model):
         self.preys = [prey(self, self.n_predators + j) for j in range(self.n_preys)]
         self.arena.mirror = self.space.agent_positions
 
-        self.trial = 0
-        self.trial_step = 0
-        self.trials_done = 0
-        self.trials_completed = 0
-        self.last_trial_steps = 0
-        self._trial_over = False
-        self._closing = False
         self._weights_cache: dict[int, tuple[int, list[float]]] = {}
-        self._reset_counts()
-        if run is None:
-            self._start_trial()
-            self._count_initial_states()
-        else:
-            self._resume(run)
-
-        collector = mesa.DataCollector if p["step_data"] == "all" else LastRowCollector
-        self.datacollector = collector(
-            model_reporters=MODEL_REPORTERS, tables={"trials": TRIAL_COLUMNS}
-        )
-        if run is not None:
-            for values in zip(*(run.trials[c] for c in TRIAL_COLUMNS), strict=True):
-                row = dict(zip(TRIAL_COLUMNS, values, strict=True))
-                self.datacollector.add_table_row("trials", row)
-        self.datacollector.collect(self)
+        self.count_sector1 = 0
+        self.count_sector4 = 0
+        self.before_robots()
+        run = self._run
+        trials = () if run is None else [
+            dict(zip(TRIAL_COLUMNS, values, strict=True))
+            for values in zip(*(run.trials[c] for c in TRIAL_COLUMNS), strict=True)
+        ]  # fmt: skip
+        self.begin(self.predators, trials)
 
     # -- Mesa's agent registry -------------------------------------------------------------
     def register_agent(self, agent: mesa.Agent) -> None:
@@ -421,55 +356,45 @@ class PursuitModel(mesa.Model):
         return self._engine
 
     # -- trials ------------------------------------------------------------------------------
-    def _start_trial(self) -> None:
+    def first_trial(self) -> None:
+        """Start trial 1, or put back the run that ``resume=True`` continues."""
+        run, self._run = self._run, None
+        if run is None:
+            super().first_trial()
+        else:
+            self._resume(run)
+
+    def place(self) -> None:
         """Place every robot at random again; the rules carry over (algorithm.md gap 10)."""
-        self.trial += 1
-        self.trial_step = 0
-        self._trial_over = False
         if self._fast is not None:
             self._fast.replace_arena()
         self._arena.place_randomly(self.rng)
         headings = self.rng.uniform(0.0, 2.0 * math.pi, self.arena.n)
         for robot in (*self.predators, *self.preys):
             robot.heading = float(headings[robot.index]) if self.egocentric else 0.0
-        for predator in self.predators:
-            predator.goal = -1
         for prey in self.preys:
             prey.surrounded = False
         self.free_prey[:] = [True] * self.n_preys
+
+    def _clear_targets(self) -> None:
         if self._learning_in_arrays():
             self._fast.clear_targets()
         else:
             self._knowledge.targets.clear()
 
-    def _end_trial(self) -> None:
-        completed = self.n_surrounded == self.n_preys
-        self.trials_done += 1
-        self.trials_completed += int(completed)
-        self.last_trial_steps = self.trial_step
-        self.datacollector.add_table_row(
-            "trials",
-            {
-                "trial": self.trial,
-                "steps": self.trial_step,
-                "completed": completed,
-                "surrounded": self.n_surrounded,
-                "trial_epsilon": self._learner.epsilon,
-                "rules": self.n_rules,
-                "end_step": self.steps,
-            },
-        )
+    def trial_done(self) -> bool:
+        """Every prey is surrounded."""
+        return self.n_surrounded == self.n_preys
+
+    def trial_row(self) -> dict[str, Any]:
+        """The trial's ``surrounded`` column: preys surrounded when it ended."""
+        return {"surrounded": self.n_surrounded}
+
+    def _learner_end_trial(self) -> None:
         if self._learning_in_arrays():
             self._fast.end_trial(self, self.trial)  # the same learner code, on the arrays
         else:
             self._learner.end_trial(self.trial)
-        if self.trial >= self.n_trials:
-            if self.params["closing_step"]:
-                self._closing = True
-            else:
-                self.running = False
-        else:
-            self._trial_over = True
 
     def _update_surrounded(self) -> None:
         """Mark the preys that the surround rule now holds; they stay caught for the trial."""
@@ -494,7 +419,7 @@ class PursuitModel(mesa.Model):
         )
 
     # -- stepping ----------------------------------------------------------------------------
-    def _count_initial_states(self) -> None:
+    def start_counts(self) -> None:
         """Fill the step-0 reporters from what each predator would sense at placement.
 
         Sensing here has no side effect (no rule is appended, K stays empty), so the initial
@@ -507,61 +432,36 @@ class PursuitModel(mesa.Model):
             self.count_sector1 += bool(key & 1)
             self.count_sector4 += bool(key & 8)
 
-    def _reset_counts(self) -> None:
-        self.count_s0 = 0
-        self.count_searching = 0
+    @property
+    def n_uniforms(self) -> int:
+        """One uniform number per robot each step: the predators', then the preys'."""
+        return self.n_predators + self.n_preys
+
+    def before_robots(self) -> None:
+        """Reset the step's sector counts, the approach points taken and K's claims."""
         self.count_sector1 = 0
         self.count_sector4 = 0
-        self.claims: dict[int, int] = {}
         self.taken: set[tuple[int, int]] = set()
         self.picker.reset(self.claims)
 
-    def step(self) -> None:
-        """One step: every predator in order, then every prey; then the trial bookkeeping."""
-        if self._closing:
-            self._closing = False
-            self.running = False
-            self.datacollector.collect(self)
-            return
-        if self._trial_over:
-            self._start_trial()
-        ended = self._agents_step() if self._fast is None else self._fast_step()
-        if ended:
-            self._end_trial()
-        self.datacollector.collect(self)
-
-    def _agents_step(self) -> bool:
-        """The step's moves by the Mesa agents; True when the trial ended with it."""
-        u = self.rng.random(self.arena.n).tolist()
-        self._reset_counts()
-        predators = self.predators
-        if self.learner.settings.sequential:
-            for p in predators:
-                p.sense()
-                p.act(u[p.index])
-                p.learn()
-        else:
-            for p in predators:
-                p.sense()
-            for p in predators:
-                p.act(u[p.index])
-            for p in predators:
-                p.learn()
+    def after_robots(self) -> None:
+        """The preys flee; a prey counts as surrounded before and after (section 5.1)."""
         self.picker.reset(self.claims)  # K changes directly from here on
         self._update_surrounded()
+        u = self.uniforms
         for prey in self.preys:
             prey.act(u[prey.index])
         self._update_surrounded()
         self.knowledge.targets.expire(self.steps)
-        self.trial_step += 1
-        return self.n_surrounded == self.n_preys or self.trial_step >= self.max_trial_steps
 
-    def _fast_step(self) -> bool:
-        """:meth:`_agents_step` under ``engine="fast"``: the same moves, compiled."""
+    def play(self) -> None:
+        """The step's moves, by the agents' Python methods (or compiled: ``engine="fast"``)."""
+        if self._fast is None:
+            super().play()
+            return
         u = self.rng.random(self._fast.n)
-        _, status = self._fast.run(self, u[None, :], self.steps - 1)
+        self._fast.run(self, u[None, :], self.steps - 1)
         self._fast_counts()
-        return status == kernel.ST_ENDED
 
     def _fast_counts(self) -> None:
         cnt = self._fast.cnt
@@ -594,10 +494,6 @@ class PursuitModel(mesa.Model):
                 self._start_trial()
             self._fast_chunk(max_steps)
 
-    def run_model(self) -> None:
-        """Run until the last trial ends (see :meth:`advance`)."""
-        self.advance()
-
     def _fast_chunk(self, max_steps: float) -> None:
         """Run the current trial on, up to its end or ``max_steps``, in one kernel call."""
         fast = self._fast
@@ -617,7 +513,7 @@ class PursuitModel(mesa.Model):
         self._fast_counts()
         self._collect_rows(rows)
         if ended:
-            self._end_trial()
+            self._end_trial(self.trial_done())
             self.datacollector.collect(self)
 
     def _collect_rows(self, rows: np.ndarray) -> None:
@@ -651,23 +547,9 @@ class PursuitModel(mesa.Model):
                 values = [getattr(self, attribute)] * m
             model_vars[name].extend(values)
         if isinstance(self.datacollector, LastRowCollector):
-            for column in model_vars.values():
-                del column[:-1]
+            self.datacollector.keep_last()
 
     # -- reporters ---------------------------------------------------------------------------
-    @property
-    def searching(self) -> int:
-        """Predators with no target information this step (Figure 4; algorithm.md gap 11).
-
-        They sensed no prey and K had no target for them, so they searched at random.
-        """
-        return self.count_searching
-
-    @property
-    def s0(self) -> int:
-        """Predators that sensed no prey within the radius this step (state ``S_0``)."""
-        return self.count_s0
-
     @property
     def sector1(self) -> int:
         """Predators that sensed a prey in sector 1 this step (Figure 5a)."""
@@ -760,11 +642,6 @@ class PursuitModel(mesa.Model):
         """Weight of action 5 in the rule "prey in sector 4 only" (Figure 5b)."""
         return self._weight(4, 5)
 
-    # -- tables ------------------------------------------------------------------------------
-    def trials_frame(self):
-        """The ``trials`` table as a pandas DataFrame, one row per finished trial."""
-        return self.datacollector.get_table_dataframe("trials")
-
     # -- saving and resuming -----------------------------------------------------------------
     @classmethod
     def from_checkpoint(cls, path: str | os.PathLike[str], **overrides: Any) -> PursuitModel:
@@ -786,9 +663,9 @@ class PursuitModel(mesa.Model):
         """A trial has just ended and the next has not started: a save can resume from here."""
         return self.trial >= 1 and self.trials_done == self.trial
 
-    @staticmethod
-    def _prepare_knowledge(p: dict[str, Any]) -> SharedKnowledge | None:
-        """Read and check ``knowledge`` against the parameters, before anything is built."""
+    def read_knowledge(self, n_state_bits: int, n_actions: int) -> SharedKnowledge | None:
+        """Read ``knowledge=`` and check it against the parameters, before anything is built."""
+        p = self.params
         given = p["knowledge"]
         if given is None:
             if p["resume"]:
@@ -809,7 +686,7 @@ class PursuitModel(mesa.Model):
             "the state keys and actions depend on it",
         )
         if p["resume"]:
-            PursuitModel._check_resume(p, saved)
+            self._check_resume(p, saved)
         return loaded
 
     @staticmethod
@@ -861,7 +738,7 @@ class PursuitModel(mesa.Model):
                 f"[0, {p['width']:g}] x [0, {p['height']:g}]"
             )
 
-    def _run_state(self) -> persist.RunState | None:
+    def run_state(self) -> persist.RunState | None:
         """The state a resumed run needs, at a trial boundary; None elsewhere."""
         if not self.at_trial_boundary:
             return None
@@ -933,7 +810,13 @@ _COUNTS = ("s0", "searching", "sector1", "sector4")
 #: The Python methods whose work ``engine="fast"`` does compiled (:mod:`models.pursuit.kernel`): a
 #: subclass or a patch that changes one of them runs on the Mesa engine under ``"auto"``.
 STEP_METHODS: dict[type, tuple[str, ...]] = {
-    PursuitModel: ("_agents_step", "_update_surrounded", "_inside_predator_hull"),
+    PursuitModel: (
+        "play",
+        "before_robots",
+        "after_robots",
+        "_update_surrounded",
+        "_inside_predator_hull",
+    ),
     Robot: ("_go",),
     Predator: ("_observe", "sense", "act", "learn"),
     Prey: ("sense", "act"),

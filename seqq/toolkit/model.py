@@ -25,16 +25,24 @@ The base class supplies the rest, as the paper's section 4.3 runs it:
 - the parameters: :data:`LEARNING_PARAMETERS` plus the model's own, checked once against the
   one table, with an explicit keyword signature (``inspect.signature(ModelClass)``);
 - warm starts from a knowledge file (``knowledge=``), which must have the same state bits and
-  actions.
+  actions;
+- ``step_data="last"`` (only the latest row of the reporters is kept, so a long run's memory
+  stays bounded) and ``closing_step`` (see :data:`LEARNING_PARAMETERS`).
+
+A model whose robots need the team's knowledge while they are built (the pursuit model's
+compiled engine does) calls the two halves of :meth:`LearningModel.start` itself:
+:meth:`~LearningModel.build_learning`, then :meth:`~LearningModel.begin`.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import mesa
+import pandas as pd
 
 from seqq import persist
 from seqq.knowledge import SharedKnowledge
@@ -45,10 +53,18 @@ from seqq.sharing import EXPERTISE_MEASURES
 if TYPE_CHECKING:
     from seqq.toolkit.robot import LearningRobot
 
-__all__ = ["LEARNING_PARAMETERS", "REPORTERS", "TRIAL_COLUMNS", "LearningModel"]
+__all__ = [
+    "LEARNING_PARAMETERS",
+    "REPORTERS",
+    "STEP_DATA",
+    "TRIAL_COLUMNS",
+    "LastRowCollector",
+    "LearningModel",
+]
 
-_BIG = 1e9
 _P = Param
+#: Values of the ``step_data`` parameter.
+STEP_DATA = ("all", "last")
 
 #: The learning parameters every model built on :class:`LearningModel` has.
 LEARNING_PARAMETERS: dict[str, Param] = {
@@ -66,12 +82,25 @@ LEARNING_PARAMETERS: dict[str, Param] = {
         _P("n_trials", int, 20, "trials in a run", low=1, high=10_000_000),
         _P("max_trial_steps", int, 500, "step limit of a trial", low=1, high=10_000_000),
         _P(
+            "closing_step",
+            bool,
+            True,
+            "after the last trial, one more step that moves nothing and repeats the final row",
+        ),
+        _P(
             "knowledge",
             str,
             None,
             "knowledge file (or loaded SharedKnowledge) to warm-start the team from",
             allow_none=True,
             accepts=(os.PathLike, SharedKnowledge),
+        ),
+        _P(
+            "step_data",
+            str,
+            "all",
+            "per-step rows kept: all (one per step) or last (only the latest row)",
+            choices=STEP_DATA,
         ),
         _P("seed", int, None, "random seed", low=0, high=2**63 - 1, allow_none=True),
     ]
@@ -88,15 +117,46 @@ REPORTERS = {
     "Epsilon": "epsilon",
     "TrialsDone": "trials_done",
     "TrialsCompleted": "trials_completed",
+    "LastTrialSteps": "last_trial_steps",
 }
 
 #: The columns of the ``trials`` table every model gets.
 TRIAL_COLUMNS = ("trial", "steps", "completed", "trial_epsilon", "rules", "end_step")
 
+#: The parameters a knowledge file does not keep (the run's own, not the team's).
+UNSAVED = ("seed", "knowledge")
+
 _SETTINGS = (
     "alpha", "gamma", "epsilon", "epsilon_decay", "epsilon_min", "share_every",
     "impressibility", "expertise",
 )  # fmt: skip
+
+
+class LastRowCollector(mesa.DataCollector):
+    """A DataCollector that keeps only the latest row of the model reporters.
+
+    ``step_data="last"``: per-step memory stays constant in a long run; the tables (trials)
+    keep every row. ``mesa.batch_run`` and :mod:`seqq.experiments.batch` need one row per
+    step, so they need ``step_data="all"`` (their ``data_collection_period`` thins what they
+    keep).
+    """
+
+    def collect(self, model: mesa.Model) -> None:
+        """Collect the current row, then drop the older ones."""
+        super().collect(model)
+        self.keep_last()
+
+    def keep_last(self) -> None:
+        """Drop every row of the model reporters but the latest."""
+        for column in self.model_vars.values():
+            del column[:-1]
+
+
+def _in_order(base: Sequence[str], own: Sequence[str]) -> list[str]:
+    """The base names then the model's, or the model's order when it lists every base name."""
+    if all(name in own for name in base):
+        return list(own)
+    return [*base, *(name for name in own if name not in base)]
 
 
 class LearningModel(mesa.Model):
@@ -105,7 +165,8 @@ class LearningModel(mesa.Model):
     Subclasses declare ``PARAMETERS`` (:data:`LEARNING_PARAMETERS` and their own), build their
     world and robots in ``__init__`` after calling ``super().__init__(**kwargs)``, and end
     ``__init__`` with :meth:`start`. They implement :meth:`place` and :meth:`trial_done`, and
-    may implement :meth:`after_robots` and :meth:`trial_row`.
+    may implement :meth:`before_robots`, :meth:`after_robots`, :meth:`trial_row` and
+    :meth:`start_counts`.
 
     Args:
         **kwargs: The parameters of the subclass's ``PARAMETERS`` table; each is checked
@@ -121,13 +182,21 @@ class LearningModel(mesa.Model):
         trial_step: Steps taken in the current trial.
         trials_done: Trials finished.
         trials_completed: Trials that ended because :meth:`trial_done` said so.
+        last_trial_steps: Steps of the last finished trial.
+        uniforms: This step's uniform numbers (:meth:`play`).
         claims: How many robots head for each target of K this step (so that robots spread
             over the targets).
     """
 
     PARAMETERS: ClassVar[dict[str, Param]] = LEARNING_PARAMETERS
+    #: The model's reporters (name -> attribute), after :data:`REPORTERS`; listing every
+    #: name of :data:`REPORTERS` among them sets the order of all the columns.
     MODEL_REPORTERS: ClassVar[dict[str, str]] = {}
+    #: The model's columns of the ``trials`` table, after :data:`TRIAL_COLUMNS` (the same
+    #: rule of order).
     TRIAL_COLUMNS: ClassVar[tuple[str, ...]] = ()
+    #: Parameters that a saved knowledge file does not keep.
+    UNSAVED: ClassVar[tuple[str, ...]] = UNSAVED
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -149,7 +218,9 @@ class LearningModel(mesa.Model):
         self.trial_step = 0
         self.trials_done = 0
         self.trials_completed = 0
+        self.last_trial_steps = 0
         self.claims: dict[int, int] = {}
+        self.uniforms: list[float] = []
         self.count_s0 = 0
         self.count_searching = 0
         self._trial_over = False
@@ -164,16 +235,39 @@ class LearningModel(mesa.Model):
         """True when the task of the trial is done (checked after every step)."""
         raise NotImplementedError(f"{type(self).__name__} must define trial_done()")
 
+    def before_robots(self) -> None:
+        """What happens in a step before the robots move (default: nothing).
+
+        The step's uniform numbers are drawn and its counters reset by then.
+        """
+
     def after_robots(self) -> None:
-        """What happens in a step after every robot has moved and learned (default: nothing)."""
+        """What happens in a step after every robot has moved and learned (default: nothing).
+
+        The step's uniform numbers are in :attr:`uniforms`: one per robot, then any the model
+        draws for its other agents (:attr:`n_uniforms`).
+        """
 
     def trial_row(self) -> dict[str, Any]:
         """The model's own columns of a trial's row (its ``TRIAL_COLUMNS``), at the trial's end."""
         return {}
 
+    def start_counts(self) -> None:
+        """Fill the counters that row 0 shows, from what the robots sense at placement.
+
+        Default: nothing (the pursuit model counts the predators that start searching).
+        """
+
+    @property
+    def n_uniforms(self) -> int:
+        """Uniform numbers drawn each step from ``model.rng``: one per robot by default."""
+        return len(self.robots)
+
     # -- set-up ------------------------------------------------------------------------------
     def start(self, robots: Sequence[LearningRobot], n_state_bits: int, n_actions: int) -> None:
         """Build the behaviours database and the learner, start trial 1 and collect row 0.
+
+        The same as :meth:`build_learning` then :meth:`begin`.
 
         Args:
             robots: The learning robots, in the order they act; robot ``i`` learns into
@@ -181,36 +275,86 @@ class LearningModel(mesa.Model):
             n_state_bits: How many bits a robot's state has (keys ``0 .. 2 ** bits - 1``).
             n_actions: How many actions a robot chooses from.
         """
+        self.build_learning(n_state_bits, n_actions, len(robots))
+        self.begin(robots)
+
+    def build_learning(
+        self,
+        n_state_bits: int,
+        n_actions: int,
+        n_robots: int,
+        *,
+        target_ttl: int | None = None,
+    ) -> SharedKnowledge | None:
+        """Build ``model.knowledge`` and ``model.learner``, warm-started from ``knowledge=``.
+
+        Args:
+            n_state_bits: How many bits a robot's state has.
+            n_actions: How many actions a robot chooses from.
+            n_robots: How many robots learn (one table each).
+            target_ttl: Forget a target of K not seen for this many steps (None: never by
+                age; :class:`~seqq.knowledge.KnowledgeBase`).
+
+        Returns:
+            The knowledge file read (``knowledge=``), or None for a cold start.
+        """
         p = self.params
+        loaded = self.read_knowledge(n_state_bits, n_actions)
+        self.knowledge = SharedKnowledge(n_state_bits, target_ttl, n_actions)
+        settings = settings_for(p["algorithm"], **{k: p[k] for k in _SETTINGS})
+        self.learner = TeamLearner(settings, n_robots, self.knowledge.rules)
+        if loaded is not None:
+            persist.transfer(loaded, self.knowledge, self.learner)
+        saved = {k: v for k, v in p.items() if k not in type(self).UNSAVED}
+        self.knowledge.attach(self.learner, saved, self.run_state)
+        return loaded
+
+    def read_knowledge(self, n_state_bits: int, n_actions: int) -> SharedKnowledge | None:
+        """Read ``knowledge=`` and check that its state bits and actions are the model's."""
+        p = self.params
+        if p["knowledge"] is None:
+            return None
+        algorithm = p["algorithm"]
+        loaded = persist.read_knowledge(p["knowledge"], algorithm, ALGORITHMS[algorithm]["table"])
+        persist.require_same(
+            loaded.saved.source,
+            {"n_state_bits": loaded.rules.n_sectors, "n_actions": loaded.rules.n_actions},
+            {"n_state_bits": n_state_bits, "n_actions": n_actions},
+            ("n_state_bits", "n_actions"),
+            "the state keys and actions depend on it",
+        )
+        return loaded
+
+    def run_state(self) -> persist.RunState | None:
+        """The state an exact resume needs (None: the model saves the team, not the run)."""
+        return None
+
+    def begin(self, robots: Sequence[LearningRobot], trials: Sequence[dict] = ()) -> None:
+        """Start the first trial (:meth:`first_trial`), build the DataCollector, collect row 0.
+
+        Args:
+            robots: The learning robots, in the order they act.
+            trials: Rows to put in the ``trials`` table first (a resumed run's).
+        """
         self.robots = list(robots)
         for i, robot in enumerate(self.robots):
             robot.learner_index = i
-        loaded = None
-        if p["knowledge"] is not None:
-            algorithm = p["algorithm"]
-            loaded = persist.read_knowledge(
-                p["knowledge"], algorithm, ALGORITHMS[algorithm]["table"]
-            )
-            persist.require_same(
-                loaded.saved.source,
-                {"n_state_bits": loaded.rules.n_sectors, "n_actions": loaded.rules.n_actions},
-                {"n_state_bits": n_state_bits, "n_actions": n_actions},
-                ("n_state_bits", "n_actions"),
-                "the state keys and actions depend on it",
-            )
-        self.knowledge = SharedKnowledge(n_state_bits, None, n_actions)
-        settings = settings_for(p["algorithm"], **{k: p[k] for k in _SETTINGS})
-        self.learner = TeamLearner(settings, len(self.robots), self.knowledge.rules)
-        if loaded is not None:
-            persist.transfer(loaded, self.knowledge, self.learner)
-        saved = {k: v for k, v in p.items() if k not in ("seed", "knowledge")}
-        self.knowledge.attach(self.learner, saved)
-        self._start_trial()
-        self.datacollector = mesa.DataCollector(
-            model_reporters={**REPORTERS, **type(self).MODEL_REPORTERS},
-            tables={"trials": [*TRIAL_COLUMNS, *type(self).TRIAL_COLUMNS]},
+        self.first_trial()
+        cls = type(self)
+        collector = mesa.DataCollector if self.params["step_data"] == "all" else LastRowCollector
+        reporters = {**REPORTERS, **cls.MODEL_REPORTERS}
+        self.datacollector = collector(
+            model_reporters={n: reporters[n] for n in _in_order(REPORTERS, cls.MODEL_REPORTERS)},
+            tables={"trials": _in_order(TRIAL_COLUMNS, cls.TRIAL_COLUMNS)},
         )
+        for row in trials:
+            self.datacollector.add_table_row("trials", row)
         self.datacollector.collect(self)
+
+    def first_trial(self) -> None:
+        """Start trial 1 (a model that resumes a saved run puts it back here instead)."""
+        self._start_trial()
+        self.start_counts()
 
     # -- the loop ----------------------------------------------------------------------------
     def step(self) -> None:
@@ -222,10 +366,26 @@ class LearningModel(mesa.Model):
             return
         if self._trial_over:
             self._start_trial()
-        u = self.rng.random(len(self.robots)).tolist()
+        self.play()
+        done = self.trial_done()
+        if done or self.trial_step >= self.max_trial_steps:
+            self._end_trial(done)
+        self.datacollector.collect(self)
+
+    def play(self) -> None:
+        """The moves of one step (section 4.3), and ``trial_step`` counted on.
+
+        It draws :attr:`n_uniforms` uniform numbers from ``model.rng``, one per robot first
+        (used by that robot whatever it does), resets the step's counters, runs
+        :meth:`before_robots`, the robots' sense, act and learn, one robot after another
+        (sequential algorithms) or all sensing, then all acting, then all learning (the
+        others), and :meth:`after_robots`.
+        """
+        u = self.uniforms = self.rng.random(self.n_uniforms).tolist()
         self.claims = {}
         self.count_s0 = 0
         self.count_searching = 0
+        self.before_robots()
         robots = self.robots
         if self.learner.settings.sequential:
             for robot in robots:
@@ -241,45 +401,56 @@ class LearningModel(mesa.Model):
                 robot.learn()
         self.after_robots()
         self.trial_step += 1
-        done = self.trial_done()
-        if done or self.trial_step >= self.max_trial_steps:
-            self._end_trial(done)
-        self.datacollector.collect(self)
 
     def _start_trial(self) -> None:
         self.trial += 1
         self.trial_step = 0
         self._trial_over = False
-        self.knowledge.targets.clear()
+        self._clear_targets()
         for robot in self.robots:
             robot.reset()
         self.place()
 
+    def _clear_targets(self) -> None:
+        """K holds one trial's targets: empty it (an engine that holds K elsewhere overrides)."""
+        self.knowledge.targets.clear()
+
     def _end_trial(self, completed: bool) -> None:
         self.trials_done += 1
         self.trials_completed += int(completed)
+        self.last_trial_steps = self.trial_step
         row = {
             "trial": self.trial,
             "steps": self.trial_step,
             "completed": completed,
-            "trial_epsilon": self.learner.epsilon,
+            "trial_epsilon": self.epsilon,
             "rules": self.n_rules,
             "end_step": self.steps,
             **self.trial_row(),
         }
         self.datacollector.add_table_row("trials", row)
-        self.learner.end_trial(self.trial)
-        if self.trial >= self.n_trials:
+        self._learner_end_trial()
+        if self.trial < self.n_trials:
+            self._trial_over = True
+        elif self.params["closing_step"]:
             self._closing = True
         else:
-            self._trial_over = True
+            self.running = False
+
+    def _learner_end_trial(self) -> None:
+        """The learner's end of trial: expertise, WSS and epsilon's decay."""
+        self.learner.end_trial(self.trial)
+
+    def advance(self, max_steps: float = math.inf) -> None:
+        """Step while ``running`` and ``steps < max_steps``."""
+        while self.running and self.steps < max_steps:
+            self.step()
 
     def run_model(self) -> None:
         """Run until the last trial has ended."""
-        while self.running:
-            self.step()
+        self.advance()
 
-    def trials_frame(self):
+    def trials_frame(self) -> pd.DataFrame:
         """The ``trials`` table as a pandas DataFrame, one row per finished trial."""
         return self.datacollector.get_table_dataframe("trials")
 
