@@ -1,8 +1,10 @@
-"""App pieces for a toolkit model: SolaraViz inputs made from the parameter table.
+"""App inputs for a model: SolaraViz's ``model_params`` made from the parameter table.
 
 :func:`model_params` turns a model's ``PARAMETERS`` into the ``model_params`` of Mesa's
 ``SolaraViz``: a slider per number (its range from the table, or narrowed for the page), a
-select per choice, a checkbox per switch, so that labels and ranges are written once.
+select per choice, a checkbox per switch, and on request a text input for the rest, so that
+labels and ranges are written once. :func:`from_text` turns what was typed back into numbers.
+The figures and the inspector that the apps show are in :mod:`seqq.toolkit.viz`.
 """
 
 from __future__ import annotations
@@ -11,9 +13,9 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from seqq.params import Param
+from seqq.params import Param, describe_range
 
-__all__ = ["model_params"]
+__all__ = ["from_text", "initial_values", "model_params"]
 
 
 def model_params(
@@ -21,6 +23,10 @@ def model_params(
     ranges: Mapping[str, tuple[float, float, float]] | None = None,
     fixed: Mapping[str, Any] | None = None,
     leave_out: Iterable[str] = ("knowledge",),
+    *,
+    labels: Mapping[str, str] | None = None,
+    order: Iterable[str] = (),
+    text: bool = False,
 ) -> dict[str, Any]:
     """SolaraViz's ``model_params`` for the parameters of ``table``.
 
@@ -31,18 +37,27 @@ def model_params(
             unbounded or wider than a million needs one here, or it is left out.
         fixed: ``name -> value`` for parameters the page does not offer (passed as they are).
         leave_out: Parameters not offered and not passed (they keep their defaults).
+        labels: ``name -> label`` (default: the name with spaces for underscores). Keep them
+            short: a long label squeezes Mesa's slider away.
+        order: Names shown first, in this order; the rest follow in the table's order.
+        text: Give a text input to every number that has no entry in ``ranges`` or may be
+            None, and to every other parameter with no input (default False: such numbers
+            take the table's range, or are left out). :func:`from_text` reads them.
 
     Returns:
-        ``name -> input`` in the table's order, then the fixed values.
+        ``name -> input``, then the fixed values.
     """
     ranges = dict(ranges or {})
     fixed = dict(fixed or {})
+    labels = dict(labels or {})
     skip = set(leave_out) | set(fixed)
+    names = [n for n in order if n in table] + [n for n in table if n not in set(order)]
     params: dict[str, Any] = {}
-    for name, param in table.items():
+    for name in names:
+        param = table[name]
         if name in skip:
             continue
-        label = name.replace("_", " ")  # short: a long label squeezes Mesa's slider away
+        label = labels.get(name, name.replace("_", " "))
         if param.choices is not None:
             params[name] = {
                 "type": "Select",
@@ -52,6 +67,11 @@ def model_params(
             }
         elif param.kind is bool:
             params[name] = {"type": "Checkbox", "value": param.default, "label": label}
+        elif text and (param.allow_none or name not in ranges):
+            # Solara's text input gives a string; from_text turns it into a number
+            hint = " (empty: none)" if param.allow_none else ""
+            value = "" if param.default is None else str(param.default)
+            params[name] = {"type": "InputText", "value": value, "label": label + hint}
         elif param.kind in (int, float):
             bounds = ranges.get(name) or _table_range(param)
             if bounds is None:
@@ -68,6 +88,50 @@ def model_params(
             }
     params.update(fixed)
     return params
+
+
+def initial_values(params: Mapping[str, Any]) -> dict[str, Any]:
+    """The values a page's ``model_params`` start at, as Mesa passes them to the model."""
+    return {
+        name: spec["value"] if isinstance(spec, Mapping) and "type" in spec else spec
+        for name, spec in params.items()
+    }
+
+
+def from_text(table: Mapping[str, Param], values: Mapping[str, Any]) -> dict[str, Any]:
+    """Turn the text of numeric inputs into numbers; everything else is passed on as given.
+
+    ``Model(seed="42")`` and ``Model(seed=42)`` give different random streams, so the seed typed
+    into the app must become an ``int`` before the model sees it. Empty text (or "none") is
+    None where the table allows None.
+
+    Raises:
+        ValueError: Text that is not a number, naming the parameter and its range.
+    """
+    out = dict(values)
+    for name, value in values.items():
+        param = table.get(name)
+        if param is None or not isinstance(value, str) or param.choices is not None:
+            continue
+        if param.kind is not str:
+            out[name] = _parse(param, value)
+        elif param.allow_none and value.strip().lower() in ("", "none"):
+            out[name] = None
+    return out
+
+
+def _parse(param: Param, text: str) -> int | float | None:
+    """One number typed into a text input; empty (or ``None``) is None where allowed."""
+    text = text.strip()
+    if param.allow_none and text.lower() in ("", "none"):
+        return None
+    try:
+        return int(text) if param.kind is int else float(text)
+    except ValueError:
+        none = " or empty" if param.allow_none else ""
+        raise ValueError(
+            f"{param.name} must be {describe_range(param)}{none}, actual value: {text!r}"
+        ) from None
 
 
 def _table_range(param: Param) -> tuple[float, float, float] | None:
