@@ -1,0 +1,117 @@
+"""The pieces of a model's Solara app: the world, the live charts, the knowledge inspector.
+
+A model's ``app.py`` says how its agents look (a :class:`Portrayal`), which reporters it
+plots (a :class:`Chart`) and which parameters it offers (:func:`seqq.toolkit.model_params`),
+and puts these components on the pages of Mesa's ``SolaraViz``:
+
+- :func:`make_world_component` (:mod:`~seqq.toolkit.viz.world`): the world as SVG (a
+  continuous space or a Mesa grid), every agent drawn as the portrayal's
+  ``AgentPortrayalStyle`` says, the targets of K as dashed squares, a legend, and the
+  portrayal's display switches;
+- :func:`make_chart_component` (:mod:`~seqq.toolkit.viz.charts`): model reporters against
+  steps; :func:`TrialsChart`: the execution time of every finished trial (the ``trials``
+  table);
+- :func:`inspector_components` (:mod:`~seqq.toolkit.viz.inspector`): the rules of R with their
+  action weights (eq. 3) and their number, the targets of K with the download of the team's
+  knowledge, each robot's expertise (eq. 12) and team weight, the sharing weights (eq. 13),
+  the settings;
+- :class:`Comparison` (:mod:`~seqq.toolkit.viz.compare`): two algorithms on one seed, stepped
+  together;
+- :class:`AppModel` and :func:`make_page` (:mod:`~seqq.toolkit.viz.session`): a model per
+  browser session, stepped under a lock so that Mesa's "Use Threads" can draw while it steps.
+
+They read what every seqq model has: ``model.knowledge``, ``model.learner``,
+``model.datacollector``, ``model.trials_frame()``, ``model.params`` and the class's
+``PARAMETERS``, with ``trial``, ``trial_step``, ``trials_done``, ``n_trials``,
+``max_trial_steps`` and ``epsilon``. Figures are SVG text (:mod:`~seqq.toolkit.viz.svg`), a
+millisecond to build where a matplotlib PNG took about 100 ms (docs/app.md).
+"""
+
+from seqq.toolkit.viz.charts import Chart, TrialsChart, collected, make_chart_component, trials_svg
+from seqq.toolkit.viz.compare import Comparison, Pair
+from seqq.toolkit.viz.inspector import (
+    RULES_CHART,
+    RulesTable,
+    SettingsTable,
+    SharingWeights,
+    expertise_svg,
+    inspector_components,
+    knowledge_bytes,
+    make_knowledge_component,
+    rule_weights,
+    rules_frame,
+    settings_frame,
+    sharing_svg,
+    targets_frame,
+)
+from seqq.toolkit.viz.session import AppModel, make_page, reading
+from seqq.toolkit.viz.svg import Frame, Series, chart_svg, marker_path, thin
+from seqq.toolkit.viz.world import (
+    WORLD_PX,
+    Mark,
+    Portrayal,
+    agent_mark,
+    box_svg,
+    cells_svg,
+    circles_svg,
+    default_title,
+    make_world_component,
+    mark_svg,
+    position,
+    ring_mark,
+    ring_svg,
+    sensing_mark,
+    swatch,
+    target_svg,
+    world_limits,
+    world_svg,
+)
+
+__all__ = [
+    "RULES_CHART",
+    "WORLD_PX",
+    "AppModel",
+    "Chart",
+    "Comparison",
+    "Frame",
+    "Mark",
+    "Pair",
+    "Portrayal",
+    "RulesTable",
+    "Series",
+    "SettingsTable",
+    "SharingWeights",
+    "TrialsChart",
+    "agent_mark",
+    "box_svg",
+    "cells_svg",
+    "chart_svg",
+    "circles_svg",
+    "collected",
+    "default_title",
+    "expertise_svg",
+    "inspector_components",
+    "knowledge_bytes",
+    "make_chart_component",
+    "make_knowledge_component",
+    "make_page",
+    "make_world_component",
+    "mark_svg",
+    "marker_path",
+    "position",
+    "reading",
+    "ring_mark",
+    "ring_svg",
+    "rule_weights",
+    "rules_frame",
+    "sensing_mark",
+    "settings_frame",
+    "sharing_svg",
+    "swatch",
+    "target_svg",
+    "targets_frame",
+    "thin",
+    "trials_svg",
+    "world_limits",
+    "world_svg",
+]

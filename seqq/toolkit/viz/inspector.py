@@ -1,0 +1,333 @@
+"""The knowledge inspector: the rules of R, the targets of K, expertise, sharing, settings."""
+
+# ruff: noqa: N802 - Solara components are named like classes, as in Mesa
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import solara
+from matplotlib.ticker import MaxNLocator
+from mesa.visualization.utils import update_counter
+
+from seqq import persist
+from seqq.learning import action_weights, mean_action_weights
+from seqq.sensing import key_to_bits
+from seqq.sharing import wss_weights
+from seqq.toolkit.viz.charts import Chart, make_chart_component
+from seqq.toolkit.viz.session import note, reading, scrolling, show
+from seqq.toolkit.viz.svg import (
+    FONT,
+    Series,
+    chart_svg,
+    svg,
+)
+
+__all__ = [
+    "RULES_CHART",
+    "RulesTable",
+    "SettingsTable",
+    "SharingWeights",
+    "expertise_svg",
+    "inspector_components",
+    "knowledge_bytes",
+    "make_knowledge_component",
+    "rule_weights",
+    "rules_frame",
+    "settings_frame",
+    "sharing_svg",
+    "targets_frame",
+]
+
+
+def rule_weights(model: Any, key: int) -> list[float]:
+    """The weight vector (eq. 3) the team acts on in state ``key``.
+
+    The model's own ``rule_weights`` where it has one (the pursuit's fast engine keeps its
+    tables elsewhere); otherwise from ``model.learner``: under private tables the mean over
+    the robots that have met the state; uniform for a state nobody has met.
+    """
+    own = getattr(model, "rule_weights", None)
+    if own is not None:
+        return list(own(key))
+    rules, learner = model.knowledge.rules, model.learner
+    rule = rules.get(key)
+    if rule is not None and learner.settings.table != "private":
+        return action_weights(rules.q[rule], learner.epsilon)
+    met = [] if rule is None else [table[rule] for table in learner.tables if rule in table]
+    uniform = [1.0 / rules.n_actions] * rules.n_actions
+    return mean_action_weights(met, learner.epsilon) if met else uniform
+
+
+def rules_frame(model: Any) -> pd.DataFrame:
+    """The rules repository R as a table: state bits, weight vector W (eq. 3), best action, uses.
+
+    The most likely action is numbered from 1 as in the paper; "any" means all weights are
+    equal (``R_0``, or a rule not yet learned).
+    """
+    rules = model.knowledge.rules
+    rows = []
+    n = min(len(rules.keys), len(rules.q), len(rules.uses))  # a rule may be being appended
+    for r, key in enumerate(rules.keys[:n]):
+        w = np.asarray(rule_weights(model, key))
+        best = "any" if np.ptp(w) < 1e-12 else str(int(np.argmax(w)) + 1)
+        rows.append(
+            {
+                "rule": f"R{r}",
+                "state S": "".join(str(int(b)) for b in key_to_bits(key, rules.n_sectors)),
+                "weights W": " ".join(f"{v:.2f}" for v in w),
+                "best action": best,
+                "max Q": round(max(rules.q[r]), 4),
+                "uses": rules.uses[r],
+            }
+        )
+    return pd.DataFrame(
+        rows, columns=["rule", "state S", "weights W", "best action", "max Q", "uses"]
+    )
+
+
+def _target_number(model: Any, key: int) -> int:
+    return key + 1
+
+
+def targets_frame(model: Any, number: Callable[[Any, int], Any] = _target_number) -> pd.DataFrame:
+    """The knowledge base K (eq. 1): each target's last seen position, moving flag and step.
+
+    ``number(model, key)`` names the target of K's key ``key`` (default: ``key + 1``).
+    """
+    rows = [
+        {
+            "target": number(model, t["prey"]),
+            "x": round(t["x"], 3),
+            "y": round(t["y"], 3),
+            "moving m": t["moving"],
+            "seen at step": t["seen_at"],
+        }
+        for t in model.knowledge.targets.records()
+    ]
+    return pd.DataFrame(rows, columns=["target", "x", "y", "moving m", "seen at step"])
+
+
+def expertise_svg(model: Any) -> str | None:
+    """Each robot's expertise (eq. 12) in this trial and the team weights (None: no own tables)."""
+    learner = model.learner
+    if learner.settings.table not in ("private", "team"):
+        return None
+    robots = np.arange(1, learner.n + 1)
+    xlim = (0.5, learner.n + 0.5)
+    e = np.asarray(learner.expertise(model.trial), dtype=float)
+    note = "" if learner.settings.table == "team" else " (unused: private tables)"
+    expertise = chart_svg(
+        [Series("expertise", robots, e, np.where(e >= 0, "#2ca02c", "#d62728"), bars=True)],
+        title=f"Expertise (eq. 12, {learner.settings.expertise}) in trial {model.trial}",
+        ylabel="expertise",
+        xlim=xlim,
+        size=(540, 140),
+        legend=False,
+    )
+    omega = np.asarray(learner.omega, dtype=float)
+    weights = chart_svg(
+        [Series("team weight", robots, omega, "#1f77b4", bars=True)],
+        title="Weights of the robots' tables in R" + note,
+        xlabel="robot",
+        ylabel="weight ω",
+        xlim=xlim,
+        size=(540, 150),
+        legend=False,
+    )
+    return expertise + weights
+
+
+def sharing_svg(model: Any) -> str | None:
+    """Eq. (13)'s sharing weights ``W`` as a heat map (None: the algorithm does not share).
+
+    Row ``i``, column ``j``: the share of robot ``j``'s table that robot ``i`` takes at a
+    sharing step with this trial's expertise; every row sums to 1. The shade is the square
+    root of the weight, so that the small shares beside the diagonal still show.
+    """
+    learner = model.learner
+    if not learner.settings.wss or learner.n == 0:
+        return None
+    e = np.asarray(learner.expertise(model.trial), dtype=float)
+    w = wss_weights(e, learner.settings.impressibility)
+    n = len(e)
+    width, height = 540.0, 300.0
+    top, left = 26.0, 70.0
+    side = height - top - 40.0
+    cell = side / n
+    body = [
+        f'<text x="{width / 2:.1f}" y="15" text-anchor="middle" {FONT}>Sharing weights W '
+        f"(eq. 13), impressibility {learner.settings.impressibility:g}, trial "
+        f"{model.trial}</text>"
+    ]
+    for i, row in enumerate(w.tolist()):
+        for j, share in enumerate(row):
+            body.append(
+                f'<rect class="share" data-i="{i + 1}" data-j="{j + 1}" data-w="{share!r}" '
+                f'x="{left + j * cell:.2f}" y="{top + i * cell:.2f}" width="{cell:.2f}" '
+                f'height="{cell:.2f}" fill="#1f77b4" '
+                f'fill-opacity="{math.sqrt(share):.3f}"><title>robot {i + 1} takes '
+                f"{share:.3f} of robot {j + 1}'s table</title></rect>"
+            )
+    body.append(
+        f'<rect x="{left:.1f}" y="{top:.1f}" width="{side:.1f}" height="{side:.1f}" '
+        'fill="none" stroke="black" stroke-width="0.8"/>'
+    )
+    for k in MaxNLocator(nbins=5, integer=True).tick_values(1, n):
+        if 1 <= k <= n:
+            c = (k - 0.5) * cell
+            body.append(
+                f'<text x="{left + c:.1f}" y="{top + side + 13:.1f}" text-anchor="middle" '
+                f'{FONT}>{k:.0f}</text><text x="{left - 5:.1f}" y="{top + c + 4:.1f}" '
+                f'text-anchor="end" {FONT}>{k:.0f}</text>'
+            )
+    body.append(
+        f'<text x="{left + side / 2:.1f}" y="{top + side + 30:.1f}" text-anchor="middle" '
+        f"{FONT}>robot j (whose table)</text>"
+    )
+    cy = top + side / 2
+    body.append(
+        f'<text x="{left - 32:.1f}" y="{cy:.1f}" text-anchor="middle" '
+        f'transform="rotate(-90 {left - 32:.1f} {cy:.1f})" {FONT}>robot i (who learns)</text>'
+    )
+    key = left + side + 30
+    body.append(
+        f'<text x="{key:.1f}" y="{top + 12:.1f}" {FONT}>shade: the weight</text>'
+        + "".join(
+            f'<rect x="{key:.1f}" y="{top + 22 + 20 * k:.1f}" width="14" height="14" '
+            f'fill="#1f77b4" fill-opacity="{math.sqrt(v):.3f}" stroke="#ccc"/>'
+            f'<text x="{key + 20:.1f}" y="{top + 33 + 20 * k:.1f}" {FONT}>{v:g}</text>'
+            for k, v in enumerate((1.0, 0.5, 0.1, 0.01))
+        )
+    )
+    return svg(width, height, body, "Sharing weights W (eq. 13)")
+
+
+def knowledge_bytes(model: Any) -> bytes:
+    """The model's knowledge as a knowledge file (docs/knowledge-format.md), for download.
+
+    Load it with ``SharedKnowledge.load`` or pass its path as the model's ``knowledge=``.
+    """
+    with reading(model):
+        return persist.encode(persist.document(model.knowledge)).encode()
+
+
+def settings_frame(model: Any) -> pd.DataFrame:
+    """Every parameter of ``model``: the value in effect, the default and what it means."""
+    rows = [
+        {
+            "parameter": name,
+            "value": str(model.params[name]),
+            "default": str(param.default),
+            "meaning": param.help,
+        }
+        for name, param in type(model).PARAMETERS.items()
+    ]
+    return pd.DataFrame(rows, columns=["parameter", "value", "default", "meaning"])
+
+
+@solara.component
+def RulesTable(model: Any) -> None:
+    """The shared rules repository R, refreshed after every step."""
+    update_counter.get()
+    with reading(model):
+        frame = rules_frame(model)
+    rules, learner = model.knowledge.rules, model.learner
+    with scrolling():
+        note(
+            f"<b>Rules repository R</b>: {len(frame)} of at most {rules.max_rules} rules "
+            f"(eq. 6). Weights are eq. (3) at ε = {model.epsilon:.3f}"
+            + (
+                ", averaged over the robots' private tables."
+                if learner.settings.table == "private"
+                else "."
+            )
+        )
+        solara.DataFrame(frame, items_per_page=10)
+
+
+def make_knowledge_component(number: Callable[[Any, int], Any] = _target_number) -> Callable:
+    """A component: the knowledge base K, the download of the knowledge, the expertise.
+
+    ``number(model, key)`` names the target of K's key ``key``; below the download, each
+    robot's expertise (eq. 12) and team weight, for algorithms with the robots' own tables.
+    """
+
+    @solara.component
+    def KnowledgeAndExpertise(model: Any) -> None:
+        update_counter.get()
+        with reading(model):
+            frame = targets_frame(model, number)
+            chart = expertise_svg(model)
+        algorithm = model.params["algorithm"]
+        with scrolling():
+            uses_k = model.learner.settings.knowledge_base
+            note(
+                f"<b>Knowledge base K</b> (eq. 1): {len(frame)} target(s)"
+                + ("" if uses_k else f"; <code>{algorithm}</code> does not use K")
+            )
+            solara.DataFrame(frame, items_per_page=8)
+            solara.FileDownload(
+                lambda: knowledge_bytes(model),
+                filename=f"knowledge-{algorithm}-trial{model.trial}.json",
+                label="Download the knowledge (JSON)",
+            )
+            if chart is None:
+                note(f"<code>{algorithm}</code> learns one shared table: no per-robot expertise.")
+            else:
+                show(chart)
+
+    return KnowledgeAndExpertise
+
+
+@solara.component
+def SettingsTable(model: Any) -> None:
+    """The parameters of the running model (the sidebar's inputs take effect on Reset)."""
+    frame = solara.use_memo(lambda: settings_frame(model), [model])
+    with scrolling():
+        note("<b>Settings of the running model</b> (sidebar changes apply on Reset)")
+        solara.DataFrame(frame, items_per_page=10)
+
+
+@solara.component
+def SharingWeights(model: Any) -> None:
+    """Eq. (13)'s sharing weights between the robots, for the algorithms that share."""
+    update_counter.get()
+    with reading(model):
+        chart = sharing_svg(model)
+    with scrolling():
+        if chart is None:
+            note(
+                f"<b>Sharing weights W</b> (eq. 13): <code>{model.params['algorithm']}</code> "
+                "does not share tables between robots (no WSS)."
+            )
+        else:
+            show(chart)
+
+
+#: The number of rules in R against steps.
+RULES_CHART = Chart(
+    "Rules in the shared repository R", {"Rules": "#1f77b4"}, "rules", legend=False
+)
+
+
+def inspector_components(
+    page: int = 1, number: Callable[[Any, int], Any] = _target_number
+) -> list[tuple[Callable, int]]:
+    """The knowledge inspector's components, on ``page``.
+
+    The rules of R, K (its targets named by ``number``) with the download and the expertise,
+    the number of rules against steps, the settings and the sharing weights.
+    """
+    parts = [
+        RulesTable,
+        make_knowledge_component(number),
+        make_chart_component(RULES_CHART),
+        SettingsTable,
+        SharingWeights,
+    ]
+    return [(part, page) for part in parts]
