@@ -25,11 +25,14 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
 import ipyvuetify as v
 import solara
 from matplotlib.colors import to_hex
+from mesa.visualization.utils import update_counter
 from solara.components.datatable import DataTableWidget
 
 from models.pursuit import app
 from models.pursuit.model import PARAMETERS, PursuitModel
 from seqq.sharing import wss_weights
+from seqq.toolkit import viz
+from seqq.toolkit.app import from_text, initial_values
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
@@ -37,15 +40,19 @@ pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 @pytest.fixture
 def page():
     """Render the app around a reactive model the test can read; return (model, rc)."""
-    for switch in (app.show_circles, app.show_modes, app.show_targets):
+    for _, switch in app.PORTRAYAL.switches.values():
         switch.value = True  # outside a server, Solara's reactives are global
-    model = solara.reactive(app.PursuitAppModel(**app.initial_values()))
+    model = solara.reactive(app.PursuitAppModel(**_initial()))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         _, rc = solara.render(solara.AppLayout(children=[app.Page(model=model)]),
                               handle_error=False)  # fmt: skip
     yield model, rc
     rc.close()
+
+
+def _initial() -> dict:
+    return initial_values(app.MODEL_PARAMS)
 
 
 def _click(rc, label: str) -> None:
@@ -131,10 +138,10 @@ def test_the_arena_draws_every_agent_as_agent_portrayal_says(page):
     m = model.value
     predators, preys = _marks(arena, "predator"), _marks(arena, "prey")
     assert len(predators) == m.n_predators == 20 and len(preys) == m.n_preys == 4
-    scale = app.ARENA_PX / max(m.arena.width, m.arena.height)
+    scale = viz.WORLD_PX / max(m.arena.width, m.arena.height)
     for agent, mark in zip([*m.predators, *m.preys], predators + preys, strict=True):
-        style = app.agent_portrayal(agent)
-        d, filled = app.marker_path(style.marker, style.size)
+        style = app.agent_portrayal(agent, {"modes": True})
+        d, filled = viz.marker_path(style.marker, style.size)
         assert mark.get("d") == d
         assert mark.get("fill" if filled else "stroke") == to_hex(style.color)
         x, y = agent.position
@@ -168,14 +175,14 @@ def test_a_surrounded_prey_gets_a_ring_and_a_target_of_k_a_square(page):
     prey = m.preys[1]
     prey.surrounded = True
     m.knowledge.targets.observe(prey.index, 2.5, 7.5, m.steps)
-    app.update_counter.value += 1
+    update_counter.value += 1
     arena = _figures(rc)["arena"]
     (ring,) = _marks(arena, "surrounded")
     assert (float(ring.get("cx")), float(ring.get("cy"))) == _at(_marks(arena, "prey")[1])
     (square,) = _marks(arena, "target")
     side = float(square.get("width"))
     centre = (float(square.get("x")) + side / 2, float(square.get("y")) + side / 2)
-    scale = app.ARENA_PX / m.arena.width
+    scale = viz.WORLD_PX / m.arena.width
     assert centre == pytest.approx((36 + 2.5 * scale, 10 + 2.5 * scale), abs=0.1)
     rc.find(v.Checkbox, label="targets of K").widget.v_model = False
     assert _marks(_figures(rc)["arena"], "target") == []
@@ -183,7 +190,7 @@ def test_a_surrounded_prey_gets_a_ring_and_a_target_of_k_a_square(page):
 
 def test_the_trials_plot_gains_a_point_when_a_trial_ends(page):
     model, rc = page
-    model.value = app.PursuitAppModel(**{**app.initial_values(), "max_trial_steps": 3})
+    model.value = app.PursuitAppModel(**{**_initial(), "max_trial_steps": 3})
     for _ in range(3):
         _click(rc, "Step")
     m = model.value
@@ -199,7 +206,7 @@ def test_play_draws_in_its_own_thread_and_a_step_waits_for_a_reader(page):
     assert rc.find(v.Checkbox, label="Use Threads").widget.v_model is True
     m = model.value
     stepped = threading.Event()
-    with app.reading(m):  # as a component drawing the page
+    with viz.reading(m):  # as a component drawing the page
         worker = threading.Thread(target=lambda: (m.step(), stepped.set()))
         worker.start()
         assert not stepped.wait(0.5)
@@ -209,7 +216,7 @@ def test_play_draws_in_its_own_thread_and_a_step_waits_for_a_reader(page):
 
 
 def test_the_app_model_pickles_and_steps_on_like_the_original():
-    model = app.PursuitAppModel(**{**app.initial_values(), "seed": "11"})
+    model = app.PursuitAppModel(**{**_initial(), "seed": "11"})
     for _ in range(3):
         model.step()
     copy = pickle.loads(pickle.dumps(model))
@@ -217,34 +224,19 @@ def test_the_app_model_pickles_and_steps_on_like_the_original():
         model.step()
         copy.step()
     np.testing.assert_array_equal(copy.space.agent_positions, model.space.agent_positions)
-    with app.reading(copy):  # a lock of its own
-        assert app.arena_svg(copy) == app.arena_svg(model)
+    with viz.reading(copy):  # a lock of its own
+        assert viz.world_svg(copy, app.PORTRAYAL) == viz.world_svg(model, app.PORTRAYAL)
 
 
 def test_with_only_the_last_row_kept_figure_4_shows_it_at_its_step():
-    model = app.PursuitAppModel(**{**app.initial_values(), "step_data": "last"})
+    model = app.PursuitAppModel(**{**_initial(), "step_data": "last"})
     for _ in range(3):
         model.step()
-    figure = ET.fromstring(app.figure4_svg(model))
+    figure = ET.fromstring(app.FIGURE4.svg(model))
     (point,) = _points(figure, "Searching")
     axes = next(figure.iter(f"{SVG}rect"))  # the frame: steps 0 to 10 across it
     left, width = float(axes.get("x")), float(axes.get("width"))
     assert point[0] == pytest.approx(left + 0.3 * width, abs=0.06)
-
-
-def test_thin_keeps_every_pixel_column_extremes():
-    rng = np.random.default_rng(3)
-    x = np.arange(10_000, dtype=float)
-    y = rng.normal(size=x.size).cumsum()
-    tx, ty = app.thin(x, y, 100)
-    assert len(tx) <= 400 and tx[0] == 0 and tx[-1] == x[-1]
-    columns = np.minimum((x / x[-1] * 100).astype(int), 99)
-    kept = np.minimum((tx / x[-1] * 100).astype(int), 99)
-    for c in range(100):
-        assert ty[kept == c].max() == y[columns == c].max()
-        assert ty[kept == c].min() == y[columns == c].min()
-    short = np.arange(50.0)
-    assert app.thin(short, short, 100)[0] is short
 
 
 def test_reset_rebuilds_the_model_with_a_changed_slider_and_algorithm(page):
@@ -286,16 +278,16 @@ def test_knowledge_table_fills_as_rules_are_added(page):
     model, rc = page
     rc.find(v.Tabs).widget.v_model = 1
     assert _table_lengths(rc)[0] == 1  # R_0 only
-    start = len(app.rules_frame(model.value))
+    start = len(viz.rules_frame(model.value))
     assert start == 1  # R_0 only
     for _ in range(60):
         model.value.step()
-    app.update_counter.value += 1
-    frame = app.rules_frame(model.value)
+    update_counter.value += 1
+    frame = viz.rules_frame(model.value)
     assert len(frame) > start
     assert _table_lengths(rc)[0] == len(frame)
     figures = _figures(rc)
-    rules = _points(figures["Rules in the shared repository R"], "rules")
+    rules = _points(figures["Rules in the shared repository R"], "Rules")
     assert len(rules) == 61  # one point per collected row
     assert rules[-1][1] < rules[0][1]  # more rules: higher up (SVG's y points down)
     n = model.value.n_predators  # improved: the robots' team tables, one bar each
@@ -314,7 +306,7 @@ def test_sharing_weights_are_eq_13_for_the_algorithms_that_share(page):
     m = model.value
     while m.trial < 3 and m.steps < 3000:  # two trials ended: the robots' expertise differs
         m.step()
-    app.update_counter.value += 1
+    update_counter.value += 1
     figure = _figures(rc)["Sharing weights W (eq. 13)"]
     cells = _marks(figure, "share")
     n = m.n_predators
@@ -328,7 +320,7 @@ def test_sharing_weights_are_eq_13_for_the_algorithms_that_share(page):
     assert (w.diagonal() < 1.0).any()  # someone takes in a more expert robot's table
     opacity = {(c.get("data-i"), c.get("data-j")): float(c.get("fill-opacity")) for c in cells}
     assert opacity[("1", "1")] == pytest.approx(np.sqrt(w[0, 0]), abs=1e-3)
-    assert app.sharing_svg(PursuitModel(algorithm="conventional", seed=1)) is None
+    assert viz.sharing_svg(PursuitModel(algorithm="conventional", seed=1)) is None
 
 
 def test_rules_frame_names_the_most_likely_action_from_one():
@@ -336,7 +328,7 @@ def test_rules_frame_names_the_most_likely_action_from_one():
     rules = model.knowledge.rules
     rule = rules.lookup(0b1)  # a prey in sector 1 only
     rules.q[rule][7] = 5.0  # action 8 is best
-    frame = app.rules_frame(model)
+    frame = viz.rules_frame(model)
     row = frame[frame["rule"] == f"R{rule}"].iloc[0]
     assert row["state S"] == "10000000"
     assert row["best action"] == "8"
@@ -345,7 +337,7 @@ def test_rules_frame_names_the_most_likely_action_from_one():
 def test_targets_frame_lists_the_knowledge_base():
     model = PursuitModel(seed=5)
     model.knowledge.targets.observe(model.n_predators + 1, 2.5, 3.0, 4)
-    frame = app.targets_frame(model)
+    frame = viz.targets_frame(model, app.prey_number)
     assert frame.to_dict("records") == [
         {"target": 2, "x": 2.5, "y": 3.0, "moving m": 0, "seen at step": 4}
     ]
@@ -364,7 +356,7 @@ def test_every_choice_parameter_is_a_select_of_its_choices(page):
 
 def test_every_parameter_has_an_input_with_the_paper_default():
     assert set(app.MODEL_PARAMS) == set(PARAMETERS)
-    model = app.PursuitAppModel(**app.initial_values())
+    model = app.PursuitAppModel(**_initial())
     defaults = PursuitModel().params
     assert {k: v for k, v in model.params.items() if k != "seed"} == {
         k: v for k, v in defaults.items() if k != "seed"
@@ -386,19 +378,19 @@ def test_every_parameter_has_an_input_with_the_paper_default():
     ],
 )
 def test_from_text_converts_typed_numbers(values, expected):
-    assert app.from_text(values) == expected
+    assert from_text(PARAMETERS, values) == expected
 
 
 def test_from_text_names_the_parameter_on_bad_text():
     with pytest.raises(ValueError, match=r"seed must be .* or empty, actual value: 'abc'"):
-        app.from_text({"seed": "abc"})
+        from_text(PARAMETERS, {"seed": "abc"})
 
 
 def test_comparison_steps_both_models_on_the_same_seed(page):
     model, rc = page
-    app.pair.value = None
+    app.COMPARISON.pair.value = None
     rc.find(v.Tabs).widget.v_model = 2
-    current = app.pair.value
+    current = app.COMPARISON.pair.value
     assert current is not None
     assert set(current.models) == {"improved", "conventional"}
     np.testing.assert_array_equal(
@@ -419,12 +411,14 @@ def test_comparison_steps_both_models_on_the_same_seed(page):
     assert "Execution time per trial (Figure 6; hollow: not completed)" in figures
 
 
-COMPARED_SERIES = [f"{a} {c}" for a in app.COMPARED for c in ("searching", "surrounded")]
+COMPARED_SERIES = [
+    f"{a} {c}" for a in app.COMPARISON.algorithms for c in ("searching", "surrounded")
+]
 
 
 def test_knowledge_download_is_a_loadable_knowledge_file(tmp_path) -> None:
-    from models.pursuit.app import knowledge_bytes
     from seqq.knowledge import SharedKnowledge
+    from seqq.toolkit.viz import knowledge_bytes
 
     model = PursuitModel(seed=3, n_trials=2, max_trial_steps=30)
     for _ in range(40):
