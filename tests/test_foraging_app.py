@@ -10,9 +10,11 @@ pytest.importorskip("solara", reason="the app needs solara, one of seqq's depend
 
 import ipyvuetify as v
 import solara
+from solara.components.datatable import DataTableWidget
 
 from models.foraging import PARAMETERS, ForagingModel
 from seqq.toolkit import model_params
+from seqq.toolkit.app import initial_values
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
@@ -33,20 +35,44 @@ def test_every_input_is_valid_at_both_ends_of_its_range() -> None:
             assert spec["value"] in spec["values"]
 
 
-def test_the_page_steps_the_model() -> None:
+def test_the_page_steps_the_model_and_draws_the_grid() -> None:
+    import xml.etree.ElementTree as ET
+
     from models.foraging import app
 
+    model = solara.reactive(app.ForagingAppModel(**initial_values(app.MODEL_PARAMS)))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        _, rc = solara.render(solara.AppLayout(children=[app.page]), handle_error=False)
+        page = solara.AppLayout(children=[app.Page(model=model)])
+        _, rc = solara.render(page, handle_error=False)
     try:
         rc.find(v.Btn, children=["Step"]).widget.click()
         rc.find(v.Btn, children=["Step"]).widget.click()
-        assert app.model.steps == 2
-        titles = rc.find(children=["Step: 2"])
-        titles.assert_single()
+        m = model.value
+        assert m.steps == 2
+        rc.find(children=["Step: 2"]).assert_single()
+        shown = [w.unsafe_innerHTML for w in rc.find(solara.widgets.HTML).widgets]
+        (grid,) = [ET.fromstring(t) for t in shown if 'aria-label="grid at step 2"' in t]
+        marks = [e.get("class") for e in grid.iter()]
+        assert marks.count("forager") == m.n_robots
+        assert marks.count("food") == int((m.food > 0).sum()) > 0
+        assert marks.count("nest") == 1 and marks.count("target") == m.n_targets
+        charts = {ET.fromstring(t).get("aria-label") for t in shown if t.startswith("<svg")}
+        assert {app.ROBOTS.title, app.FOOD_CHART.title} <= charts
+        rc.find(v.Tabs).widget.v_model = 1  # the inspector: the rules of R, then K
+        tables = [w.total_length for w in rc.find(DataTableWidget).widgets]
+        assert tables[:2] == [len(m.knowledge.rules), len(m.knowledge.targets)]
     finally:
         rc.close()
+
+
+def test_a_robot_carrying_food_is_orange_and_one_guided_has_a_black_edge() -> None:
+    from models.foraging import app
+
+    robot = ForagingModel(seed=2).robots[0]
+    robot.carrying, robot.mode = True, "guided"
+    style = app.agent_portrayal(robot, {})
+    assert (style.color, style.edgecolors) == ("darkorange", "black")
 
 
 def test_sliders_come_from_the_table() -> None:

@@ -1,81 +1,122 @@
 """The foraging model's Solara app: ``solara run models/foraging/app.py``.
 
-The grid (food in green, the nest in brown, robots in blue, orange while they carry food and
-ringed while K guides them), the team's curves, and every parameter as an input made from the
-model's parameter table.
+Mesa's ``SolaraViz`` with three pages, built from :mod:`seqq.toolkit.viz`:
+
+- **Page 0, the run.** The grid (food in green, the nest in brown, robots in blue, orange
+  while they carry food and ringed in black while K guides them; the patches in K as dashed
+  squares), the team's curves and the execution time of each finished trial.
+- **Page 1, the knowledge inspector.** The rules of R, the patches in K, each robot's
+  expertise and the sharing weights, and the settings of the running model.
+- **Page 2, side by side.** ``improved`` and ``conventional`` on one seed, stepped together.
+
+The sidebar has an input per parameter, made from the model's parameter table.
 """
 
 from __future__ import annotations
 
-import solara
-from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
-from mesa.visualization import SolaraViz, make_plot_component
-from mesa.visualization.utils import update_counter
+from collections.abc import Mapping
+from typing import Any
+
+from mesa.visualization.components import AgentPortrayalStyle
 
 from models.foraging import PARAMETERS, ForagingModel
-from seqq.toolkit import model_params
+from seqq.toolkit import model_params, viz
+
+__all__ = ["MODEL_PARAMS", "PORTRAYAL", "Page", "agent_portrayal", "page"]
+
+FOOD, NEST = "#2ca02c", "saddlebrown"
+
+
+def robot_style(carrying: bool, guided: bool) -> AgentPortrayalStyle:
+    """A robot: blue, orange while it carries food; a black edge while K guides it."""
+    return AgentPortrayalStyle(
+        color="darkorange" if carrying else "royalblue",
+        edgecolors="black" if guided else "white",
+        marker="o",
+        size=70,
+        linewidths=1.5,
+        zorder=3,
+    )
+
+
+def agent_portrayal(agent: Any, options: Mapping[str, bool]) -> AgentPortrayalStyle:
+    """A robot, as :func:`robot_style` says."""
+    return robot_style(agent.carrying, agent.mode == "guided")
+
+
+def legend(options: Mapping[str, bool]) -> list[tuple[str, viz.Mark]]:
+    """The robots' three looks, food and the nest."""
+    return [
+        ("searching", viz.agent_mark(robot_style(False, False))),
+        ("carrying food", viz.agent_mark(robot_style(True, False))),
+        ("guided by K", viz.agent_mark(robot_style(False, True))),
+        ("food", viz.swatch(FOOD)),
+        ("nest", viz.swatch("white", NEST, 2.5)),
+    ]
+
+
+def layers(model: ForagingModel, frame: viz.Frame, options: Mapping[str, bool]) -> list[str]:
+    """Food, shaded by the units a cell holds, and the nest's outline."""
+    (nx, ny), r = model.nest, model.nest_radius + 0.5
+    nest = viz.box_svg(frame, (nx - r, ny - r), (nx + r, ny + r), NEST, 2.5, "nest")
+    return [viz.cells_svg(frame, model.food, FOOD, model.food_per_cell, "food"), nest]
+
+
+def title(model: ForagingModel) -> str:
+    """Trial, step, food home and patches in K."""
+    return (
+        f"{model.params['algorithm']} · trial {model.trial}/{model.n_trials} · step "
+        f"{model.trial_step} · {model.delivered} of {model.food_total} home · "
+        f"{model.n_targets} patches in K"
+    )
+
+
+PORTRAYAL = viz.Portrayal(
+    agent_portrayal,
+    legend=legend,
+    layers=layers,
+    title=title,
+    switches={"targets": ("patches in K", True)},
+    name="grid",
+    integer_ticks=True,
+)
+ROBOTS = viz.Chart(
+    "Robots carrying food and searching; patches in K",
+    {"Carrying": "darkorange", "Searching": "royalblue", "Targets": "#9467bd"},
+    "robots, patches",
+)
+FOOD_CHART = viz.Chart("Food delivered and left", {"Delivered": NEST, "FoodLeft": FOOD}, "units")
+COMPARISON = viz.Comparison(
+    PORTRAYAL, viz.Chart("Food delivered and robots carrying", {"Delivered": "", "Carrying": ""})
+)
 
 #: Slider ranges for a page (the table allows far larger teams and grids).
 RANGES = {
-    "n_robots": (1, 60, 1),
-    "width": (10, 60, 1),
-    "height": (10, 60, 1),
-    "n_patches": (1, 10, 1),
-    "food_per_cell": (1, 10, 1),
-    "reward_approach": (-1.0, 1.0, 0.05),
-    "reward_away": (-1.0, 1.0, 0.05),
-    "reward_pickup": (0.0, 5.0, 0.1),
-    "reward_deliver": (0.0, 5.0, 0.1),
-    "n_trials": (1, 200, 1),
-    "max_trial_steps": (50, 2000, 50),
-    "share_every": (1, 20, 1),
-    "epsilon_decay": (0.5, 1.0, 0.01),
-    "seed": (0, 1000, 1),
-}
+    "n_robots": (1, 60, 1), "width": (10, 60, 1), "height": (10, 60, 1),
+    "n_patches": (1, 10, 1), "food_per_cell": (1, 10, 1), "reward_approach": (-1.0, 1.0, 0.05),
+    "reward_away": (-1.0, 1.0, 0.05), "reward_pickup": (0.0, 5.0, 0.1),
+    "reward_deliver": (0.0, 5.0, 0.1), "n_trials": (1, 200, 1),
+    "max_trial_steps": (50, 2000, 50), "share_every": (1, 20, 1),
+    "epsilon_decay": (0.5, 1.0, 0.01), "seed": (0, 1000, 1),
+}  # fmt: skip
+MODEL_PARAMS = model_params(PARAMETERS, RANGES)
 
 
-@solara.component
-def Grid(model: ForagingModel) -> None:  # noqa: N802 (a component, named as Solara names them)
-    """The grid: food, the nest and the robots."""
-    update_counter.get()
-    figure = Figure(figsize=(4.4, 4.6))
-    ax = figure.subplots()
-    ax.imshow(
-        model.food.T, origin="lower", cmap="Greens", vmin=0, vmax=model.food_per_cell,
-        extent=(-0.5, model.width - 0.5, -0.5, model.height - 0.5),
-    )  # fmt: skip
-    r = model.nest_radius
-    nx, ny = model.nest
-    ax.add_patch(
-        Rectangle((nx - r - 0.5, ny - r - 0.5), 2 * r + 1, 2 * r + 1, fill=False,
-                  edgecolor="saddlebrown", linewidth=2.5)
-    )  # fmt: skip
-    xs = [robot.cell.coordinate[0] for robot in model.robots]
-    ys = [robot.cell.coordinate[1] for robot in model.robots]
-    colours = ["darkorange" if robot.carrying else "royalblue" for robot in model.robots]
-    edges = ["black" if robot.mode == "guided" else "white" for robot in model.robots]
-    ax.scatter(xs, ys, c=colours, edgecolors=edges, s=70, linewidths=1.5, zorder=3)
-    ax.set_xlim(-0.5, model.width - 0.5)
-    ax.set_ylim(-0.5, model.height - 0.5)
-    ax.set_xticks([])
-    ax.set_yticks([])
-    ax.set_title(
-        f"trial {model.trial}, step {model.trial_step}: {model.delivered} of "
-        f"{model.food_total} home, {model.n_targets} patches in K",
-        fontsize=9,
-    )
-    solara.FigureMatplotlib(figure)
+class ForagingAppModel(viz.AppModel, ForagingModel):
+    """:class:`ForagingModel` built from the app's inputs and stepped under a lock."""
 
 
-model = ForagingModel(seed=1)
-page = SolaraViz(
-    model,
+Page = viz.make_page(
+    ForagingAppModel,
     components=[
-        Grid,
-        make_plot_component(["Carrying", "Searching", "Targets"]),
-        make_plot_component(["Delivered", "FoodLeft"]),
+        (viz.make_world_component(PORTRAYAL), 0),
+        (viz.make_chart_component(ROBOTS), 0),
+        (viz.make_chart_component(FOOD_CHART), 0),
+        (viz.TrialsChart, 0),
+        *viz.inspector_components(1),
+        *COMPARISON.components(2),
     ],
-    model_params=model_params(PARAMETERS, RANGES),
+    model_params=MODEL_PARAMS,
     name="Foraging: robots learning to bring food home",
 )
+page = Page()
