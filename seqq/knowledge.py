@@ -28,9 +28,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from seqq import knowledge_file
+
 if TYPE_CHECKING:
+    from seqq.knowledge_file import FileContents, RunState, SavedKnowledge
     from seqq.learners import TeamLearner
-    from seqq.persist import RunState, SavedKnowledge
 
 __all__ = ["KnowledgeBase", "RulesRepository", "SharedKnowledge", "Target"]
 
@@ -163,8 +165,8 @@ class SharedKnowledge:
         target_ttl: See :class:`KnowledgeBase`.
         n_actions: Number of actions; by default ``n_sectors`` (see :class:`RulesRepository`).
 
-    Saving (:mod:`seqq.persist`, docs/knowledge-format.md). R and K are the team's; each
-    robot's own table and expertise live in its learner. A model links them with
+    Saving (:mod:`seqq.knowledge_file`, docs/knowledge-format.md). R and K are the team's;
+    each robot's own table and expertise live in its learner. A model links them with
     :meth:`attach`, so that :meth:`save` writes the whole of what the team learned.
 
     Attributes:
@@ -200,18 +202,27 @@ class SharedKnowledge:
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the knowledge to ``path`` atomically (JSON; gzip when it ends in ``.gz``).
 
-        See :func:`seqq.persist.save`.
+        See :func:`seqq.knowledge_file.save`.
         """
-        from seqq.persist import save
-
-        return save(self, path)
+        return knowledge_file.save(self, path)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> SharedKnowledge:
         """Read a knowledge file; raises :class:`seqq.persist.KnowledgeFileError` on a bad file.
 
-        See :func:`seqq.persist.load`.
+        The whole file is validated (:func:`seqq.knowledge_file.read`) before anything is built.
         """
-        from seqq.persist import load
+        return cls.from_contents(knowledge_file.read(path))
 
-        return load(path)
+    @classmethod
+    def from_contents(cls, contents: FileContents) -> SharedKnowledge:
+        """The knowledge of a checked file: its R and K, and ``saved`` holding the rest."""
+        knowledge = cls(contents.n_sectors, contents.target_ttl, contents.n_actions)
+        rules = knowledge.rules
+        rules.keys = list(contents.keys)
+        rules.index = {key: rule for rule, key in enumerate(rules.keys)}
+        rules.q = [list(row) for row in contents.q]
+        rules.uses = list(contents.uses)
+        knowledge.targets.targets = {t["prey"]: Target(**t) for t in contents.targets}
+        knowledge.saved = contents.saved
+        return knowledge

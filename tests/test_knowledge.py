@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import itertools
+import json
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from seqq import __version__
 from seqq.knowledge import KnowledgeBase, RulesRepository, SharedKnowledge, Target
 from seqq.learning import action_weights
 from seqq.sensing import bits_to_key
@@ -202,3 +204,33 @@ def test_shared_knowledge_bundles_r_and_k():
     assert len(sk.targets) == 0
     assert SharedKnowledge().rules.n_sectors == 8
     assert SharedKnowledge().targets.ttl is None
+
+
+# --- saving and loading R and K (the format is seqq.knowledge_file) -------------------------
+A_VERSION_1_FILE = {
+    "format": "seqq-knowledge",
+    "format_version": 1,
+    "seqq_version": "0.1.0",
+    "n_sectors": 4,
+    "params": {"n_sectors": 4, "target_ttl": 5},
+    "learner": None,
+    "rules": {"keys": [0, 5], "q": [[0.0, 0.0, 0.0, 0.0], [0.5, 0.0, 0.0, -1.0]], "uses": [3, 2]},
+    "targets": [{"prey": 1, "x": 2.5, "y": 3.0, "moving": 1, "seen_at": 7}],
+    "robots": [],
+    "run": None,
+}
+
+
+def test_a_version_1_file_loads_into_r_and_k_and_saves_back(tmp_path):
+    path = tmp_path / "team.json"
+    path.write_text(json.dumps(A_VERSION_1_FILE))
+    sk = SharedKnowledge.load(path)
+    assert (sk.rules.n_sectors, sk.rules.n_actions, sk.targets.ttl) == (4, 4, 5)
+    assert sk.rules.keys == [0, 5] and sk.rules.index == {0: 0, 5: 1}
+    assert sk.rules.q == [[0.0] * 4, [0.5, 0.0, 0.0, -1.0]] and sk.rules.uses == [3, 2]
+    assert sk.targets.targets == {1: Target(prey=1, x=2.5, y=3.0, moving=1, seen_at=7)}
+    assert sk.saved.source == str(path) and sk.saved.params == A_VERSION_1_FILE["params"]
+    assert sk.saved.robots == [] and sk.saved.run is None and sk.saved.table is None
+    again = json.loads(sk.save(tmp_path / "again.json").read_text())
+    assert again == {**A_VERSION_1_FILE, "seqq_version": __version__}
+    assert sk.rules.lookup(9) == 2  # a loaded repository goes on appending rules

@@ -104,6 +104,18 @@ def test_load_then_save_writes_the_same_file(tmp_path) -> None:
     assert first.read_bytes() == second.read_bytes()
 
 
+def test_the_file_format_is_importable_from_persist() -> None:
+    from seqq import knowledge_file, persist
+
+    for name in (
+        "FORMAT", "FORMAT_VERSION", "KnowledgeFileError", "RobotRecord", "RunState",
+        "SavedKnowledge", "document", "encode", "save",
+    ):  # fmt: skip
+        assert getattr(persist, name) is getattr(knowledge_file, name), name
+    for name in persist.__all__:
+        assert hasattr(persist, name), f"seqq.persist.__all__ names {name}, which is not there"
+
+
 def test_a_non_finite_value_is_refused_at_save(tmp_path) -> None:
     model = trained()
     model.knowledge.rules.q[1][0] = float("nan")
