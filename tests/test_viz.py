@@ -1,0 +1,349 @@
+"""The shared app components of :mod:`seqq.toolkit.viz`, on the foraging model (a toolkit model).
+
+The figures are SVG text: the tests parse it (it must be well-formed XML) and compare what it
+draws with the model. Components are rendered with ``solara.render`` inside
+``solara.AppLayout``, as Mesa's own tests/test_solara_viz.py does.
+"""
+
+from __future__ import annotations
+
+import pickle
+import re
+import threading
+import warnings
+import xml.etree.ElementTree as ET
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+
+pytest.importorskip("solara", reason="the app needs solara, one of seqq's dependencies")
+
+import ipyvuetify as v
+import solara
+from mesa.visualization.components import AgentPortrayalStyle
+from mesa.visualization.utils import update_counter
+
+from models.foraging import ForagingModel
+from seqq.knowledge import SharedKnowledge
+from seqq.learning import mean_action_weights
+from seqq.sharing import wss_weights
+from seqq.toolkit import viz
+from seqq.toolkit.viz import svg
+
+pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
+
+SVG = "{http://www.w3.org/2000/svg}"
+
+
+class AppForaging(viz.AppModel, ForagingModel):
+    """The foraging model as an app builds it."""
+
+
+def _small(**kwargs) -> dict:
+    return {"n_robots": 4, "width": 10, "height": 10, "n_patches": 2, "seed": 3, **kwargs}
+
+
+def _marks(figure: ET.Element, name: str) -> list[ET.Element]:
+    return [e for e in figure.iter() if e.get("class") == name]
+
+
+def _at(mark: ET.Element) -> tuple[float, float]:
+    x, y = re.fullmatch(r"translate\((\S+) (\S+)\)", mark.get("transform")).groups()
+    return float(x), float(y)
+
+
+def _style(agent, options) -> AgentPortrayalStyle:
+    return AgentPortrayalStyle(color="red" if agent.carrying else "blue", marker="s", size=30)
+
+
+PORTRAYAL = viz.Portrayal(
+    _style,
+    legend=lambda options: [("robot", viz.agent_mark(_style(SimpleNamespace(carrying=0), {})))],
+    switches={"targets": ("targets of K", True)},
+    integer_ticks=True,
+)
+
+
+# -- svg -------------------------------------------------------------------------------------
+def test_thin_keeps_every_pixel_column_extremes():
+    rng = np.random.default_rng(3)
+    x = np.arange(10_000, dtype=float)
+    y = rng.normal(size=x.size).cumsum()
+    tx, ty = svg.thin(x, y, 100)
+    assert len(tx) <= 400 and tx[0] == 0 and tx[-1] == x[-1]
+    columns = np.minimum((x / x[-1] * 100).astype(int), 99)
+    kept = np.minimum((tx / x[-1] * 100).astype(int), 99)
+    for c in range(100):
+        assert ty[kept == c].max() == y[columns == c].max()
+        assert ty[kept == c].min() == y[columns == c].min()
+    short = np.arange(50.0)
+    assert svg.thin(short, short, 100)[0] is short
+
+
+def test_a_marker_is_as_wide_as_matplotlib_draws_its_size():
+    d, filled = svg.marker_path("s", 100.0)  # a square of 10 points
+    xs = [float(v) for v in re.findall(r"-?\d+\.\d+", d)[::2]]
+    assert filled and max(xs) - min(xs) == pytest.approx(10 * svg.PX_PER_POINT, abs=0.02)
+    assert svg.marker_path((6, 2, 0), 110.0)[1] is False  # an asterisk is drawn, not filled
+
+
+def test_a_chart_places_its_points_in_its_frame():
+    s = svg.Series("a", [0, 10], [0, 5], "red")
+    figure = ET.fromstring(svg.chart_svg([s], title="t", xlim=(0, 10), ylim=(0, 5)))
+    frame = next(figure.iter(f"{SVG}rect"))
+    left, top = float(frame.get("x")), float(frame.get("y"))
+    width, height = float(frame.get("width")), float(frame.get("height"))
+    (line,) = _marks(figure, "series")
+    assert line.get("stroke") == "#ff0000" and line.get("data-series") == "a"
+    points = [tuple(map(float, p.split(","))) for p in line.get("points").split()]
+    expected = [left, top + height, left + width, top]
+    assert [c for p in points for c in p] == pytest.approx(expected, abs=0.06)
+
+
+# -- the world -------------------------------------------------------------------------------
+def test_every_agent_is_drawn_at_its_cell_as_the_portrayal_says():
+    model = ForagingModel(**_small())
+    model.robots[1].carrying = True
+    figure = ET.fromstring(viz.world_svg(model, PORTRAYAL, size=200))
+    assert figure.get("aria-label") == "world at step 0"
+    marks = _marks(figure, "forager")
+    assert len(marks) == model.n_robots
+    scale = 200 / 10  # the frame runs from -0.5 to 9.5: cell (x, y) is centred at x, y
+    for robot, mark in zip(model.robots, marks, strict=True):
+        x, y = robot.cell.coordinate
+        assert _at(mark) == pytest.approx(
+            (36 + (x + 0.5) * scale, 10 + (9.5 - y) * scale), abs=0.06
+        )
+        assert mark.get("fill") == ("#ff0000" if robot.carrying else "#0000ff")
+    assert viz.world_limits(model) == ((-0.5, 9.5), (-0.5, 9.5))
+    texts = {t.text for t in figure.iter(f"{SVG}text")}
+    assert {"robot", "target in K", "0", "8"} <= texts
+
+
+def test_targets_of_k_follow_their_switch_and_a_style_may_place_an_agent():
+    model = ForagingModel(**_small())
+    model.knowledge.targets.observe(0, 2.0, 3.0, 0)
+    shown = ET.fromstring(viz.world_svg(model, PORTRAYAL, {"targets": True}))
+    (square,) = _marks(shown, "target")
+    side = float(square.get("width"))
+    frame = svg.Frame(36, 10, viz.WORLD_PX, viz.WORLD_PX, (-0.5, 9.5), (-0.5, 9.5))
+    centre = (float(square.get("x")) + side / 2, float(square.get("y")) + side / 2)
+    assert centre == pytest.approx((frame.x(2.0), frame.y(3.0)), abs=0.1)
+    hidden = ET.fromstring(viz.world_svg(model, PORTRAYAL, {"targets": False}))
+    assert _marks(hidden, "target") == []
+    assert "target in K" not in {t.text for t in hidden.iter(f"{SVG}text")}
+    placed = viz.Portrayal(
+        lambda a, o: AgentPortrayalStyle(x=1.0, y=1.0, zorder=-a.unique_id), legend=lambda o: []
+    )
+    marks = _marks(ET.fromstring(viz.world_svg(model, placed, {})), "forager")
+    assert {_at(m) for m in marks} == {(frame.x(1.0).round(1), frame.y(1.0).round(1))}
+
+
+def test_the_world_limits_of_a_continuous_space_are_its_walls():
+    from models.pursuit import PursuitModel
+
+    model = PursuitModel(seed=1, width=8.0, height=5.0)
+    assert viz.world_limits(model) == ((0.0, 8.0), (0.0, 5.0))
+    assert viz.position(model.preys[0]) == tuple(map(float, model.preys[0].position))
+
+
+def test_the_world_component_has_the_portrayals_switches():
+    model = ForagingModel(**_small())
+    model.knowledge.targets.observe(0, 2.0, 3.0, 0)
+    PORTRAYAL.switches["targets"][1].value = True
+    world = viz.make_world_component(PORTRAYAL)
+    _, rc = solara.render(world(model), handle_error=False)
+    try:
+        assert len(_marks(_figure(rc, "world at step 0"), "target")) == 1
+        rc.find(v.Checkbox, label="targets of K").widget.v_model = False
+        assert _marks(_figure(rc, "world at step 0"), "target") == []
+    finally:
+        PORTRAYAL.switches["targets"][1].value = True
+        rc.close()
+
+
+def _figures(rc) -> dict[str, ET.Element]:
+    found = {}
+    for widget in rc.find(solara.widgets.HTML).widgets:
+        text = widget.unsafe_innerHTML or ""
+        for figure in ET.fromstring(f"<div>{text}</div>").iter(f"{SVG}svg"):
+            found.setdefault(figure.get("aria-label"), figure)
+    return found
+
+
+def _figure(rc, label: str) -> ET.Element:
+    return _figures(rc)[label]
+
+
+# -- live charts -----------------------------------------------------------------------------
+def test_a_chart_has_a_point_per_collected_row_of_each_reporter():
+    model = ForagingModel(**_small())
+    for _ in range(4):
+        model.step()
+    chart = viz.Chart("robots", {"Carrying": "orange", "Searching": "blue"}, ylim=lambda m: (0, 8))
+    figure = ET.fromstring(chart.svg(model))
+    assert figure.get("aria-label") == "robots"
+    for name in chart.reporters:
+        (line,) = [e for e in _marks(figure, "series") if e.get("data-series") == name]
+        assert len(line.get("points").split()) == 5
+    assert {t.text for t in figure.iter(f"{SVG}text")} >= {"Carrying", "Searching", "8"}
+
+
+def test_collected_places_a_kept_last_row_at_its_step():
+    model = SimpleNamespace(steps=7, datacollector=SimpleNamespace(model_vars={"A": [3]}))
+    steps, columns = viz.collected(model, ["A"])
+    assert steps.tolist() == [7] and columns == {"A": [3]}
+
+
+def test_the_trials_chart_fills_a_completed_trial_and_rings_one_that_hit_the_limit():
+    frame = pd.DataFrame({"trial": [1, 2], "steps": [30, 50], "completed": [True, False]})
+    figure = ET.fromstring(viz.trials_svg({"improved": frame}, 50))
+    fills = [p.get("fill") for p in _marks(figure, "point")]
+    assert fills[0] != "white" and fills[1] == "white"
+
+
+# -- the knowledge inspector -----------------------------------------------------------------
+def test_rule_weights_average_private_tables_and_are_uniform_for_a_state_not_met():
+    model = ForagingModel(**_small(algorithm="conventional"))
+    for _ in range(30):
+        model.step()
+    rules, learner = model.knowledge.rules, model.learner
+    rule = next(r for r in range(1, len(rules)) if any(r in t for t in learner.tables))
+    rows = [t[rule] for t in learner.tables if rule in t]
+    weights = viz.rule_weights(model, rules.keys[rule])
+    assert weights == mean_action_weights(rows, learner.epsilon)
+    assert viz.rule_weights(model, 2**9 - 1) == [1 / 8] * 8
+
+
+def test_rules_frame_names_the_most_likely_action_from_one():
+    model = ForagingModel(**_small())
+    rule = model.knowledge.rules.lookup(0b10)
+    model.knowledge.rules.q[rule][2] = 5.0  # action 3 is best
+    frame = viz.rules_frame(model)
+    row = frame[frame["rule"] == f"R{rule}"].iloc[0]
+    assert row["state S"] == "010000000" and row["best action"] == "3"
+    assert frame.loc[0, "best action"] == "any"
+
+
+def test_targets_frame_numbers_the_targets_from_one():
+    model = ForagingModel(**_small())
+    model.knowledge.targets.observe(1, 2.0, 3.0, 4)
+    expected = [{"target": 2, "x": 2.0, "y": 3.0, "moving m": 0, "seen at step": 4}]
+    assert viz.targets_frame(model).to_dict("records") == expected
+    assert viz.targets_frame(model, lambda m, key: f"patch {key}")["target"][0] == "patch 1"
+
+
+def test_expertise_and_sharing_are_drawn_only_for_the_algorithms_that_have_them():
+    model = ForagingModel(**_small(max_trial_steps=20))
+    while model.trial < 3:
+        model.step()
+    figure = ET.fromstring(viz.sharing_svg(model))
+    n = model.n_robots
+    w = np.full((n, n), np.nan)
+    for c in _marks(figure, "share"):
+        w[int(c.get("data-i")) - 1, int(c.get("data-j")) - 1] = float(c.get("data-w"))
+    expected = wss_weights(model.learner.expertise(model.trial), 0.5)
+    np.testing.assert_array_equal(w, expected)
+    bars = ET.fromstring(f"<div>{viz.expertise_svg(model)}</div>")
+    assert len(_marks(bars, "bar")) == 2 * n  # expertise, then the team weights
+    assert viz.sharing_svg(ForagingModel(**_small(algorithm="conventional"))) is None
+    assert viz.expertise_svg(ForagingModel(**_small(algorithm="shared_table"))) is None
+
+
+def test_the_knowledge_download_loads_and_warm_starts_a_model(tmp_path):
+    model = ForagingModel(**_small(n_trials=2, max_trial_steps=20))
+    for _ in range(25):
+        model.step()
+    path = tmp_path / "k.json"
+    path.write_bytes(viz.knowledge_bytes(model))
+    assert SharedKnowledge.load(path).rules.q == model.knowledge.rules.q
+    warm = ForagingModel(**_small(seed=4, knowledge=str(path)))
+    assert warm.knowledge.rules.keys == model.knowledge.rules.keys
+
+
+def test_settings_frame_lists_every_parameter_of_the_table():
+    model = ForagingModel(**_small())
+    frame = viz.settings_frame(model)
+    assert frame["parameter"].tolist() == list(ForagingModel.PARAMETERS)
+    assert frame.set_index("parameter").loc["n_robots", "value"] == "4"
+
+
+# -- a model per session ---------------------------------------------------------------------
+def test_an_app_model_turns_text_into_numbers_and_pickles_as_its_own_class():
+    model = AppForaging(**_small(seed="11"))
+    assert model.params["seed"] == 11 and type(model.params["seed"]) is int
+    for _ in range(3):
+        model.step()
+    copy = pickle.loads(pickle.dumps(model))
+    assert type(copy.datacollector) is type(model.datacollector)
+    for _ in range(3):
+        model.step()
+        copy.step()
+    assert viz.world_svg(copy, PORTRAYAL) == viz.world_svg(model, PORTRAYAL)
+    frame = copy.datacollector.get_model_vars_dataframe()
+    assert len(frame) == 7
+
+
+def test_a_step_waits_for_a_reader():
+    model = AppForaging(**_small())
+    stepped = threading.Event()
+    with viz.reading(model):
+        worker = threading.Thread(target=lambda: (model.step(), stepped.set()))
+        worker.start()
+        assert not stepped.wait(0.3)
+    assert stepped.wait(30)
+    worker.join()
+    assert viz.reading(ForagingModel(**_small())).__enter__() is None  # a plain model: no lock
+
+
+@pytest.fixture
+def page():
+    comparison = viz.Comparison(PORTRAYAL, viz.Chart("pair", {"Delivered": "", "Carrying": ""}))
+    inputs = {"seed": {"type": "InputText", "value": "5", "label": "seed"}, "n_robots": 4}
+    components = [
+        (viz.make_world_component(PORTRAYAL), 0),
+        (viz.TrialsChart, 0),
+        *viz.inspector_components(1),
+        *comparison.components(2),
+    ]
+    shown = viz.make_page(AppForaging, components=components, model_params=inputs, name="t")
+    model = solara.reactive(AppForaging(**_small()))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, rc = solara.render(solara.AppLayout(children=[shown(model=model)]), handle_error=False)
+    yield model, rc, comparison
+    rc.close()
+
+
+def test_a_page_steps_resets_and_inspects_its_model(page):
+    model, rc, _ = page
+    assert rc.find(v.Checkbox, label="Use Threads").widget.v_model is True
+    rc.find(v.Btn, children=["Step"]).widget.click()
+    assert model.value.steps == 1
+    assert "world at step 1" in _figures(rc)
+    rc.find(v.Btn, children=["Reset"]).widget.click()
+    assert model.value.steps == 0 and model.value.params["seed"] == 5
+    assert model.value.n_robots == 4
+    rc.find(v.Tabs).widget.v_model = 1
+    for _ in range(20):
+        model.value.step()
+    update_counter.value += 1
+    figures = _figures(rc)
+    (line,) = _marks(figures["Rules in the shared repository R"], "series")
+    assert len(line.get("points").split()) == 21
+
+
+def test_the_comparison_steps_both_algorithms_on_one_seed(page):
+    model, rc, comparison = page
+    rc.find(v.Tabs).widget.v_model = 2
+    pair = comparison.pair.value
+    assert set(pair.models) == {"improved", "conventional"} and pair.seed == 3
+    assert {m.params["seed"] for m in pair.models.values()} == {3}
+    rc.find(v.Btn, children=["Step both"]).widget.click()
+    assert [m.steps for m in pair.models.values()] == [1, 1] and model.value.steps == 0
+    figures = _figures(rc)
+    assert "world at step 1" in figures
+    labels = {e.get("data-series") for e in _marks(figures["pair"], "series")}
+    assert labels == {f"{a} {r}" for a in pair.models for r in ("delivered", "carrying")}
