@@ -228,17 +228,24 @@ class Predator(Robot):
             return
         model = self.model
         next_rule = model.knowledge.rules.lookup(self._observe(first=False))
+        self.reward = reward = self.move_reward()
+        model.learner.learn(self.index, self.rule, self.action, reward, next_rule)
+
+    def move_reward(self) -> float:
+        """The reward of the move just made, from a state other than ``S_0`` (section 5.1).
+
+        ``reward_approach`` when it brought the predator nearer to the prey it sensed nearest
+        before acting, ``reward_away`` when farther, and 0 otherwise.
+        """
+        model = self.model
         arena = model.arena
         i, j = self.index, self.prey
         now = math.hypot(arena.x[j] - arena.x[i], arena.y[j] - arena.y[i])
         if now < self._dist:
-            reward = model.reward_approach
-        elif now > self._dist:
-            reward = model.reward_away
-        else:
-            reward = 0.0
-        self.reward = reward
-        model.learner.learn(i, self.rule, self.action, reward, next_rule)
+            return model.reward_approach
+        if now > self._dist:
+            return model.reward_away
+        return 0.0
 
 
 class Prey(Robot):
