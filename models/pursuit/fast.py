@@ -51,6 +51,9 @@ _log = logging.getLogger("seqq")
 #: Predator modes by their code in the engine's arrays.
 MODES = ("tracking", "guided", "searching")
 _TABLES = {"private": kernel.PRIVATE, "shared": kernel.SHARED, "team": kernel.TEAM}
+#: The actions and uniform numbers of an environment call that only observes.
+_NO_ACTIONS = np.zeros(0, dtype=np.int64)
+_NO_UNIFORMS = np.zeros(0)
 
 
 class FastEngine:
@@ -369,19 +372,53 @@ class FastEngine:
         self.out = out = np.empty((len(u), kernel.N_OUT))
         total = 0
         while True:
-            done, status = kernel.run_steps(
-                u[total:], self.pos, self.robot_floats, self.robot_ints, self.cell_lists,
-                self.robot_links, self.target_xy, self.target_fields, self.target_index,
-                self.offset_floors, self.free, self.claims, self.taken, self.rule_index,
-                self.rule_keys, self.rule_q, self.rule_uses, self.hash_keys, self.hash_slots,
-                self.slot_key, self.rows, self.learner_floats, self.approach_dirs, self.cnt,
-                self.float_params, self.int_params, self.near, self.prey_rays, self.prey_cached_at,
-                self.prey_masks, self.scratch, self.seen, out[total:],
-            )  # fmt: skip
+            done, status = kernel.run_steps(u[total:], *self.world(), out[total:])
             total += done
             if status != kernel.ST_GROW:
                 return total, status
             self._ensure(int(self.cnt[kernel.C_ROWS_USED]) + 2 * model.n_predators)
+
+    def world(self) -> tuple[np.ndarray, ...]:
+        """The arrays of :data:`models.pursuit.kernel.World`, in its order."""
+        return (
+            self.pos, self.robot_floats, self.robot_ints, self.cell_lists, self.robot_links,
+            self.target_xy, self.target_fields, self.target_index, self.offset_floors, self.free,
+            self.claims, self.taken, self.rule_index, self.rule_keys, self.rule_q,
+            self.rule_uses, self.hash_keys, self.hash_slots, self.slot_key, self.rows,
+            self.learner_floats, self.approach_dirs, self.cnt, self.float_params,
+            self.int_params, self.near, self.prey_rays, self.prey_cached_at, self.prey_masks,
+            self.scratch, self.seen,
+        )  # fmt: skip
+
+    def env_step(
+        self,
+        model: PursuitModel,
+        actions: np.ndarray | None,
+        obs: np.ndarray,
+        rewards: np.ndarray,
+        team_reward: float,
+        with_target: bool,
+    ) -> None:
+        """One step of :mod:`models.pursuit.env` with the predators' ``actions``, compiled.
+
+        Draws the step's uniform numbers from ``model.rng`` as :meth:`run` does, writes each
+        predator's reward into ``rewards`` and the next observations into ``obs``
+        (:func:`models.pursuit.kernel.env_step`). ``actions`` None: the observations only, at
+        the start of an episode.
+        """
+        if self.ahead != {ARENA, LEARNING}:
+            self.push(model)
+        play = actions is not None
+        if play:
+            u = model.rng.random(self.n)
+            self.cnt[kernel.C_STEPS] = model.steps - 1
+        else:
+            actions, u = _NO_ACTIONS, _NO_UNIFORMS
+            self.cnt[kernel.C_STEPS] = model.steps
+        kernel.env_step(
+            actions, u, rewards, obs, team_reward, with_target, play, *self.world()
+        )  # fmt: skip
+        model.trial_step = int(self.cnt[kernel.C_TRIAL_STEP])
 
     def weights(self, key: int) -> list[float]:
         """``PursuitModel.rule_weights(key)`` from the arrays."""

@@ -1286,6 +1286,19 @@ def act(world, i, u):
     go(world, i, action, _min(float_params[F_MAX_STEP], _hypot(ax - x, ay - y)))
 
 
+@_inline
+def move_reward(pos, robot_floats, robot_ints, float_params, i):
+    """``Predator.move_reward``: nearer the prey sensed before acting, farther, or neither."""
+    j = robot_ints[i, R_PREY]
+    now = _hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
+    dist = robot_floats[i, R_DIST]
+    if now < dist:
+        return float_params[F_R_APPROACH]
+    if now > dist:
+        return float_params[F_R_AWAY]
+    return 0.0
+
+
 @_jit
 def learn(world, i):
     """``Predator.learn`` and :meth:`seqq.learners.TeamLearner.learn`: step (3.5)."""
@@ -1300,15 +1313,7 @@ def learn(world, i):
         return
     key, _, _, _ = observe(world, i, False, -1, False)
     next_rule = lookup(rule_index, rule_keys, rule_q, rule_uses, cnt, key)
-    j = robot_ints[i, R_PREY]
-    now = _hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
-    dist = robot_floats[i, R_DIST]
-    if now < dist:
-        reward = float_params[F_R_APPROACH]
-    elif now > dist:
-        reward = float_params[F_R_AWAY]
-    else:
-        reward = 0.0
+    reward = move_reward(pos, robot_floats, robot_ints, float_params, i)
     robot_floats[i, R_REWARD] = reward
     learner_floats[i, 0] += reward
     if reward > 0.0:
@@ -1516,6 +1521,55 @@ def prey_act(world, j, u):
 
 # -- whole steps -------------------------------------------------------------------------------
 @_jit
+def reset_claims(world):
+    """No target of K claimed yet (``TargetPicker.reset`` with new claims)."""
+    w = _deref(world)
+    w.claims[:] = 0
+    k_relevel(w.target_fields, w.target_index, w.int_params)
+    w.cnt[C_K_LOW] = 0
+    w.cnt[C_K_GRID] = -1
+
+
+@_jit
+def begin_step(world):
+    """The start of a step: the step counted, its counters, claims and approach points reset."""
+    w = _deref(world)
+    cnt = w.cnt
+    cnt[C_STEPS] += 1
+    cnt[C_S0] = 0
+    cnt[C_SEARCHING] = 0
+    cnt[C_SECTOR1] = 0
+    cnt[C_SECTOR4] = 0
+    w.taken[:, :] = 0
+    reset_claims(world)
+
+
+@_jit
+def end_step(world, u):
+    """``PursuitModel.after_robots``, and ``trial_step`` counted on.
+
+    The surround rule, the preys' flight (prey ``j`` uses ``u[j]``), the surround rule again,
+    and the targets of K too old for ``target_ttl`` forgotten.
+    """
+    w = _deref(world)
+    target_fields, target_index, claims, cnt = w.target_fields, w.target_index, w.claims, w.cnt
+    int_params = w.int_params
+    n_pred = int_params[I_PRED]
+    n_prey = int_params[I_PREY]
+    update_surrounded(world)
+    for j in range(n_pred, n_pred + n_prey):
+        prey_act(world, j, u[j])
+    update_surrounded(world)
+    ttl = int_params[I_TTL]
+    if ttl >= 0:
+        step = cnt[C_STEPS]
+        for p in range(n_prey):
+            if target_fields[p, K_IN] and step - target_fields[p, K_SEEN] > ttl:
+                k_forget(target_fields, target_index, claims, cnt, int_params, p)
+    cnt[C_TRIAL_STEP] += 1
+
+
+@_jit
 def run_steps(
     uniforms, pos, robot_floats, robot_ints, cell_lists, robot_links, target_xy, target_fields,
     target_index, offset_floors, free, claims, taken, rule_index, rule_keys, rule_q, rule_uses,
@@ -1539,9 +1593,7 @@ def run_steps(
     )  # fmt: skip
     n_pred = int_params[I_PRED]
     n_prey = int_params[I_PREY]
-    n = n_pred + n_prey
     max_trial = int_params[I_MAX_TRIAL_STEPS]
-    ttl = int_params[I_TTL]
     weights = scratch[3]
     sequential = int_params[I_SEQUENTIAL] != 0
     own = int_params[I_TABLE] != SHARED
@@ -1552,16 +1604,7 @@ def run_steps(
         ):
             return s, ST_GROW
         u = uniforms[s]
-        cnt[C_STEPS] += 1
-        cnt[C_S0] = 0
-        cnt[C_SEARCHING] = 0
-        cnt[C_SECTOR1] = 0
-        cnt[C_SECTOR4] = 0
-        claims[:] = 0
-        taken[:, :] = 0
-        k_relevel(target_fields, target_index, int_params)
-        cnt[C_K_LOW] = 0
-        cnt[C_K_GRID] = -1
+        begin_step(world)
         for k in range(3 * n_pred):
             # sequential: sense, act, learn for each predator in turn; else each phase for all
             if sequential:
@@ -1576,19 +1619,7 @@ def run_steps(
                 act(world, i, u[i])
             else:
                 learn(world, i)
-        for phase in range(3):
-            # the surround rule, the preys' flight, the surround rule again
-            if phase == 1:
-                for j in range(n_pred, n):
-                    prey_act(world, j, u[j])
-            else:
-                update_surrounded(world)
-        if ttl >= 0:
-            step = cnt[C_STEPS]
-            for p in range(n_prey):
-                if target_fields[p, K_IN] and step - target_fields[p, K_SEEN] > ttl:
-                    k_forget(target_fields, target_index, claims, cnt, int_params, p)
-        cnt[C_TRIAL_STEP] += 1
+        end_step(world, u)
         if cnt[C_SURROUNDED] == n_prey or cnt[C_TRIAL_STEP] >= max_trial:
             return s + 1, ST_ENDED
         row = out[s]
@@ -1605,6 +1636,109 @@ def run_steps(
             near, row,
         )  # fmt: skip
     return uniforms.shape[0], ST_LIMIT
+
+
+# -- the environment's step (models.pursuit.env): given actions, nothing learned -------------
+@_jit
+def act_given(world, i, action):
+    """``models.pursuit.env.act_given``: predator ``i`` moves along ``action``, as it is told."""
+    w = _deref(world)
+    robot_ints = w.robot_ints
+    robot_ints[i, R_ACTION] = action
+    if robot_ints[i, R_STATE] != 0:
+        robot_ints[i, R_MODE] = TRACKING
+        robot_ints[i, R_GOAL] = -1
+    else:
+        robot_ints[i, R_MODE] = GUIDED if robot_ints[i, R_GOAL] >= 0 else SEARCHING
+    go(world, i, action, w.float_params[F_MAX_STEP])
+
+
+@_jit
+def observe_all(world, obs, with_target):
+    """``models.pursuit.env.observe_all``: every predator's observation into ``obs``.
+
+    Row i: the sector bits of predator i's state; with ``with_target``, then the sector of
+    the target of K it would head for (one bit, none when it senses a prey or K has nothing).
+    The claims start afresh, as at the start of a step.
+    """
+    w = _deref(world)
+    pos, robot_floats, robot_ints = w.pos, w.robot_floats, w.robot_ints
+    target_xy, target_fields, target_index = w.target_xy, w.target_fields, w.target_index
+    claims, cnt, float_params, int_params = w.claims, w.cnt, w.float_params, w.int_params
+    n = int_params[I_SECTORS]
+    first_prey = int_params[I_PRED]
+    use_k = int_params[I_USE_K] != 0
+    reset_claims(world)
+    for i in range(first_prey):
+        key, nearest, best, _ = observe(world, i, use_k, -1, True)
+        robot_ints[i, R_PREY] = nearest
+        robot_floats[i, R_DIST] = math.sqrt(best) if nearest >= 0 else 0.0
+        for b in range(n):
+            obs[i, b] = (key >> b) & 1
+        if not with_target:
+            continue
+        for b in range(n, 2 * n):
+            obs[i, b] = 0
+        goal = -1
+        if key != 0:
+            claim(
+                target_xy, target_fields, target_index, claims, cnt, float_params, int_params,
+                nearest - first_prey,
+            )  # fmt: skip
+        elif use_k:
+            x = pos[i, 0]
+            y = pos[i, 1]
+            p = pick(world, x, y)
+            if p >= 0:
+                claim(target_xy, target_fields, target_index, claims, cnt, float_params,
+                      int_params, p)  # fmt: skip
+                goal = p + first_prey
+                dx = target_xy[p, 0] - x
+                dy = target_xy[p, 1] - y
+                obs[i, n + sector_of(dx, dy, robot_floats[i, R_HEADING], n)] = 1
+        robot_ints[i, R_GOAL] = goal
+
+
+@_jit
+def env_step(
+    actions, uniforms, rewards, obs, team_reward, with_target, play, pos, robot_floats,
+    robot_ints, cell_lists, robot_links, target_xy, target_fields, target_index, offset_floors,
+    free, claims, taken, rule_index, rule_keys, rule_q, rule_uses, hash_keys, hash_slots,
+    slot_key, rows, learner_floats, approach_dirs, cnt, float_params, int_params, near,
+    prey_rays, prey_cached_at, prey_masks, scratch, seen,
+):  # fmt: skip
+    """One step of the environment, then the observations (``play`` 0: the observations only).
+
+    Predator i senses and performs ``actions[i]`` and earns ``rewards[i]`` (the model's reward
+    of its move, plus ``team_reward`` for each prey surrounded in the step), in index order;
+    then the preys flee with the uniform numbers ``uniforms[j]`` and the surround rule runs
+    (:func:`end_step`). Nothing is learned. :func:`observe_all` writes ``obs``.
+    """
+    world = _by_ref(
+        World(
+            pos, robot_floats, robot_ints, cell_lists, robot_links, target_xy, target_fields,
+            target_index, offset_floors, free, claims, taken, rule_index, rule_keys, rule_q,
+            rule_uses, hash_keys, hash_slots, slot_key, rows, learner_floats, approach_dirs, cnt,
+            float_params, int_params, near, prey_rays, prey_cached_at, prey_masks, scratch, seen
+        )
+    )  # fmt: skip
+    if play:
+        begin_step(world)
+        for i in range(int_params[I_PRED]):
+            sense(world, i)
+            act_given(world, i, actions[i])
+            reward = 0.0
+            if robot_ints[i, R_STATE] != 0:
+                reward = move_reward(pos, robot_floats, robot_ints, float_params, i)
+            robot_floats[i, R_REWARD] = reward
+            rewards[i] = reward
+        before = cnt[C_SURROUNDED]
+        end_step(world, uniforms)
+        caught = cnt[C_SURROUNDED] - before
+        if caught > 0:
+            for i in range(int_params[I_PRED]):
+                rewards[i] += team_reward * caught
+    observe_all(world, obs, with_target)
 
 
 @_jit
