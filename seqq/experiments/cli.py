@@ -32,6 +32,7 @@ NEEDS = {
     "reproduce": ("matplotlib", "scipy"),
     "report": ("matplotlib", "scipy"),
     "app": ("solara", "ipyvuetify", "altair"),
+    "sisl": ("pettingzoo", "pygame", "pymunk", "scipy"),
 }
 
 #: Short aliases the paper's users reach for first.
@@ -268,6 +269,10 @@ def _commands() -> dict[str, tuple[str, Callable[[Sequence[str]], int]]]:
         "bench": (
             "benchmarks: speed, scaling and memory against Mesa's boid_flockers",
             lambda argv: importlib.import_module("benchmarks.bench").main(argv),
+        ),
+        "sisl": (
+            "seqq's learners and a random policy on PettingZoo's SISL pursuit",
+            lambda argv: importlib.import_module("seqq.experiments.sisl").main(argv),
         ),
         "app": (
             "serve the interactive Solara app",
