@@ -2,8 +2,10 @@
 
 :class:`ModelParallelEnv` wraps any :class:`~seqq.toolkit.model.LearningModel`. One episode is
 one trial: ``reset(seed=...)`` builds the model (``n_trials=1``), which places everything;
-``step(actions)`` makes every robot perform its action, in index order, instead of the action
+``step(actions)`` makes every agent perform its action, in index order, instead of the action
 its rule would choose; nothing is learned by seqq's learner.
+
+By default (the hooks below, as ``models/foraging/env.py`` uses them):
 
 - **Agents**: ``robot_0 .. robot_{n-1}``, the model's robots in the order they act.
 - **Observation**: the robot's state bits (:meth:`~seqq.toolkit.robot.LearningRobot.observe`),
@@ -17,15 +19,23 @@ its rule would choose; nothing is learned by seqq's learner.
 - The spaces are built once: the same objects on every call. Every model parameter passes
   through, with the model's own validation and one-line errors.
 
-A model's module gives the PettingZoo constructors with :func:`constructors`, as
-``models/foraging/env.py`` does: ``parallel_env(**params)`` and ``env(**params)`` (the AEC form,
-through PettingZoo's own conversion).
+A model's environment that needs more subclasses :class:`ModelParallelEnv` and overrides the
+hooks: :attr:`~ModelParallelEnv.AGENT_NAME`, :attr:`~ModelParallelEnv.OPTIONS` (the
+environment's own parameters, checked like the model's), :attr:`~ModelParallelEnv.RENDER_MODES`
+and :meth:`~ModelParallelEnv.draw`, :meth:`~ModelParallelEnv.make_observation_space`,
+:meth:`~ModelParallelEnv.observe` (every agent's observation, one row each) and
+:meth:`~ModelParallelEnv.play` (one step with the actions injected: the rewards and the next
+observations). ``models/pursuit/env.py`` does, to run on the compiled engine.
+
+A model's module gives the PettingZoo constructors with :func:`constructors`:
+``parallel_env(**params)`` and ``env(**params)`` (the AEC form, through PettingZoo's own
+conversion).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -38,9 +48,13 @@ except ImportError:  # pragma: no cover - depends on the environment
         'seqq.toolkit.env needs PettingZoo 1.28 or later: pip install "seqq[marl]"'
     ) from None
 
+from seqq.params import Param, check_values
 from seqq.toolkit.model import LearningModel
 
 __all__ = ["ModelParallelEnv", "constructors"]
+
+#: Parameters the environment sets itself.
+ENV_SET = ("seed", "n_trials")
 
 
 class ModelParallelEnv(ParallelEnv):
@@ -48,93 +62,157 @@ class ModelParallelEnv(ParallelEnv):
 
     Args:
         model_cls: A :class:`~seqq.toolkit.model.LearningModel` subclass.
-        render_mode: None (no rendering is offered yet).
+        render_mode: None, or one of :attr:`RENDER_MODES` (none by default).
         **params: The model's parameters (all but ``seed`` and ``n_trials``, which the
-            environment sets); checked by the model now, so a bad value fails here.
+            environment sets) and the environment's :attr:`OPTIONS`; checked now, so a bad
+            value fails here.
+
+    Attributes:
+        model: The model of the current episode (None before :meth:`reset`).
+        options: The environment's options, checked, defaults filled in.
+        params: The model's parameters as given.
     """
 
-    metadata: dict[str, Any] = {"render_modes": [], "is_parallelizable": True}  # noqa: RUF012
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": [], "is_parallelizable": True}
+    #: Agent ``k`` is named ``f"{AGENT_NAME}_{k}"``.
+    AGENT_NAME: ClassVar[str] = "robot"
+    #: The environment's own parameters (not the model's), checked like the model's.
+    OPTIONS: ClassVar[dict[str, Param]] = {}
+    #: The values of ``render_mode`` that :meth:`render` serves (with :meth:`draw`).
+    RENDER_MODES: ClassVar[tuple[str, ...]] = ()
 
     def __init__(
         self, model_cls: type[LearningModel], render_mode: str | None = None, **params: Any
     ) -> None:
-        if render_mode is not None:
-            raise ValueError(f"render_mode must be None, actual value: {render_mode!r}")
-        for name in ("seed", "n_trials"):
+        if render_mode is not None and render_mode not in self.RENDER_MODES:
+            allowed = ", ".join(repr(m) for m in (None, *self.RENDER_MODES))
+            raise ValueError(
+                f"render_mode must be one of {allowed}, actual value: {render_mode!r}"
+            )
+        for name in ENV_SET:
             if name in params:
                 raise TypeError(
                     f"{name} is set by the environment (reset(seed=...)); leave it out"
                 )
+        known = [n for n in model_cls.PARAMETERS if n not in ENV_SET] + list(self.OPTIONS)
+        unknown = sorted(set(params) - set(known))
+        if unknown:
+            raise TypeError(
+                f"unknown parameter {unknown[0]!r}; known parameters: {', '.join(known)}"
+            )
+        self.options = check_values(
+            self.OPTIONS, {k: params.pop(k) for k in self.OPTIONS if k in params}
+        )
         self.model_cls = model_cls
         self.params = params
         self.render_mode = render_mode
-        self.metadata = {**type(self).metadata, "name": f"{model_cls.__name__.lower()}_v0"}
+        name = model_cls.__name__.removesuffix("Model").lower()
+        self.metadata = {
+            **type(self).metadata,
+            "render_modes": list(self.RENDER_MODES),
+            "name": f"{name}_v0",
+        }
         probe = model_cls(**params, n_trials=1, seed=0)  # validates, and sizes the spaces
-        n_bits = probe.knowledge.rules.n_sectors
-        n_actions = probe.knowledge.rules.n_actions
-        self.possible_agents = [f"robot_{i}" for i in range(len(probe.robots))]
-        self._observation_space = spaces.MultiBinary(n_bits)
-        self._action_space = spaces.Discrete(n_actions)
-        self._bits = np.arange(n_bits)
+        self.possible_agents = [f"{self.AGENT_NAME}_{i}" for i in range(len(probe.robots))]
+        self._observation_space = self.make_observation_space(probe)
+        self._action_space = spaces.Discrete(probe.knowledge.rules.n_actions)
+        self._n_actions = probe.knowledge.rules.n_actions
         self.model: LearningModel | None = None
         self.agents: list[str] = []
 
+    # -- the hooks -------------------------------------------------------------------------
+    def make_observation_space(self, model: LearningModel) -> spaces.Space:
+        """The observation space, built once: ``MultiBinary(n_state_bits)`` by default."""
+        return spaces.MultiBinary(model.knowledge.rules.n_sectors)
+
+    def observe(self, model: LearningModel) -> np.ndarray:
+        """Every agent's observation, row ``k`` for agent ``k`` (a new array each call).
+
+        By default each robot's state bits, bit k at index k, as int8.
+        """
+        keys = np.fromiter(
+            (robot.observe() for robot in model.robots), np.int64, len(model.robots)
+        )
+        bits = np.arange(self._observation_space.n)
+        return ((keys[:, None] >> bits) & 1).astype(np.int8)
+
+    def play(self, model: LearningModel, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One step with agent ``k`` performing ``actions[k]``: ``(observations, rewards)``.
+
+        By default each robot performs its action and earns its reward, in index order, then
+        the model's :meth:`~seqq.toolkit.model.LearningModel.after_robots` runs and
+        ``trial_step`` counts on. ``model.steps`` is already counted.
+        """
+        rewards = np.empty(len(actions))
+        for k, (robot, action) in enumerate(zip(model.robots, actions.tolist(), strict=True)):
+            robot.action = action
+            robot.perform(action)
+            rewards[k] = robot.reward()
+        model.after_robots()
+        model.trial_step += 1
+        return self.observe(model), rewards
+
+    def draw(self, model: LearningModel) -> np.ndarray:
+        """The picture of ``render_mode="rgb_array"``: an ``(H, W, 3)`` uint8 array."""
+        raise NotImplementedError(f"{type(self).__name__} draws nothing")
+
+    # -- PettingZoo's API ------------------------------------------------------------------
     def observation_space(self, agent: str) -> spaces.Space:
-        """``MultiBinary(n_state_bits)``, the same object on every call."""
+        """The observation space, the same object on every call."""
         return self._observation_space
 
     def action_space(self, agent: str) -> spaces.Space:
         """``Discrete(n_actions)``, the same object on every call."""
         return self._action_space
 
-    def _observe(self) -> dict[str, np.ndarray]:
-        assert self.model is not None
-        return {
-            name: ((robot.observe() >> self._bits) & 1).astype(np.int8)
-            for name, robot in zip(self.possible_agents, self.model.robots, strict=True)
-        }
-
     def reset(
         self, seed: int | None = None, options: dict | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
         """Start an episode: a new model (one trial), seeded with ``seed``."""
-        self.model = self.model_cls(**self.params, n_trials=1, seed=seed)
-        self.agents = list(self.possible_agents)
-        return self._observe(), {agent: {} for agent in self.agents}
+        self.model = model = self.model_cls(**self.params, n_trials=1, seed=seed)
+        self.agents = names = list(self.possible_agents)
+        return dict(zip(names, self.observe(model), strict=True)), {a: {} for a in names}
 
     def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
         """Every live agent performs its action, in index order; one model step passes."""
         model = self.model
         if model is None or not self.agents:
             raise RuntimeError("step() before reset(), or after the episode ended")
-        rewards = {}
-        n_actions = int(self._action_space.n)
-        for name, robot in zip(self.possible_agents, model.robots, strict=True):
-            action = int(actions[name])
-            if not 0 <= action < n_actions:
-                raise ValueError(
-                    f"action of {name} must be an integer in [0, {n_actions - 1}], "
-                    f"actual value: {actions[name]!r}"
-                )
-            robot.action = action
-            robot.perform(action)
-            rewards[name] = float(robot.reward())
-        model.after_robots()
-        model.trial_step += 1
-        model.steps += 1
+        names = self.possible_agents
+        try:
+            given = np.fromiter((actions[name] for name in names), np.int64, len(names))
+        except KeyError as missing:
+            raise ValueError(
+                f"actions must hold an action for every agent, missing: {missing.args[0]!r}"
+            ) from None
+        n_actions = self._n_actions
+        bad = (given < 0) | (given >= n_actions)
+        if bad.any():
+            name = names[int(np.argmax(bad))]
+            raise ValueError(
+                f"action of {name} must be an integer in [0, {n_actions - 1}], "
+                f"actual value: {actions[name]!r}"
+            )
+        model.steps += 1  # first, as Mesa's Model.step counts it
+        observations, rewards = self.play(model, given)
         done = bool(model.trial_done())
         truncated = not done and model.trial_step >= model.max_trial_steps
-        observations = self._observe()
-        terminations = dict.fromkeys(self.agents, done)
-        truncations = dict.fromkeys(self.agents, truncated)
-        infos = {agent: {} for agent in self.agents}
+        result = (
+            dict(zip(names, observations, strict=True)),
+            dict(zip(names, rewards.tolist(), strict=True)),
+            dict.fromkeys(names, done),
+            dict.fromkeys(names, truncated),
+            {name: {} for name in names},
+        )
         if done or truncated:
             self.agents = []
-        return observations, rewards, terminations, truncations, infos
+        return result
 
-    def render(self) -> None:
-        """No rendering yet (``render_mode`` is None)."""
-        return None
+    def render(self) -> np.ndarray | None:
+        """The current picture under ``render_mode="rgb_array"`` (:meth:`draw`); else None."""
+        if self.render_mode is None or self.model is None:
+            return None
+        return self.draw(self.model)
 
     def close(self) -> None:
         """Drop the model."""
@@ -142,12 +220,17 @@ class ModelParallelEnv(ParallelEnv):
 
 
 def constructors(
-    model_cls: type[LearningModel],
+    model_cls: type[LearningModel], env_cls: type[ModelParallelEnv] = ModelParallelEnv
 ) -> tuple[Callable[..., ModelParallelEnv], Callable[..., Any]]:
-    """PettingZoo's module-level constructors for a model: ``(parallel_env, env)``."""
+    """PettingZoo's module-level constructors for a model: ``(parallel_env, env)``.
+
+    Args:
+        model_cls: The model.
+        env_cls: The environment class (:class:`ModelParallelEnv` or a subclass with hooks).
+    """
 
     def parallel_env(**params: Any) -> ModelParallelEnv:
-        return ModelParallelEnv(model_cls, **params)
+        return env_cls(model_cls, **params)
 
     def env(**params: Any) -> Any:
         return parallel_to_aec(parallel_env(**params))
