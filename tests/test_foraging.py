@@ -208,7 +208,9 @@ def test_it_uses_the_public_toolkit_only() -> None:
             assert not module.startswith("models.pursuit"), f"{path.name} imports {module}"
             if module.startswith("seqq"):  # the toolkit, or one of its public modules
                 parts = module.split(".")
-                assert parts[:2] == ["seqq", "toolkit"], f"{path.name} imports {module}"
+                # the experiment (experiment.py) also uses the experiment tooling
+                allowed = (["seqq", "toolkit"], ["seqq", "experiments"])
+                assert parts[:2] in allowed, f"{path.name} imports {module}"
                 assert not any(p.startswith("_") for p in parts), f"{path.name}: {module}"
                 assert not any(n.startswith("_") for n in names), f"{path.name}: {names}"
 

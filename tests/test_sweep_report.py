@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
+from models.foraging.experiment import EXPERIMENT
 from seqq.experiments.cli import main
+from seqq.experiments.sweep_report import build_sweep_report
 
 SWEEP = """
 model = "models.foraging:ForagingModel"
@@ -69,3 +73,20 @@ def test_a_sweep_without_the_baseline_is_one_line(tmp_path: Path, capsys) -> Non
     err = capsys.readouterr().err.strip()
     assert err.endswith("must include algorithm 'conventional', the baseline; it has improved")
     assert len(err.splitlines()) == 1
+
+
+def test_the_experiment_beside_the_model_gives_the_baseline(report: Path, tmp_path: Path) -> None:
+    """Given another experiment, its baseline and comparisons are the report's."""
+    folder = tmp_path / "copy"
+    shutil.copytree(report, folder)
+    other = replace(
+        EXPERIMENT, baseline="shared_table", comparisons=(("shared_kb", "shared_table", "K?"),)
+    )
+    build_sweep_report(folder, other)
+    table = pd.read_csv(folder / "tables" / "execution.csv").set_index("algorithm")
+    assert table.loc["shared_table", "ratio_to_shared_table"] == 1.0
+    verdicts = pd.read_csv(folder / "tables" / "verdicts.csv")
+    assert list(verdicts["question"]) == ["K?"]
+    # without one, the model's own: foraging's, whose baseline is conventional
+    build_sweep_report(folder)
+    assert "ratio_to_conventional" in pd.read_csv(folder / "tables" / "execution.csv")

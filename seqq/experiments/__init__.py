@@ -6,8 +6,10 @@ It runs any seqq model (:mod:`seqq.toolkit`) many times and reads the results:
   a folder run by run (resumable, on local processes or Dask);
 - :mod:`seqq.experiments.sweepfile`: sweeps declared in TOML (the files in ``batch/``);
 - :mod:`seqq.experiments.stats`: the statistics of the reports (bootstrap CIs, Mann-Whitney);
-- :mod:`seqq.experiments.report` and :mod:`seqq.experiments.sweep_report`: reports with figures
-  and verdicts;
-- :mod:`seqq.experiments.reproduce`: the paper's reproduction;
+- :mod:`seqq.experiments.experiment`: a model's experiment (its sweeps, figures and claims),
+  declared in ``models/<name>/experiment.py``;
+- :mod:`seqq.experiments.report`, :mod:`seqq.experiments.figures` and
+  :mod:`seqq.experiments.sweep_report`: reports with figures and verdicts;
+- :mod:`seqq.experiments.reproduce`: an experiment's reproduction (the paper's by default);
 - :mod:`seqq.experiments.cli`: the ``seqq`` command.
 """

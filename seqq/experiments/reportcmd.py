@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from seqq.experiments.experiment import experiment_names, load_experiment
 from seqq.experiments.report import build_report
 from seqq.experiments.sweep_report import build_sweep_report
 from seqq.experiments.usage import Parser, UsageError
@@ -20,12 +21,23 @@ def report_command(argv: list[str]) -> int:
         help="a folder written by seqq reproduce, or one sweep's folder (seqq sweep): any "
         "model's comparison of algorithms",
     )
+    parser.add_argument(
+        "--experiment",
+        default=None,
+        help=f"the experiment ({', '.join(experiment_names())} or module:NAME); default: the "
+        "one the folder's reproduce.json names, else the paper's (for a sweep folder: the one "
+        "beside its model, if any)",
+    )
     args = parser.parse_args(argv)
     try:
+        experiment = None if args.experiment is None else load_experiment(args.experiment)
+    except ValueError as exc:
+        raise UsageError(f"--{exc}") from None
+    try:
         if (args.folder / "sweep.json").is_file():
-            path = build_sweep_report(args.folder)
+            path = build_sweep_report(args.folder, experiment)
         else:
-            path = build_report(args.folder, side_process=True)
+            path = build_report(args.folder, experiment, side_process=True)
     except (FileNotFoundError, ValueError) as exc:
         raise UsageError(str(exc)) from None
     print(f"wrote {path} and {path.with_suffix('.html')}")
