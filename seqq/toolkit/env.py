@@ -180,15 +180,14 @@ class ModelParallelEnv(ParallelEnv):
             raise RuntimeError("step() before reset(), or after the episode ended")
         names = self.possible_agents
         try:
-            given = np.fromiter((actions[name] for name in names), np.int64, len(names))
+            given = np.fromiter(map(actions.__getitem__, names), np.int64, len(names))
         except KeyError as missing:
             raise ValueError(
                 f"actions must hold an action for every agent, missing: {missing.args[0]!r}"
             ) from None
         n_actions = self._n_actions
-        bad = (given < 0) | (given >= n_actions)
-        if bad.any():
-            name = names[int(np.argmax(bad))]
+        if given.view(np.uint64).max() >= n_actions:  # a negative action is huge unsigned
+            name = names[int(np.argmax((given < 0) | (given >= n_actions)))]
             raise ValueError(
                 f"action of {name} must be an integer in [0, {n_actions - 1}], "
                 f"actual value: {actions[name]!r}"
