@@ -1,0 +1,267 @@
+"""The pursuit model as a PettingZoo environment, checked by PettingZoo's own tests."""
+
+from __future__ import annotations
+
+import pickle
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pettingzoo = pytest.importorskip("pettingzoo", reason="needs the marl extra")
+
+from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test  # noqa: E402
+
+from models.pursuit.env import env, parallel_env  # noqa: E402
+from seqq.sensing import sector_of  # noqa: E402
+
+pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
+
+ROOT = Path(__file__).resolve().parents[1]
+TOL = 1e-9
+
+PARAMETER_SETS = [
+    {},
+    {"n_sectors": 6, "frame": "world", "max_trial_steps": 120},
+    {"surround": "hull", "n_predators": 12, "n_preys": 3, "observe_target": True},
+    {"algorithm": "conventional", "team_reward": 1.0, "n_sectors": 5, "max_trial_steps": 90},
+    {"n_predators": 24, "n_preys": 2, "width": 6.0, "height": 6.0, "team_reward": 0.5},
+    {"observe_target": True, "target_ttl": 5, "n_preys": 6, "max_trial_steps": 150},
+]
+IDS = ["paper", "six-world", "hull-target", "conventional-team", "small-arena", "target-ttl"]
+
+
+def random_actions(e, rng: np.random.Generator) -> dict[str, int]:
+    n = e.action_space(e.possible_agents[0]).n
+    return dict(zip(e.agents, rng.integers(n, size=len(e.agents)).tolist(), strict=True))
+
+
+@pytest.mark.parametrize("params", PARAMETER_SETS, ids=IDS)
+def test_pettingzoo_parallel_api(params: dict) -> None:
+    parallel_api_test(parallel_env(**params), num_cycles=1000)
+
+
+@pytest.mark.parametrize("params", PARAMETER_SETS, ids=IDS)
+def test_pettingzoo_seed_test(params: dict) -> None:
+    parallel_seed_test(lambda: parallel_env(**params), num_cycles=300)
+
+
+@pytest.mark.parametrize("params", PARAMETER_SETS[1:4], ids=IDS[1:4])
+def test_pettingzoo_aec_api(params: dict) -> None:
+    api_test(env(**params), num_cycles=200)
+
+
+def test_agents_spaces_and_options() -> None:
+    e = parallel_env(n_predators=3, n_preys=2, n_sectors=6)
+    assert e.possible_agents == ["predator_0", "predator_1", "predator_2"]
+    assert e.observation_space("predator_0") is e.observation_space("predator_2")
+    assert e.action_space("predator_0") is e.action_space("predator_1")
+    assert e.observation_space("predator_0").n == 6 and e.action_space("predator_0").n == 6
+    assert e.metadata["name"] == "pursuit_v0"
+    wide = parallel_env(n_predators=3, observe_target=True)
+    assert wide.observation_space("predator_0").n == 16
+    observations, _ = wide.reset(seed=0)
+    assert all(obs.shape == (16,) and obs.dtype == np.int8 for obs in observations.values())
+
+
+def sensed_bits(model, i: int) -> list[int]:
+    """Predator i's sector state, by brute force over every free prey."""
+    x, y = model.space.agent_positions[i]
+    bits = [0] * model.n_sectors
+    for prey in model.preys:
+        px, py = model.space.agent_positions[prey.index]
+        if not prey.surrounded and (px - x) ** 2 + (py - y) ** 2 <= model.sensing_radius**2:
+            bits[sector_of(px - x, py - y, model.predators[i].heading, model.n_sectors)] = 1
+    return bits
+
+
+def check_step(e, observations, rewards, before, caught_before) -> None:
+    """What must hold after every step of a random episode."""
+    m = e.model
+    pos = m.space.agent_positions
+    n, k = len(pos), m.n_predators
+    assert (pos[:, 0] >= 0).all() and (pos[:, 0] <= m.params["width"]).all()
+    assert (pos[:, 1] >= 0).all() and (pos[:, 1] <= m.params["height"]).all()
+    d = np.hypot(*(pos[:, None, :] - pos[None, :, :]).transpose(2, 0, 1))
+    d[np.arange(n), np.arange(n)] = np.inf
+    assert d.min() >= m.params["min_distance"] - TOL
+    moved = np.hypot(*(pos - before).T)
+    assert moved[:k].max() <= m.max_step + TOL and moved[k:].max() <= m.prey_step + TOL
+    caught = [prey.surrounded for prey in m.preys]
+    for j, was in enumerate(caught_before):
+        if was:  # a surrounded prey stays surrounded, and stays put
+            assert caught[j] and moved[k + j] == 0.0
+    newly = sum(caught) - sum(caught_before)
+    team = e.options["team_reward"] * newly
+    allowed = {m.reward_approach + team, m.reward_away + team, 0.0 + team}
+    assert set(rewards.values()) <= allowed
+    s = m.n_sectors
+    for i, obs in enumerate(observations.values()):
+        assert obs.tolist()[:s] == sensed_bits(m, i)
+        if e.options["observe_target"]:
+            assert obs[s:].sum() <= 1 and (obs[s:].sum() == 0 or obs[:s].sum() == 0)
+    # nothing is learned: every Q value stays 0
+    assert not np.any(m.knowledge.rules.q)
+    assert all(not any(row for row in t.values()) for t in m.learner.tables)
+
+
+@pytest.mark.parametrize("params", PARAMETER_SETS, ids=IDS)
+def test_random_episodes_keep_the_models_invariants(params: dict) -> None:
+    e = parallel_env(**params)
+    ends = set()
+    for seed in range(2):
+        observations, _ = e.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        while e.agents:
+            before = e.model.space.agent_positions.copy()
+            caught_before = [prey.surrounded for prey in e.model.preys]
+            observations, rewards, terminations, truncations, _ = e.step(random_actions(e, rng))
+            check_step(e, observations, rewards, before, caught_before)
+            m = e.model
+            assert set(terminations.values()) == {m.n_surrounded == m.n_preys}
+            assert set(truncations.values()) == {
+                m.n_surrounded < m.n_preys and m.trial_step == m.max_trial_steps
+            }
+        assert m.trial_step <= m.max_trial_steps
+        ends.add("terminated" if all(terminations.values()) else "truncated")
+    if params.get("width") == 6.0:
+        assert "terminated" in ends  # a small arena gets every prey surrounded
+
+
+def episode(seed: int, **params) -> list:
+    e = parallel_env(**params)
+    observations, _ = e.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    record = [np.stack(list(observations.values()))]
+    while e.agents:
+        observations, rewards, terminations, truncations, _ = e.step(random_actions(e, rng))
+        record += [
+            np.stack(list(observations.values())),
+            np.array(list(rewards.values())),
+            (list(terminations.values()), list(truncations.values())),
+        ]
+    return record
+
+
+def same(a: list, b: list) -> bool:
+    return len(a) == len(b) and all(
+        np.array_equal(x, y) if isinstance(x, np.ndarray) else x == y
+        for x, y in zip(a, b, strict=True)
+    )
+
+
+@pytest.mark.parametrize("params", PARAMETER_SETS, ids=IDS)
+def test_both_engines_give_the_same_episodes(params: dict) -> None:
+    params = {**params, "max_trial_steps": min(params.get("max_trial_steps", 500), 150)}
+    for seed in (3, 11):
+        fast = episode(seed, engine="fast", **params)
+        mesa = episode(seed, engine="mesa", **params)
+        assert same(fast, mesa)
+    assert not same(fast, episode(4, engine="fast", **params))  # the seed matters
+
+
+def test_the_target_option_shows_and_follows_ks_targets() -> None:
+    params = {"observe_target": True, "max_trial_steps": 60}
+    e = parallel_env(**params)
+    e.reset(seed=5)
+    rng = np.random.default_rng(5)
+    shown = 0
+    while e.agents:
+        observations, *_ = e.step(random_actions(e, rng))
+        m = e.model
+        for i, obs in enumerate(observations.values()):
+            predator = m.predators[i]
+            if obs[8:].any():
+                shown += 1
+                assert predator.goal in m.knowledge.targets  # it heads for a target of K
+            else:
+                assert predator.goal == -1
+    assert shown > 0
+    off = parallel_env(observe_target=True, algorithm="conventional", max_trial_steps=60)
+    off.reset(seed=5)
+    observations, *_ = off.step(random_actions(off, rng))
+    assert not any(obs[8:].any() for obs in observations.values())  # no K, no target
+
+
+def test_reset_with_a_seed_is_deterministic_and_the_env_pickles() -> None:
+    e = parallel_env(observe_target=True)
+    first, _ = e.reset(seed=7)
+    e.step(dict.fromkeys(e.agents, 0))
+    copy = pickle.loads(pickle.dumps(e))
+    for _ in range(5):
+        a = e.step(dict.fromkeys(e.agents, 3))
+        b = copy.step(dict.fromkeys(copy.agents, 3))
+        assert all(np.array_equal(a[0][k], b[0][k]) for k in a[0]) and a[1] == b[1]
+    again, _ = e.reset(seed=7)
+    assert all(np.array_equal(first[k], again[k]) for k in first)
+
+
+def test_rgb_array_draws_the_arena_and_changes_when_robots_move() -> None:
+    e = parallel_env(render_mode="rgb_array")
+    e.reset(seed=2)
+    image = e.render()
+    assert image.dtype == np.uint8 and image.shape == (408, 408, 3)
+    blue = np.all(image == (31, 119, 180), axis=2)
+    red = np.all(image == (214, 39, 40), axis=2)
+    assert blue.sum() > red.sum() > 0  # 20 predators, 4 preys
+    e.step(dict.fromkeys(e.agents, 1))
+    assert not np.array_equal(image, e.render())
+    assert parallel_env().render() is None
+
+
+def test_bad_input_is_one_clear_error() -> None:
+    with pytest.raises(
+        TypeError, match=r"unknown parameter 'observe_targets'; known .*team_reward"
+    ):
+        parallel_env(observe_targets=True)
+    with pytest.raises(
+        ValueError,
+        match=r"^team_reward must be a number in \[-1000000000, 1000000000\], "
+        r"actual value: 1000000000000.0$",
+    ):
+        parallel_env(team_reward=10**12)
+    with pytest.raises(TypeError, match=r"observe_target must be True or False, actual value: 1"):
+        parallel_env(observe_target=1)
+    with pytest.raises(
+        ValueError, match=r"n_sectors must be an integer in \[2, 16\], actual value: 1"
+    ):
+        parallel_env(n_sectors=1)
+    with pytest.raises(ValueError, match=r"render_mode must be one of None, 'rgb_array'"):
+        parallel_env(render_mode="human")
+    with pytest.raises(TypeError, match="n_trials is set by the environment"):
+        parallel_env(n_trials=3)
+    e = parallel_env(n_predators=2)
+    with pytest.raises(RuntimeError, match="before reset"):
+        e.step({"predator_0": 0, "predator_1": 0})
+    e.reset(seed=1)
+    with pytest.raises(ValueError, match=r"action of predator_1 must be an integer in \[0, 7\], "):
+        e.step({"predator_0": 0, "predator_1": 8})
+    with pytest.raises(ValueError, match=r"missing: 'predator_1'"):
+        e.step({"predator_0": 0})
+
+
+def pettingzoo_section() -> str:
+    text = (ROOT / "docs" / "pettingzoo.md").read_text()
+    start = text.index("## seqq models as PettingZoo environments")
+    end = text.find("\n## ", start + 1)
+    return text[start : end if end >= 0 else len(text)]
+
+
+def test_the_docs_python_runs_as_written(capsys: pytest.CaptureFixture) -> None:
+    blocks = re.findall(r"```python\n(.*?)```", pettingzoo_section(), flags=re.S)
+    assert len(blocks) >= 2
+    space: dict = {"__name__": "pettingzoo_docs"}
+    for block in blocks:
+        exec(compile(block, "docs/pettingzoo.md", "exec"), space)
+    out = capsys.readouterr().out
+    assert "predator_0" in out and "MultiBinary(8)" in out
+
+
+def test_the_benchmark_runs_in_its_quick_mode() -> None:
+    from benchmarks import env_bench
+
+    results = env_bench.measure(quick=True)
+    assert set(results) == {"sisl-pursuit", "seqq-24", "seqq-2400"}
+    assert all(r["us"] > 0 for r in results.values())
+    assert "x" in env_bench.report(results)
