@@ -35,7 +35,6 @@ from seqq.arena import Arena
 from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS
-from seqq.learning import action_weights, mean_action_weights
 from seqq.params import Param
 from seqq.surround import SURROUND_RULES, inside_hull
 from seqq.toolkit.model import LEARNING_PARAMETERS, LastRowCollector, LearningModel
@@ -588,22 +587,6 @@ class PursuitModel(LearningModel):
     def epsilon(self) -> float:
         """Exploration probability of the current trial."""
         return self._learner.epsilon
-
-    def rule_weights(self, key: int) -> list[float]:
-        """The weight vector (eq. 3) the team acts on in state ``key``.
-
-        Under private tables it is the mean over the robots that have met the state. A state
-        nobody has met has uniform weights.
-        """
-        rules = self.knowledge.rules
-        rule = rules.get(key)
-        learner = self.learner
-        if rule is not None and learner.settings.table != "private":
-            return action_weights(rules.q[rule], learner.epsilon)
-        rows = [] if rule is None else [t[rule] for t in learner.tables if rule in t]
-        if not rows:
-            return [1.0 / self.n_sectors] * self.n_sectors
-        return mean_action_weights(rows, learner.epsilon)
 
     def _weight(self, sector: int, action: int) -> float:
         """Weight of action ``action`` in the rule "a prey in sector ``sector`` only".

@@ -47,6 +47,7 @@ import pandas as pd
 from seqq import persist
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
+from seqq.learning import action_weights, mean_action_weights
 from seqq.params import Param, check_values, keyword_signature
 from seqq.sharing import EXPERTISE_MEASURES
 
@@ -479,6 +480,22 @@ class LearningModel(mesa.Model):
     def epsilon(self) -> float:
         """The exploration probability of the current trial."""
         return self.learner.epsilon
+
+    def rule_weights(self, key: int) -> list[float]:
+        """The weight vector (eq. 3) the team acts on in state ``key``.
+
+        Under private tables it is the mean over the robots that have met the state. A state
+        nobody has met has uniform weights.
+        """
+        rules = self.knowledge.rules
+        rule = rules.get(key)
+        learner = self.learner
+        if rule is not None and learner.settings.table != "private":
+            return action_weights(rules.q[rule], learner.epsilon)
+        met = [] if rule is None else [table[rule] for table in learner.tables if rule in table]
+        if not met:
+            return [1.0 / rules.n_actions] * rules.n_actions
+        return mean_action_weights(met, learner.epsilon)
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickle without Mesa's cached cell neighbourhoods (deep, and rebuilt on demand)."""

@@ -15,7 +15,6 @@ from matplotlib.ticker import MaxNLocator
 from mesa.visualization.utils import update_counter
 
 from seqq import persist
-from seqq.learning import action_weights, mean_action_weights
 from seqq.sensing import key_to_bits
 from seqq.sharing import wss_weights
 from seqq.toolkit.viz.charts import Chart, make_chart_component
@@ -45,22 +44,8 @@ __all__ = [
 
 
 def rule_weights(model: Any, key: int) -> list[float]:
-    """The weight vector (eq. 3) the team acts on in state ``key``.
-
-    The model's own ``rule_weights`` where it has one (the pursuit's fast engine keeps its
-    tables elsewhere); otherwise from ``model.learner``: under private tables the mean over
-    the robots that have met the state; uniform for a state nobody has met.
-    """
-    own = getattr(model, "rule_weights", None)
-    if own is not None:
-        return list(own(key))
-    rules, learner = model.knowledge.rules, model.learner
-    rule = rules.get(key)
-    if rule is not None and learner.settings.table != "private":
-        return action_weights(rules.q[rule], learner.epsilon)
-    met = [] if rule is None else [table[rule] for table in learner.tables if rule in table]
-    uniform = [1.0 / rules.n_actions] * rules.n_actions
-    return mean_action_weights(met, learner.epsilon) if met else uniform
+    """The weight vector (eq. 3) the team acts on in state ``key``: the model's own."""
+    return list(model.rule_weights(key))
 
 
 def rules_frame(model: Any) -> pd.DataFrame:
