@@ -2,11 +2,16 @@
 
 The library holds the concepts of Song et al. (2014), each in its own module, in plain
 Python and numpy: sensing (:mod:`seqq.sensing`), the behaviours database
-(:mod:`seqq.knowledge`), Q-learning (:mod:`seqq.learning`), expertise and weighted
-strategy sharing (:mod:`seqq.sharing`), the algorithms (:mod:`seqq.learners`), K's guidance
-(:mod:`seqq.guidance`), the continuous arena (:mod:`seqq.arena`, :mod:`seqq.surround`) and
-portable floating point (:mod:`seqq.fpmath`). Mesa appears only in the toolkit
-(:mod:`seqq.toolkit`, for your own models) and in ``models/``.
+(:mod:`seqq.knowledge`; its file format :mod:`seqq.knowledge_file`, warm starts
+:mod:`seqq.persist`), Q-learning (:mod:`seqq.learning`), expertise and weighted strategy
+sharing (:mod:`seqq.sharing`), the algorithms (:mod:`seqq.learners`), K's guidance
+(:mod:`seqq.guidance`), the continuous arena (:mod:`seqq.arena`, :mod:`seqq.surround`),
+portable floating point (:mod:`seqq.fpmath`) and the parameter table (:mod:`seqq.params`).
+
+Mesa appears in the toolkit (:mod:`seqq.toolkit`, the pieces for your own models), in the
+experiment tooling (:mod:`seqq.experiments`: sweeps, reports, the reproduction, the command
+line) and in ``models/``. :mod:`seqq.batch` and :mod:`seqq.sweepfile` re-export the sweep
+names from their old place.
 """
 
 __version__ = "0.1.0"

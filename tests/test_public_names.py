@@ -45,3 +45,38 @@ def test_knowledge_loads_through_its_documented_method(tmp_path) -> None:
     model.run_model()
     loaded = SharedKnowledge.load(model.knowledge.save(tmp_path / "team.json"))
     assert loaded.rules.keys == model.knowledge.rules.keys
+
+
+def test_the_package_doc_names_only_modules_that_exist() -> None:
+    import re
+
+    import seqq
+
+    named = re.findall(r":mod:`([\w.]+)`", seqq.__doc__)
+    assert "seqq.toolkit" in named and "seqq.experiments" in named
+    for module in named:
+        importlib.import_module(module)
+
+
+def test_the_algorithm_imports_no_mesa() -> None:
+    """seqq/'s own modules (not the toolkit, the experiments or the re-exports) run without Mesa."""
+    import pkgutil
+    import subprocess
+    import sys
+
+    import seqq
+
+    shims = {"batch", "sweepfile", "__main__"}
+    names = [
+        f"seqq.{m.name}"
+        for m in pkgutil.iter_modules(seqq.__path__)
+        if not m.ispkg and m.name not in shims
+    ]
+    assert "seqq.learners" in names and "seqq.knowledge" in names
+    code = (
+        "import importlib, sys\n"
+        f"for name in {names!r}: importlib.import_module(name)\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('mesa', 'solara')))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout

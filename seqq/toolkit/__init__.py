@@ -6,7 +6,9 @@
   senses, what an action does and what it earns.
 - State providers: :func:`moore_bits` (the 8 Moore directions of a Mesa grid) and
   :func:`sector_key` (the paper's sectors on a continuous space).
-- :func:`model_params`: the inputs of Mesa's ``SolaraViz`` made from the parameter table.
+- :func:`model_params`: the inputs of Mesa's ``SolaraViz`` made from the parameter table;
+  :mod:`seqq.toolkit.viz`: the app components every model's ``app.py`` is built from (the
+  world's drawing, live charts, the knowledge inspector, the comparison page).
 - :mod:`seqq.toolkit.env`: a model as a PettingZoo environment (the ``marl`` extra).
 
 docs/toolkit.md builds a model with them step by step; ``models/foraging`` is a full one.
