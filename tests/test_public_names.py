@@ -59,7 +59,7 @@ def test_the_package_doc_names_only_modules_that_exist() -> None:
 
 
 def test_the_algorithm_imports_no_mesa() -> None:
-    """seqq/'s own modules (not the toolkit, the experiments or the re-exports) run without Mesa."""
+    """seqq's own modules (not the toolkit, the experiments, the re-exports) import no Mesa."""
     import pkgutil
     import subprocess
     import sys
