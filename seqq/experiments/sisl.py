@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -186,6 +187,15 @@ def blocks_of(episodes: int, n_blocks: int) -> list[tuple[int, int]]:
     return [(int(edges[k]) + 1, int(edges[k + 1])) for k in range(n)]
 
 
+#: The table's measures, with the range each can take (the interval is cut to it).
+_MEASURES: dict[str, tuple[float, float] | None] = {
+    "caught": (0.0, math.inf),
+    "reward": None,
+    "searching": (0.0, 1.0),
+    "guided": (0.0, 1.0),
+}
+
+
 def summarize(rows: list[dict[str, Any]], episodes: int, n_blocks: int) -> list[dict[str, Any]]:
     """The table: per policy and block, mean over seeds with a 95% t-interval."""
     from scipy.stats import t as student
@@ -198,10 +208,10 @@ def summarize(rows: list[dict[str, Any]], episodes: int, n_blocks: int) -> list[
         for first, last in blocks_of(episodes, n_blocks) if mine else ():
             block = [r for r in mine if first <= r["episode"] <= last]
             row: dict[str, Any] = {"algorithm": algorithm, "episodes": f"{first}-{last}"}
-            for measure in ("caught", "reward", "searching", "guided"):
+            for measure, clip in _MEASURES.items():
                 # one sample per seed: its mean over the block's episodes
                 per_seed = [np.mean([r[measure] for r in block if r["seed"] == s]) for s in seeds]
-                mean, low, high = mean_band(np.array(per_seed)[:, None], z=z)
+                mean, low, high = mean_band(np.array(per_seed)[:, None], z=z, clip=clip)
                 row[measure] = float(mean[0])
                 row[f"{measure}_low"] = float(low[0])
                 row[f"{measure}_high"] = float(high[0])
