@@ -39,15 +39,26 @@ _DIRECTIONS: dict[int, list[tuple[float, float]]] = {}
 
 
 def pick_target(
-    targets: dict[int, Target], claims: dict[int, int], x: float, y: float
+    targets: dict[int, Target],
+    claims: dict[int, int],
+    x: float,
+    y: float,
+    limit: int | None = None,
 ) -> Target | None:
-    """The least-claimed target of K, the nearest on ties; None when K is empty."""
+    """The least-claimed target of K, the nearest on ties; None when K is empty.
+
+    With ``limit``, also None when even the least-claimed target has ``limit`` claims or more:
+    that many robots track it or head for it already, so the robot searches instead (the
+    ``guide_limit`` option; the paper's rule has no limit).
+    """
     best = None
     best_key = (0, 0.0)
     for prey, t in targets.items():
         key = (claims.get(prey, 0), _square_distance(t.x - x, t.y - y))
         if best is None or key < best_key:
             best, best_key = t, key
+    if best is not None and limit is not None and best_key[0] >= limit:
+        return None
     return best
 
 
@@ -122,15 +133,23 @@ class TargetPicker:
         width: Arena width.
         height: Arena height.
         min_cell: Smallest cell side (the model passes its sensing radius).
+        limit: No pick when the least-claimed target has this many claims (None: no limit;
+            :func:`pick_target`).
     """
 
     #: Up to this many targets, a pick is a plain scan.
     SMALL = 12
 
     def __init__(
-        self, knowledge: KnowledgeBase, width: float, height: float, min_cell: float
+        self,
+        knowledge: KnowledgeBase,
+        width: float,
+        height: float,
+        min_cell: float,
+        limit: int | None = None,
     ) -> None:
         self.knowledge = knowledge
+        self.limit = limit
         self.width = float(width)
         self.height = float(height)
         self.min_cell = float(min_cell)
@@ -209,6 +228,13 @@ class TargetPicker:
     # -- picking -------------------------------------------------------------------------------
     def pick(self, x: float, y: float) -> Target | None:
         """The target :func:`pick_target` would choose for a predator at ``(x, y)``."""
+        target = self._least(x, y)
+        limit = self.limit
+        if target is not None and limit is not None and self.claims.get(target.prey, 0) >= limit:
+            return None
+        return target
+
+    def _least(self, x: float, y: float) -> Target | None:
         targets = self.knowledge.targets
         if self._indexed and len(targets) != len(self._level):
             self._indexed = False  # K changed behind the picker's back: rebuild

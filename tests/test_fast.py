@@ -100,6 +100,8 @@ def test_whole_trials_equal(algorithm: str) -> None:
     [
         dict(frame="world"),
         dict(target_ttl=4),
+        dict(guide_limit=3),
+        dict(guide_limit=1, n_predators=30, n_preys=2, algorithm="shared_kb"),
         dict(body_radius=0.0),
         dict(n_sectors=4),
         dict(n_sectors=12, algorithm="conventional"),

@@ -210,17 +210,17 @@ def test_nearest_action_is_within_half_a_sector_of_the_bearing(heading, bearing,
 # --- TargetPicker: pick_target's choice without the scan -----------------------------------
 
 
-def _picker(side: float) -> tuple[KnowledgeBase, TargetPicker]:
+def _picker(side: float, limit: int | None = None) -> tuple[KnowledgeBase, TargetPicker]:
     kb = KnowledgeBase()
-    return kb, TargetPicker(kb, side, side, 1.0)
+    return kb, TargetPicker(kb, side, side, 1.0, limit=limit)
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_target_picker_matches_pick_target_through_a_step(seed):
+@pytest.mark.parametrize(("seed", "limit"), [(s, None) for s in range(6)] + [(0, 1), (1, 3)])
+def test_target_picker_matches_pick_target_through_a_step(seed, limit):
     """Random sightings, claims and forgetting; every pick equals the scan, ties included."""
     rng = random.Random(seed)
     side = 40.0
-    kb, picker = _picker(side)
+    kb, picker = _picker(side, limit)
     for _ in range(3):  # three steps: the index is rebuilt after each reset
         claims: dict[int, int] = {}
         picker.reset(claims)
@@ -239,7 +239,7 @@ def test_target_picker_matches_pick_target_through_a_step(seed):
                 x, y = rng.uniform(0, side), rng.uniform(0, side)
                 if rng.random() < 0.3:
                     x, y = float(rng.randrange(41)), float(rng.randrange(41))
-                expected = pick_target(kb.targets, claims, x, y)
+                expected = pick_target(kb.targets, claims, x, y, limit)
                 got = picker.pick(x, y)
                 assert (got is None) == (expected is None)
                 if got is not None:
@@ -278,3 +278,12 @@ def test_target_picker_matches_pick_target_as_claims_thin_a_large_group(seed):
         got = picker.pick(x, y)
         assert got.prey == expected.prey
         picker.claim(got.prey)
+
+
+def test_a_guide_limit_turns_a_full_target_into_search() -> None:
+    """guide_limit: no pick once the least-claimed target has that many claims."""
+    targets = {30: Target(30, 1.0, 1.0, 0, 0), 31: Target(31, 5.0, 5.0, 0, 0)}
+    assert pick_target(targets, {30: 2, 31: 3}, 0.0, 0.0).prey == 30
+    assert pick_target(targets, {30: 2, 31: 3}, 0.0, 0.0, limit=3).prey == 30
+    assert pick_target(targets, {30: 3, 31: 3}, 0.0, 0.0, limit=3) is None
+    assert pick_target(targets, {30: 3, 31: 3}, 0.0, 0.0, limit=4).prey == 30

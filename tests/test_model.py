@@ -88,6 +88,7 @@ def test_invariants_hold_on_every_step(algorithm: str) -> None:
         dict(n_predators=3, n_preys=5, sensing_radius=15.0, min_distance=0.3),
         dict(n_sectors=5, max_step=0.4, prey_step=0.0, min_distance=0.0),
         dict(n_sectors=2, body_radius=0.5, target_ttl=3),
+        dict(n_predators=16, n_preys=2, guide_limit=2),
     ],
 )
 def test_invariants_on_asymmetric_settings(params: dict) -> None:

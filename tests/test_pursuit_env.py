@@ -28,8 +28,12 @@ PARAMETER_SETS = [
     {"algorithm": "conventional", "team_reward": 1.0, "n_sectors": 5, "max_trial_steps": 90},
     {"n_predators": 24, "n_preys": 2, "width": 6.0, "height": 6.0, "team_reward": 0.5},
     {"observe_target": True, "target_ttl": 5, "n_preys": 6, "max_trial_steps": 150},
+    {"observe_target": True, "guide_limit": 2, "max_trial_steps": 100},
 ]
-IDS = ["paper", "six-world", "hull-target", "conventional-team", "small-arena", "target-ttl"]
+IDS = [
+    "paper", "six-world", "hull-target", "conventional-team", "small-arena", "target-ttl",
+    "guide-limit",
+]  # fmt: skip
 
 
 def random_actions(e, rng: np.random.Generator) -> dict[str, int]:

@@ -73,6 +73,7 @@ def valid_parameters(draw: st.DrawFn) -> dict:
         impressibility=draw(unit()),
         expertise=draw(st.sampled_from(PARAMETERS["expertise"].choices)),
         target_ttl=draw(st.one_of(st.none(), st.integers(1, 20))),
+        guide_limit=draw(st.one_of(st.none(), st.integers(1, 30))),
         closing_step=draw(st.booleans()),
         knowledge=None,
         resume=False,

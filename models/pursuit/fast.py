@@ -106,6 +106,7 @@ class FastEngine:
         int_params[kernel.I_EGO] = int(model.egocentric)
         int_params[kernel.I_HULL] = int(model.surround == "hull")
         int_params[kernel.I_TTL] = -1 if p["target_ttl"] is None else p["target_ttl"]
+        int_params[kernel.I_GUIDE_LIMIT] = p["guide_limit"] or 0
         int_params[kernel.I_MAX_TRIAL_STEPS] = model.max_trial_steps
         int_params[kernel.I_MAX_RULES] = self.max_rules
         self.int_params = int_params

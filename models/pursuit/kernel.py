@@ -112,7 +112,8 @@ N_FLOAT_PARAMS = 17
 # int_params: the model's integer parameters and switches, and the size of the grid of K
 I_PRED, I_PREY, I_SECTORS, I_NX, I_NY, I_TABLE, I_USE_K, I_SEQUENTIAL = range(8)
 I_EGO, I_HULL, I_TTL, I_MAX_TRIAL_STEPS, I_MAX_RULES, I_KGX, I_KGY, I_KM = range(8, 16)
-N_INT_PARAMS = 16
+I_GUIDE_LIMIT = 16  # 0: no limit
+N_INT_PARAMS = 17
 # cnt: counters of the run, the trial and the step (the step's reporters among them)
 C_S0, C_SEARCHING, C_SECTOR1, C_SECTOR4, C_RULES, C_K_NEXT, C_K_SIZE = range(7)
 C_STEPS, C_TRIAL_STEP, C_HASH_USED, C_ROWS_USED, C_SURROUNDED, C_MOVES = range(7, 13)
@@ -1119,6 +1120,17 @@ def _nearer(target_xy, target_fields, x, y, p, best, best_d2, best_order):
 
 @_jit
 def pick(world, x, y):
+    """``TargetPicker.pick``: :func:`least_claimed`, or -1 when it has ``guide_limit`` claims."""
+    w = _deref(world)
+    p = least_claimed(world, x, y)
+    limit = w.int_params[I_GUIDE_LIMIT]
+    if p >= 0 and limit > 0 and w.claims[p] >= limit:
+        return -1
+    return p
+
+
+@_jit
+def least_claimed(world, x, y):
     """:func:`seqq.guidance.pick_target`: the least-claimed target, the nearest, the oldest.
 
     The same choice as a scan of K, and as :class:`seqq.guidance.TargetPicker`'s: the

@@ -95,6 +95,7 @@ PARAMETERS: dict[str, Param] = {
         ),
         dataclasses.replace(_L["n_trials"], default=50),
         *(_L[name] for name in ("max_trial_steps", "share_every", "impressibility", "expertise")),
+        _L["guide_limit"],
         _P(
             "target_ttl",
             int,
@@ -202,6 +203,11 @@ class PursuitModel(LearningModel):
         impressibility: Share of its table a robot takes from more expert robots (default 0.5).
         expertise: Expertise measure, ``"paper"`` (eq. 12; default), ``"normal"``,
             ``"absolute"``, ``"positive"`` or ``"negative"``.
+        guide_limit: At most this many predators track or head for one target of K; a
+            predator that senses nothing while every target has that many searches at random
+            instead (default None: no limit, the paper's rule). Not in the paper: it answers
+            the jams of the closing phase (models/pursuit/Readme.md, "Why improved gets
+            slower").
         target_ttl: Forget a target of K not seen for this many steps (default None: only the
             other forgetting rules of :mod:`seqq.knowledge` apply).
         closing_step: After the last trial, keep ``running`` True for one more step that moves
@@ -276,7 +282,11 @@ class PursuitModel(LearningModel):
             layer_from=self.n_predators,
         )
         self.picker = TargetPicker(
-            self.knowledge.targets, p["width"], p["height"], self.sensing_radius
+            self.knowledge.targets,
+            p["width"],
+            p["height"],
+            self.sensing_radius,
+            limit=p["guide_limit"],
         )
         predator, prey = Predator, Prey
         self._engine = _choose_engine(type(self), p["engine"])

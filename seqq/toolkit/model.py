@@ -80,6 +80,16 @@ LEARNING_PARAMETERS: dict[str, Param] = {
         _P("share_every", int, 1, "WSS sharing step every this many trials", low=1, high=10**6),
         _P("impressibility", float, 0.5, "share a robot takes from experts (WSS)", low=0, high=1),
         _P("expertise", str, "paper", "expertise measure (eq. 12)", choices=EXPERTISE_MEASURES),
+        _P(
+            "guide_limit",
+            int,
+            None,
+            "at most this many robots track or head for one target of K; the rest search "
+            "(None: no limit, the paper's rule)",
+            low=1,
+            high=10_000_000,
+            allow_none=True,
+        ),
         _P("n_trials", int, 20, "trials in a run", low=1, high=10_000_000),
         _P("max_trial_steps", int, 500, "step limit of a trial", low=1, high=10_000_000),
         _P(

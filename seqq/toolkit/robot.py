@@ -107,7 +107,8 @@ class LearningRobot:
             target = None
             if learner.settings.knowledge_base and len(model.knowledge.targets):
                 x, y = self.where()
-                target = pick_target(model.knowledge.targets.targets, model.claims, x, y)
+                limit = model.params.get("guide_limit")
+                target = pick_target(model.knowledge.targets.targets, model.claims, x, y, limit)
             if target is None:
                 model.count_searching += 1
                 self.mode = "searching"
