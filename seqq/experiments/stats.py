@@ -7,7 +7,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Summary", "bootstrap_median_ratio", "mann_whitney", "mean_band", "summarize"]
+__all__ = [
+    "Summary",
+    "bootstrap_median_ratio",
+    "bootstrap_paired_ratio",
+    "mann_whitney",
+    "mean_band",
+    "summarize",
+]
 
 
 @dataclass(frozen=True)
@@ -56,6 +63,33 @@ def bootstrap_median_ratio(
     tail = (1.0 - level) / 2.0 * 100.0
     low, high = np.percentile(ratios, [tail, 100.0 - tail])
     return float(np.median(a) / np.median(b)), float(low), float(high)
+
+
+def bootstrap_paired_ratio(
+    a: np.ndarray, b: np.ndarray, *, n_boot: int = 5000, level: float = 0.95, seed: int = 0
+) -> tuple[float, float, float]:
+    """Ratio of means ``mean(a) / mean(b)`` of paired samples, with a bootstrap interval.
+
+    Each resample draws the pairs ``(a[i], b[i])`` with replacement (a replicate's late and
+    early trials, say). Sums run in one fixed order (accumulations), so the digits are the
+    same on every CPU.
+
+    Returns:
+        ``(ratio, low, high)``; nan when the samples are empty or ``b`` sums to 0.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    if a.size == 0 or a.size != b.size or np.add.accumulate(b)[-1] == 0:
+        return math.nan, math.nan, math.nan
+    rng = np.random.default_rng(seed)
+    pick = rng.integers(0, a.size, size=(n_boot, a.size))
+    top = np.add.accumulate(a[pick], axis=1)[:, -1]
+    bottom = np.add.accumulate(b[pick], axis=1)[:, -1]
+    ratios = top[bottom > 0] / bottom[bottom > 0]
+    tail = (1.0 - level) / 2.0 * 100.0
+    low, high = np.percentile(ratios, [tail, 100.0 - tail])
+    ratio = np.add.accumulate(a)[-1] / np.add.accumulate(b)[-1]
+    return float(ratio), float(low), float(high)
 
 
 def mann_whitney(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
