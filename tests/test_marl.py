@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -10,6 +12,9 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from seqq.toolkit.marl import EnvLearners, Sighting, heading_action
+
+ROOT = Path(__file__).resolve().parents[1]
+SECTION = "## seqq's learners on other people's environments"
 
 
 class Corridor(ParallelEnv):
@@ -196,3 +201,23 @@ def test_sisl_pursuit_briefly_and_the_same_seed_twice() -> None:
     assert [steps for _, _, steps in episodes] == [8, 8]
     assert sum(m["guided"] for _, m, _ in episodes) > 0  # 3 evaders: often none in sight
     assert any(any(v != 0.0 for v in row) for row in q[1:])
+
+
+def section_blocks() -> list[str]:
+    text = (ROOT / "docs" / "pettingzoo.md").read_text()
+    start = text.index(SECTION)
+    end = text.find("\n## ", start + len(SECTION))
+    section = text[start : end if end >= 0 else len(text)]
+    return re.findall(r"```python\n(.*?)```", section, flags=re.S)
+
+
+def test_the_docs_section_runs_as_written(capsys: pytest.CaptureFixture) -> None:
+    blocks = section_blocks()
+    assert len(blocks) == 3
+    space: dict = {"__name__": "pettingzoo_docs"}
+    for block in blocks:
+        exec(compile(block, "docs/pettingzoo.md", "exec"), space)
+    out = capsys.readouterr().out
+    assert "episode 1: 10 steps" in out and "episode 2: 10 steps" in out
+    assert re.search(r"'guided': [1-9]", out)  # 4 evaders: K guides pursuers that see none
+    assert "state must return a key in [0, 255], actual value: 256 (agent 'pursuer_0')" in out
