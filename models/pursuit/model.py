@@ -23,13 +23,11 @@ import math
 import os
 from typing import Any
 
-import mesa
 import numpy as np
 from mesa.experimental.continuous_space import ContinuousSpace
 
-import models.pursuit.kernel as kernel
-from models.pursuit.agents import ARENA, LEARNING, Predator, Prey, Robot
-from models.pursuit.fast import FastEngine, FastPredator, FastPrey
+from models.pursuit.agents import Predator, Prey, Robot
+from models.pursuit.fast import CompiledSteps, FastEngine, FastPredator, FastPrey
 from seqq import persist
 from seqq.arena import Arena
 from seqq.guidance import TargetPicker
@@ -37,7 +35,7 @@ from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS
 from seqq.params import Param
 from seqq.surround import SURROUND_RULES, inside_hull
-from seqq.toolkit.model import LEARNING_PARAMETERS, LastRowCollector, LearningModel
+from seqq.toolkit.model import LEARNING_PARAMETERS, LearningModel
 
 __all__ = ["PARAMETERS", "PursuitModel"]
 
@@ -51,8 +49,6 @@ RESUME_FREE = (
 WARM_SAME = ("n_sectors", "frame")
 
 _BIG = 1e9
-#: Uniform numbers drawn at a time by the fast engine (robots x steps).
-CHUNK_NUMBERS = 1 << 21
 _P = Param
 
 _L = LEARNING_PARAMETERS
@@ -150,24 +146,7 @@ MODEL_REPORTERS = {
 TRIAL_COLUMNS = ["trial", "steps", "completed", "surrounded", "trial_epsilon", "rules", "end_step"]
 
 
-def _synced(name: str, part: str, doc: str) -> property:
-    """An attribute that, under ``engine="fast"``, is brought up to date before it is read.
-
-    ``part``: the part of the engine's state it belongs to (see :mod:`models.pursuit.fast`).
-    """
-
-    def get(self: PursuitModel) -> Any:
-        if self._fast is not None:
-            self._fast.pull(self, part)
-        return getattr(self, name)
-
-    def put(self: PursuitModel, value: Any) -> None:
-        setattr(self, name, value)
-
-    return property(get, put, doc=doc)
-
-
-class PursuitModel(LearningModel):
+class PursuitModel(CompiledSteps, LearningModel):
     """Predators learning to follow and surround preys (Song et al. 2014, section 5).
 
     Args:
@@ -312,53 +291,6 @@ class PursuitModel(LearningModel):
         ]  # fmt: skip
         self.begin(self.predators, trials)
 
-    # -- Mesa's agent registry -------------------------------------------------------------
-    def register_agent(self, agent: mesa.Agent) -> None:
-        """Mesa's, but an agent of the fast engine is filed under the class it stands for.
-
-        :class:`~models.pursuit.fast.FastPredator` and ``FastPrey`` keep their fields in the
-        engine's arrays; to the user they are a :class:`Predator` and a :class:`Prey`, so
-        ``model.agents_by_type[Predator]`` and agent-type reporters keyed by ``Predator`` find
-        them on either engine.
-        """
-        super().register_agent(agent)
-        own = type(agent)
-        public = getattr(own, "public_type", own)
-        if public is own:
-            return
-        by_type = self._agents_by_type
-        by_type[own].remove(agent)
-        if not by_type[own]:
-            del by_type[own]
-        if public in by_type:
-            by_type[public].add(agent)
-        else:
-            by_type[public] = mesa.agent.AgentSet([agent], random=self.random)
-
-    def deregister_agent(self, agent: mesa.Agent) -> None:
-        """Mesa's, for an agent filed under the class it stands for (:meth:`register_agent`)."""
-        own = type(agent)
-        public = getattr(own, "public_type", own)
-        if public is own:
-            super().deregister_agent(agent)
-            return
-        del self._agents[agent]
-        self._agents_by_type[public].remove(agent)
-        self._all_agents.remove(agent)
-
-    # -- the objects the fast engine holds as arrays too ---------------------------------------
-    knowledge = _synced(
-        "_knowledge", LEARNING, "The team's behaviours database (rules R and targets K)."
-    )
-    learner = _synced(
-        "_learner", LEARNING, "The team's learner: robot tables, expertise, epsilon."
-    )
-    arena = _synced("_arena", ARENA, "Robot positions and the cell list.")
-
-    def _learning_in_arrays(self) -> bool:
-        """True when the engine's arrays are ahead of R, the tables and K."""
-        return self._fast is not None and LEARNING in self._fast.ahead
-
     @property
     def engine(self) -> str:
         """The engine that runs the steps: ``"fast"`` or ``"mesa"`` (``"auto"`` resolved)."""
@@ -385,12 +317,6 @@ class PursuitModel(LearningModel):
             prey.surrounded = False
         self.free_prey[:] = [True] * self.n_preys
 
-    def _clear_targets(self) -> None:
-        if self._learning_in_arrays():
-            self._fast.clear_targets()
-        else:
-            self._knowledge.targets.clear()
-
     def trial_done(self) -> bool:
         """Every prey is surrounded."""
         return self.n_surrounded == self.n_preys
@@ -398,12 +324,6 @@ class PursuitModel(LearningModel):
     def trial_row(self) -> dict[str, Any]:
         """The trial's ``surrounded`` column: preys surrounded when it ended."""
         return {"surrounded": self.n_surrounded}
-
-    def _learner_end_trial(self) -> None:
-        if self._learning_in_arrays():
-            self._fast.end_trial(self, self.trial)  # the same learner code, on the arrays
-        else:
-            self._learner.end_trial(self.trial)
 
     def _update_surrounded(self) -> None:
         """Mark the preys that the surround rule now holds; they stay caught for the trial."""
@@ -463,101 +383,6 @@ class PursuitModel(LearningModel):
         self._update_surrounded()
         self.knowledge.targets.expire(self.steps)
 
-    def play(self) -> None:
-        """The step's moves, by the agents' Python methods (or compiled: ``engine="fast"``)."""
-        if self._fast is None:
-            super().play()
-            return
-        u = self.rng.random(self._fast.n)
-        self._fast.run(self, u[None, :], self.steps - 1)
-        self._fast_counts()
-
-    def _fast_counts(self) -> None:
-        cnt = self._fast.cnt
-        self.trial_step = int(cnt[kernel.C_TRIAL_STEP])
-        self.count_s0 = int(cnt[kernel.C_S0])
-        self.count_searching = int(cnt[kernel.C_SEARCHING])
-        self.count_sector1 = int(cnt[kernel.C_SECTOR1])
-        self.count_sector4 = int(cnt[kernel.C_SECTOR4])
-
-    def advance(self, max_steps: float = math.inf) -> None:
-        """Step while ``running`` and ``steps < max_steps``; the same as calling :meth:`step`.
-
-        Under ``engine="fast"`` whole trials run in one kernel call, and their DataCollector
-        rows are added at once: the same rows, with the same random numbers drawn, as step by
-        step. A DataCollector other than the model's own (other reporters, agent reporters)
-        is served step by step.
-        """
-        collector = self.datacollector
-        bulk = (
-            self._fast is not None
-            and collector.model_reporters == MODEL_REPORTERS
-            and not collector.agent_reporters
-            and not collector.agenttype_reporters
-        )
-        while self.running and self.steps < max_steps:
-            if not bulk or self._closing:
-                self.step()
-                continue
-            if self._trial_over:
-                self._start_trial()
-            self._fast_chunk(max_steps)
-
-    def _fast_chunk(self, max_steps: float) -> None:
-        """Run the current trial on, up to its end or ``max_steps``, in one kernel call."""
-        fast = self._fast
-        n = fast.n
-        room = min(max_steps - self.steps, self.max_trial_steps - self.trial_step)
-        k = int(max(1, min(room, CHUNK_NUMBERS // max(n, 1))))
-        rng = self.rng
-        state = rng.bit_generator.state
-        u = rng.random((k, n))
-        done, status = fast.run(self, u, self.steps)
-        # draw again exactly what was used, so the generator is where step() leaves it
-        rng.bit_generator.state = state
-        rng.random(done * n)
-        ended = status == kernel.ST_ENDED
-        rows = fast.out[: done - 1 if ended else done]
-        self.steps += done
-        self._fast_counts()
-        self._collect_rows(rows)
-        if ended:
-            self._end_trial(self.trial_done())
-            self.datacollector.collect(self)
-
-    def _collect_rows(self, rows: np.ndarray) -> None:
-        """Add the reporters of the kernel's steps to the DataCollector, as collect() would."""
-        m = len(rows)
-        if not m:
-            return
-        columns = {
-            "TrialStep": kernel.O_TRIAL_STEP,
-            "Searching": kernel.O_SEARCHING,
-            "S0": kernel.O_S0,
-            "Surrounded": kernel.O_SURROUNDED,
-            "Rules": kernel.O_RULES,
-            "Targets": kernel.O_TARGETS,
-            "Sector1": kernel.O_SECTOR1,
-            "Sector4": kernel.O_SECTOR4,
-        }
-        weights = {
-            "W1_a1": kernel.O_W1_A1,
-            "W1_a8": kernel.O_W1_A8,
-            "W4_a4": kernel.O_W4_A4,
-            "W4_a5": kernel.O_W4_A5,
-        }
-        model_vars = self.datacollector.model_vars
-        for name, attribute in MODEL_REPORTERS.items():
-            if name in columns:
-                values = rows[:, columns[name]].astype(np.int64).tolist()
-            elif name in weights:
-                values = rows[:, weights[name]].tolist()
-            else:
-                values = [getattr(self, attribute)] * m
-            model_vars[name].extend(values)
-        if isinstance(self.datacollector, LastRowCollector):
-            self.datacollector.keep_last()
-
     # -- reporters ---------------------------------------------------------------------------
     @property
     def sector1(self) -> int:
@@ -575,28 +400,6 @@ class PursuitModel(LearningModel):
         if self._fast is not None:
             return self.n_preys - int(np.count_nonzero(self.free_prey))
         return self.n_preys - sum(self.free_prey)
-
-    @property
-    def n_rules(self) -> int:
-        """Rules in the shared repository, ``R_0`` included; at most ``2 ** n_sectors``.
-
-        Under ``conventional`` it is the number of distinct states any robot has met.
-        """
-        if self._learning_in_arrays():
-            return int(self._fast.cnt[kernel.C_RULES])
-        return len(self.knowledge.rules)
-
-    @property
-    def n_targets(self) -> int:
-        """Targets in the knowledge base K."""
-        if self._learning_in_arrays():
-            return int(self._fast.cnt[kernel.C_K_SIZE])
-        return len(self.knowledge.targets)
-
-    @property
-    def epsilon(self) -> float:
-        """Exploration probability of the current trial."""
-        return self._learner.epsilon
 
     def _weight(self, sector: int, action: int) -> float:
         """Weight of action ``action`` in the rule "a prey in sector ``sector`` only".
@@ -803,8 +606,8 @@ _COUNTS = ("s0", "searching", "sector1", "sector4")
 #: The Python methods whose work ``engine="fast"`` does compiled (:mod:`models.pursuit.kernel`): a
 #: subclass or a patch that changes one of them runs on the Mesa engine under ``"auto"``.
 STEP_METHODS: dict[type, tuple[str, ...]] = {
+    CompiledSteps: ("play",),
     PursuitModel: (
-        "play",
         "before_robots",
         "after_robots",
         "_update_surrounded",
@@ -822,7 +625,7 @@ def changed_step_methods(model_class: type[PursuitModel]) -> list[str]:
     """The methods of :data:`STEP_METHODS` that ``model_class`` overrides or a patch replaced."""
     changed = []
     for (cls, name), original in _ORIGINAL_STEP.items():
-        owner = model_class if cls is PursuitModel else cls
+        owner = model_class if cls in (PursuitModel, CompiledSteps) else cls
         if getattr(owner, name) is not original:
             changed.append(f"{owner.__name__}.{name}")
     return changed
