@@ -11,5 +11,7 @@ It runs any seqq model (:mod:`seqq.toolkit`) many times and reads the results:
 - :mod:`seqq.experiments.report`, :mod:`seqq.experiments.figures` and
   :mod:`seqq.experiments.sweep_report`: reports with figures and verdicts;
 - :mod:`seqq.experiments.reproduce`: an experiment's reproduction (the paper's by default);
+- :mod:`seqq.experiments.sisl`: seqq's learners against a random policy on PettingZoo's SISL
+  pursuit (``seqq sisl``);
 - :mod:`seqq.experiments.cli`: the ``seqq`` command.
 """

@@ -10,6 +10,8 @@
   :mod:`seqq.toolkit.viz`: the app components every model's ``app.py`` is built from (the
   world's drawing, live charts, the knowledge inspector, the comparison page).
 - :mod:`seqq.toolkit.env`: a model as a PettingZoo environment (the ``marl`` extra).
+- :mod:`seqq.toolkit.marl`: seqq's learners acting and learning in any PettingZoo
+  ``ParallelEnv`` with discrete actions (:class:`~seqq.toolkit.marl.EnvLearners`).
 
 docs/toolkit.md builds a model with them step by step; ``models/foraging`` is a full one.
 """
