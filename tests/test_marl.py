@@ -106,6 +106,38 @@ def test_one_episode_is_eq_11_by_hand() -> None:
     assert team.episodes == 1
 
 
+class Vanishing(Corridor):
+    """Corridor, but ``a`` leaves after step 3 with no observation and no termination flag."""
+
+    def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
+        obs, rewards, terms, truncs, infos = super().step(actions)
+        if terms.pop("a", False):
+            del obs["a"], infos["a"]
+        return obs, rewards, terms, truncs, infos
+
+
+def test_an_agent_that_leaves_without_an_observation_bootstraps_on_zero() -> None:
+    env = Vanishing()
+    team = greedy(env)
+    episode = team.run_episode()
+    rule = team.knowledge.rules.index[1]
+    x1 = env.log[0]["a"]
+    assert team.learner.tables[0][rule][x1] == pytest.approx(0.51, abs=1e-12)
+    assert not episode.terminated and episode.steps == 4
+
+
+def test_sequential_changes_nothing_in_a_parallel_env() -> None:
+    runs = []
+    for algorithm in ("improved", "shared_kb_wss"):
+        env = Corridor()
+        team = EnvLearners(
+            env, identity, n_state_bits=2, rng=np.random.default_rng(5), algorithm=algorithm
+        )
+        episodes = [team.run_episode() for _ in range(3)]
+        runs.append((env.log, [e.rewards for e in episodes], team.knowledge.rules.q))
+    assert runs[0] == runs[1]
+
+
 def test_a_shared_table_takes_every_agents_update_in_order() -> None:
     env = Corridor()
     team = greedy(env, "shared_table")
