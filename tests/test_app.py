@@ -2,13 +2,14 @@
 
 Each test renders the page inside ``solara.AppLayout`` (the sidebar needs it), drives Mesa's
 controller and the inputs through their widgets, and checks the model the page holds. The
-arena and the plots are SVG text: the tests parse it and compare it with the model.
+arena is the data sent to its canvas (decoded here and compared with the model); the plots
+are SVG text, parsed and compared with the model.
 """
 
 from __future__ import annotations
 
+import json
 import pickle
-import re
 import threading
 import warnings
 import xml.etree.ElementTree as ET
@@ -22,6 +23,7 @@ try:
 except ImportError as exc:  # pragma: no cover - depends on the environment
     pytest.skip(f"Mesa's visualisation cannot be imported: {exc}", allow_module_level=True)
 
+import ipyvue
 import ipyvuetify as v
 import solara
 from matplotlib.colors import to_hex
@@ -30,6 +32,7 @@ from solara.components.datatable import DataTableWidget
 
 from models.pursuit import app
 from models.pursuit.model import PARAMETERS, PursuitModel
+from seqq.knowledge_file import KnowledgeFileError
 from seqq.sharing import wss_weights
 from seqq.toolkit import viz
 from seqq.toolkit.app import from_text, initial_values
@@ -42,6 +45,8 @@ def page():
     """Render the app around a reactive model the test can read; return (model, rc)."""
     for _, switch in app.PORTRAYAL.switches.values():
         switch.value = True  # outside a server, Solara's reactives are global
+    app.PORTRAYAL.trails.value = False
+    app.PORTRAYAL.trail_steps.value = 20
     model = solara.reactive(app.PursuitAppModel(**_initial()))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -63,31 +68,48 @@ SVG = "{http://www.w3.org/2000/svg}"
 
 
 def _figures(rc) -> dict[str, ET.Element]:
-    """Every SVG on the shown page, parsed (it must be well-formed XML), by its aria-label.
-
-    The label of an arena names its step ("arena at step 2"); arenas are keyed "arena",
-    then "arena 2" (the comparison page has two).
-    """
+    """Every SVG on the shown page, parsed (it must be well-formed XML), by its aria-label."""
     found = {}
     for widget in rc.find(solara.widgets.HTML).widgets:
         text = widget.unsafe_innerHTML or ""
         if "<svg" in text:
             for figure in ET.fromstring(f"<div>{text}</div>").iter(f"{SVG}svg"):
-                label = figure.get("aria-label")
-                if label.startswith("arena at step"):
-                    label = "arena" if "arena" not in found else "arena 2"
-                found[label] = figure
+                found[figure.get("aria-label")] = figure
     return found
+
+
+def _worlds(rc) -> list[dict]:
+    """The frames the page's world canvases were last sent (the arena first)."""
+    return [w.frame for w in rc.find(ipyvue.VueTemplate).widgets if hasattr(w, "frame")]
+
+
+def _legends(rc) -> list[str]:
+    return [w.legend for w in rc.find(ipyvue.VueTemplate).widgets if hasattr(w, "legend")]
+
+
+def _arena(rc) -> dict:
+    (world,) = _worlds(rc)
+    return world
+
+
+def _xy(frame: dict, encoded: str) -> np.ndarray:
+    return viz.decode(frame, encoded)
+
+
+def _looks(frame: dict, name: str) -> list[dict]:
+    return [look for look in frame["agents"] if look["name"] == name]
+
+
+def _layer(frame: dict, name: str) -> dict | None:
+    return next((layer for layer in frame["layers"] if layer["name"] == name), None)
+
+
+#: The most a position moves in the 16-bit encoding of a 10 x 10 arena.
+EXACT = 10 / 65535
 
 
 def _marks(figure: ET.Element, name: str) -> list[ET.Element]:
     return [e for e in figure.iter() if e.get("class") == name]
-
-
-def _at(mark: ET.Element) -> tuple[float, float]:
-    """The pixel position of a marker drawn with ``translate(x y)``."""
-    x, y = re.fullmatch(r"translate\((\S+) (\S+)\)", mark.get("transform")).groups()
-    return float(x), float(y)
 
 
 def _points(figure: ET.Element, series: str) -> list[tuple[float, float]]:
@@ -112,8 +134,9 @@ def test_step_advances_the_counter_and_the_plots(page):
     model, rc = page
     rc.find(children=["Step: 0"]).assert_single()
     before = _figures(rc)
-    assert set(before) == {"arena", FIGURE4, TRIALS}
-    assert before["arena"].get("aria-label") == "arena at step 0"
+    assert {FIGURE4, TRIALS} <= set(before)
+    start = _arena(rc)
+    assert start["label"] == "arena at step 0"
     assert len(_points(before[FIGURE4], "Searching")) == 1
     _click(rc, "Step")
     rc.find(children=["Step: 1"]).assert_single()
@@ -121,9 +144,12 @@ def test_step_advances_the_counter_and_the_plots(page):
     rc.find(children=["Step: 2"]).assert_single()
     assert model.value.steps == 2
     after = _figures(rc)
-    assert after["arena"].get("aria-label") == "arena at step 2"
-    moved = [_at(m) for m in _marks(after["arena"], "predator")]
-    assert moved != [_at(m) for m in _marks(before["arena"], "predator")]
+    assert _arena(rc)["label"] == "arena at step 2"
+    moved = [_xy(_arena(rc), look["xy"]) for look in _looks(_arena(rc), "predator")]
+    assert (
+        np.concatenate(moved).tolist()
+        != np.concatenate([_xy(start, look["xy"]) for look in _looks(start, "predator")]).tolist()
+    )
     for name in ("Searching", "S0", "Surrounded"):  # one point per collected row
         points = _points(after[FIGURE4], name)
         assert len(points) == 3 == len(model.value.datacollector.model_vars[name])
@@ -134,58 +160,100 @@ def test_step_advances_the_counter_and_the_plots(page):
 
 def test_the_arena_draws_every_agent_as_agent_portrayal_says(page):
     model, rc = page
-    arena = _figures(rc)["arena"]
-    m = model.value
-    predators, preys = _marks(arena, "predator"), _marks(arena, "prey")
-    assert len(predators) == m.n_predators == 20 and len(preys) == m.n_preys == 4
-    scale = viz.WORLD_PX / max(m.arena.width, m.arena.height)
-    for agent, mark in zip([*m.predators, *m.preys], predators + preys, strict=True):
-        style = app.agent_portrayal(agent, {"modes": True})
-        d, filled = viz.marker_path(style.marker, style.size)
-        assert mark.get("d") == d
-        assert mark.get("fill" if filled else "stroke") == to_hex(style.color)
-        x, y = agent.position
-        px, py = _at(mark)  # the walls are the frame: (0, 0) is at its lower left
-        assert px == pytest.approx(36 + x * scale, abs=0.06)
-        assert py == pytest.approx(10 + (m.arena.height - y) * scale, abs=0.06)
-    assert {mark.get("stroke") for mark in predators} <= {
+    arena, m = _arena(rc), model.value
+    seen = {}
+    for look in arena["agents"]:
+        points = _xy(arena, look["xy"])
+        for x, y in points:
+            (agent,) = [a for a in m.agents if np.hypot(*(a.position - (x, y))) < 2 * EXACT]
+            style = app.agent_portrayal(agent, {"modes": True})
+            d, filled = viz.marker_path(style.marker, style.size)
+            assert (look["path"], look["filled"]) == (d, filled)
+            assert look["fill"] == to_hex(style.color)
+            assert look["zorder"] == style.zorder
+            seen[agent.unique_id] = look["name"]
+    assert len(seen) == m.n_predators + m.n_preys == 24  # every agent, once
+    assert sorted(seen.values()) == ["predator"] * 20 + ["prey"] * 4
+    assert {look["fill"] for look in _looks(arena, "predator")} <= {
         to_hex(c) for c in app.MODE_COLOURS.values()
     }
-    assert len(_marks(arena, "sensing")) == m.n_predators + m.n_preys
-    texts = [t.text for t in arena.iter(f"{SVG}text")]
-    assert {"0", "10", "tracking", "guided", "searching", "prey", "surrounded"} <= set(texts)
+    sensing = _layer(arena, "sensing")
+    assert sensing["size"] == m.sensing_radius and sensing["unit"] == "data"
+    np.testing.assert_allclose(_xy(arena, sensing["xy"]), m.space.agent_positions, atol=EXACT)
+    assert (arena["xlim"], arena["ylim"]) == ([0.0, 10.0], [0.0, 10.0])
+    assert arena["xticks"] == [0, 2, 4, 6, 8, 10]
+    (legend,) = _legends(rc)
+    texts = [t.text for t in ET.fromstring(legend).iter(f"{SVG}text")]
+    assert {"tracking", "guided", "searching", "prey", "surrounded"} <= set(texts)
+
+
+def test_a_frame_of_2400_robots_is_compact():
+    m = app.PursuitAppModel(n_predators=2000, n_preys=400, width=100, height=100, seed=1)
+    m.step()
+    frame = viz.world_frame(m, app.PORTRAYAL, {"circles": False, "modes": True, "targets": True})
+    assert sum(len(_xy(frame, look["xy"])) for look in frame["agents"]) == 2400
+    assert len(json.dumps(frame)) < 40_000  # the SVG it replaces was 837 kB
 
 
 def test_the_display_switches_change_the_arena(page):
     _, rc = page
     for label in ("sensing circles", "colour by mode"):
         rc.find(v.Checkbox, label=label).widget.v_model = False
-    arena = _figures(rc)["arena"]
-    assert _marks(arena, "sensing") == []
-    assert {m.get("stroke") for m in _marks(arena, "predator")} == {"#ff0000"}  # the paper's
-    texts = [t.text for t in arena.iter(f"{SVG}text")]
+    arena = _arena(rc)
+    assert _layer(arena, "sensing") is None
+    assert {look["fill"] for look in _looks(arena, "predator")} == {"#ff0000"}  # the paper's
+    texts = [t.text for t in ET.fromstring(_legends(rc)[0]).iter(f"{SVG}text")]
     assert "predator" in texts and "tracking" not in texts
 
 
 def test_a_surrounded_prey_gets_a_ring_and_a_target_of_k_a_square(page):
     model, rc = page
     m = model.value
-    arena = _figures(rc)["arena"]
-    assert _marks(arena, "surrounded") == [] and _marks(arena, "target") == []
+    assert len(_xy(_arena(rc), _layer(_arena(rc), "surrounded")["xy"])) == 0
+    assert len(_xy(_arena(rc), _layer(_arena(rc), "target")["xy"])) == 0
     prey = m.preys[1]
     prey.surrounded = True
     m.knowledge.targets.observe(prey.index, 2.5, 7.5, m.steps)
     update_counter.value += 1
-    arena = _figures(rc)["arena"]
-    (ring,) = _marks(arena, "surrounded")
-    assert (float(ring.get("cx")), float(ring.get("cy"))) == _at(_marks(arena, "prey")[1])
-    (square,) = _marks(arena, "target")
-    side = float(square.get("width"))
-    centre = (float(square.get("x")) + side / 2, float(square.get("y")) + side / 2)
-    scale = viz.WORLD_PX / m.arena.width
-    assert centre == pytest.approx((36 + 2.5 * scale, 10 + 2.5 * scale), abs=0.1)
+    arena = _arena(rc)
+    np.testing.assert_allclose(_xy(arena, _layer(arena, "surrounded")["xy"]), [prey.position],
+                               atol=EXACT)  # fmt: skip
+    np.testing.assert_allclose(_xy(arena, _layer(arena, "target")["xy"]), [(2.5, 7.5)],
+                               atol=EXACT)  # fmt: skip
+    assert _layer(arena, "target")["unit"] == "px" and _layer(arena, "target")["dash"]
     rc.find(v.Checkbox, label="targets of K").widget.v_model = False
-    assert _marks(_figures(rc)["arena"], "target") == []
+    assert _layer(_arena(rc), "target") is None
+
+
+def test_the_trails_are_each_robots_last_k_positions(page):
+    model, rc = page
+    assert not any(layer["name"].startswith("trail") for layer in _arena(rc)["layers"])
+    rc.find(v.Checkbox, label="trails").widget.v_model = True
+    rc.find(v.Slider, label="last 20 steps").widget.v_model = 3
+    m = model.value
+    positions = []
+    for _ in range(5):
+        _click(rc, "Step")
+        positions.append(m.space.agent_positions[: m.n_predators].copy())
+    arena = _arena(rc)
+    trail = _layer(arena, "trail-predator")
+    assert trail["length"] == 3  # the last 3 steps, oldest first
+    path = _xy(arena, trail["xy"]).reshape(3, m.n_predators, 2)
+    np.testing.assert_allclose(path, positions[-3:], atol=EXACT)
+    assert _layer(arena, "trail-prey")["length"] == 3
+    assert "trail" in [t.text for t in ET.fromstring(_legends(rc)[0]).iter(f"{SVG}text")]
+    rc.find(v.Checkbox, label="trails").widget.v_model = False
+    assert _layer(_arena(rc), "trail-predator") is None
+    assert m.trails.length == 0  # nothing recorded while they are off
+
+
+def test_a_new_trial_starts_the_trails_again():
+    m = app.PursuitAppModel(seed=2, max_trial_steps=4)
+    m.trails.keep(10)
+    for _ in range(6):
+        m.step()
+    (path,) = [p for name, p in m.trails.paths().items() if name == "predator"]
+    assert len(path) == 2 * m.n_predators  # steps 5 and 6, in trial 2
 
 
 def test_the_trials_plot_gains_a_point_when_a_trial_ends(page):
@@ -225,7 +293,9 @@ def test_the_app_model_pickles_and_steps_on_like_the_original():
         copy.step()
     np.testing.assert_array_equal(copy.space.agent_positions, model.space.agent_positions)
     with viz.reading(copy):  # a lock of its own
-        assert viz.world_svg(copy, app.PORTRAYAL) == viz.world_svg(model, app.PORTRAYAL)
+        options = app.PORTRAYAL.options()
+        frame = viz.world_frame(copy, app.PORTRAYAL, options)
+        assert frame == viz.world_frame(model, app.PORTRAYAL, options)
 
 
 def test_with_only_the_last_row_kept_figure_4_shows_it_at_its_step():
@@ -239,30 +309,113 @@ def test_with_only_the_last_row_kept_figure_4_shows_it_at_its_step():
     assert point[0] == pytest.approx(left + 0.3 * width, abs=0.06)
 
 
-def test_reset_rebuilds_the_model_with_a_changed_slider_and_algorithm(page):
+def _fields(rc) -> dict[str, v.TextField]:
+    """The typed value of each number in the sidebar, by its label."""
+    labels = [label for label, *_ in viz.session.CONTROLS.values()] + [
+        spec["label"] for spec in app.MODEL_PARAMS.values() if spec["type"].startswith("Slider")
+    ]
+    widgets = rc.find(v.TextField, class_="seqq-value").widgets
+    assert len(widgets) == len(labels)
+    return dict(zip(labels, widgets, strict=True))
+
+
+def _type(rc, label: str, text: str) -> None:
+    field = _fields(rc)[label]
+    field.v_model = text
+    field.fire_event("keyup.enter", None)
+
+
+def _messages(rc) -> list[str]:
+    return [w.children[0] for w in rc.find(v.Html, class_="seqq-error").widgets]
+
+
+def test_the_pages_have_names(page):
+    _, rc = page
+    assert [w.children for w in rc.find(v.Tab).widgets] == [["Arena"], ["Knowledge"], ["Compare"]]
+
+
+def test_every_number_shows_its_value_and_its_label_and_range_come_from_the_table(page):
+    _, rc = page
+    fields = _fields(rc)
+    assert fields["Play interval (ms)"].v_model == "100"
+    for name, spec in app.MODEL_PARAMS.items():
+        param = PARAMETERS[name]
+        assert spec["label"] == param.help.split(" (None")[0] or spec["label"].startswith(
+            param.help
+        ), name
+        if spec["type"].startswith("Slider"):
+            assert fields[spec["label"]].v_model == f"{param.default:g}", name
+    # the predators' range, from the table
+    assert rc.find(children=["an integer in [1, 1000000]"]).widgets
+
+
+def test_a_typed_value_takes_effect_on_reset(page):
     model, rc = page
     first = model.value
-    rc.find(v.Slider, label=_label("n_predators")).widget.v_model = 7
+    _type(rc, "number of predators", "7")
     rc.find(v.Select, label=_label("algorithm")).widget.v_model = "conventional"
-    rc.find(v.Slider, label=_label("sensing_radius")).widget.v_model = 1.5
+    _type(rc, "sensing radius", "1.5")
+    assert _fields(rc)["number of predators"].v_model == "7"
     _click(rc, "Step")
     assert model.value is first  # inputs only take effect on Reset
     _click(rc, "Reset")
     rebuilt = model.value
-    assert rebuilt is not first
-    assert rebuilt.steps == 0
+    assert rebuilt is not first and rebuilt.steps == 0
     assert rebuilt.n_predators == 7 and len(rebuilt.predators) == 7
-    assert rebuilt.algorithm == "conventional"
-    assert rebuilt.learner.settings.table == "private"
+    assert rebuilt.algorithm == "conventional" and rebuilt.learner.settings.table == "private"
     assert rebuilt.sensing_radius == 1.5
     rc.find(children=["Step: 0"]).assert_single()
+    assert _messages(rc) == []
+
+
+def test_the_slider_sets_the_value_and_shows_it(page):
+    model, rc = page
+    (slider,) = [
+        w for w in rc.find(v.Slider).widgets if w.max == app.MODEL_PARAMS["n_preys"]["max"]
+    ]
+    slider.v_model = 9
+    assert _fields(rc)["number of preys"].v_model == "9"
+    _click(rc, "Reset")
+    assert model.value.n_preys == 9
+
+
+@pytest.mark.parametrize(
+    ("label", "text", "message"),
+    [
+        ("number of predators", "0", "n_predators must be an integer in [1, 1000000], actual "
+         "value: 0"),
+        ("number of predators", "many", "number of predators must be an integer, actual value: "
+         "'many'"),
+        ("lowest epsilon", "0.9", "epsilon_min must be in [0, epsilon=0.5], actual value: 0.9"),
+        ("number of predators", "500", "cannot place 504 robots at min_distance 0.6 in a 10 x 10"),
+    ],
+)  # fmt: skip
+def test_a_bad_typed_value_gets_the_models_message_and_reset_still_works(
+    page, label, text, message
+):
+    model, rc = page
+    _type(rc, label, text)
+    (shown,) = _messages(rc)
+    assert shown.startswith(message) and "\n" not in shown
+    _click(rc, "Reset")  # builds from the last good values
+    assert model.value.n_predators == 20 and model.value.params["epsilon_min"] == 0.01
+    _type(rc, label, "3" if "predators" in label else "0.02")
+    assert _messages(rc) == []
+
+
+def test_the_play_interval_can_be_typed(page):
+    _, rc = page
+    _type(rc, "Play interval (ms)", "21")
+    assert _fields(rc)["Play interval (ms)"].v_model == "21"
+    _type(rc, "Play interval (ms)", "0")
+    assert _messages(rc) == ["Play interval (ms) must be at least 1, actual value: 0"]
 
 
 def test_seed_typed_as_text_becomes_an_int(page):
     model, rc = page
     field = rc.find(v.TextField, label=_label("seed")).widget
     field.v_model = "42"
-    field.fire_event("focusout", None)
+    field.fire_event("keyup.enter", None)
     _click(rc, "Reset")
     built = model.value
     assert built.params["seed"] == 42 and type(built.params["seed"]) is int
@@ -272,6 +425,46 @@ def test_seed_typed_as_text_becomes_an_int(page):
         built.step()
         reference.step()
     np.testing.assert_array_equal(built.space.agent_positions, reference.space.agent_positions)
+
+
+def _saved(**params) -> bytes:
+    model = PursuitModel(seed=3, n_trials=2, max_trial_steps=30, **params)
+    for _ in range(40):
+        model.step()
+    return viz.knowledge_bytes(model)
+
+
+def test_a_warm_start_from_an_uploaded_file_builds_the_model_from_it():
+    data = _saved()
+    values, built = viz.warm_start(app.PursuitAppModel, initial_values(app.MODEL_PARAMS),
+                                   "knowledge-improved.json", data)  # fmt: skip
+    source = PursuitModel(seed=3, n_trials=2, max_trial_steps=30)
+    for _ in range(40):
+        source.step()
+    assert built.knowledge.rules.q == source.knowledge.rules.q
+    assert built.steps == 0 and values["knowledge"].saved.source == "knowledge-improved.json"
+    again = app.PursuitAppModel(**values)  # Reset starts from it again
+    assert again.knowledge.rules.q == source.knowledge.rules.q
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        (b"", "knowledge file 'k.json': the file is empty"),
+        (b"{not json", "knowledge file 'k.json': not valid JSON"),
+        (b"[]", "knowledge file 'k.json': "),
+    ],
+)
+def test_a_bad_upload_raises_the_knowledge_file_error_naming_the_file(data, message):
+    with pytest.raises(KnowledgeFileError) as caught:
+        viz.warm_start(app.PursuitAppModel, initial_values(app.MODEL_PARAMS), "k.json", data)
+    assert str(caught.value).startswith(message)
+
+
+def test_an_incompatible_upload_gets_the_models_message():
+    values = {**initial_values(app.MODEL_PARAMS), "n_sectors": 6}
+    with pytest.raises(ValueError, match=r"knowledge 'k.json': n_sectors was 8 when it was "):
+        viz.warm_start(app.PursuitAppModel, values, "k.json", _saved())
 
 
 def test_knowledge_table_fills_as_rules_are_added(page):
@@ -355,7 +548,7 @@ def test_every_choice_parameter_is_a_select_of_its_choices(page):
 
 
 def test_every_parameter_has_an_input_with_the_paper_default():
-    assert set(app.MODEL_PARAMS) == set(PARAMETERS)
+    assert set(app.MODEL_PARAMS) == set(PARAMETERS) - {"knowledge"}  # the warm start has it
     model = app.PursuitAppModel(**_initial())
     defaults = PursuitModel().params
     assert {k: v for k, v in model.params.items() if k != "seed"} == {
@@ -403,8 +596,7 @@ def test_comparison_steps_both_models_on_the_same_seed(page):
     assert [m.steps for m in current.models.values()] == [1, 1]
     assert model.value.steps == 0  # the page-0 model is not stepped
     figures = _figures(rc)
-    assert figures["arena"].get("aria-label") == figures["arena 2"].get("aria-label")
-    assert figures["arena"].get("aria-label") == "arena at step 1"
+    assert [world["label"] for world in _worlds(rc)] == ["arena at step 1"] * 2
     both = figures["Searching predators and surrounded preys (Figure 4a vs 4b)"]
     for name in COMPARED_SERIES:
         assert len(_points(both, name)) == 2

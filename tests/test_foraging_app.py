@@ -8,12 +8,13 @@ import pytest
 
 pytest.importorskip("solara", reason="the app needs solara, one of seqq's dependencies")
 
+import ipyvue
 import ipyvuetify as v
 import solara
 from solara.components.datatable import DataTableWidget
 
 from models.foraging import PARAMETERS, ForagingModel
-from seqq.toolkit import model_params
+from seqq.toolkit import model_params, viz
 from seqq.toolkit.app import initial_values
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
@@ -51,14 +52,19 @@ def test_the_page_steps_the_model_and_draws_the_grid() -> None:
         m = model.value
         assert m.steps == 2
         rc.find(children=["Step: 2"]).assert_single()
+        (grid,) = [w.frame for w in rc.find(ipyvue.VueTemplate).widgets if hasattr(w, "frame")]
+        assert grid["label"] == "grid at step 2"
+        counts = {}
+        for mark in grid["agents"] + grid["layers"]:
+            counts[mark["name"]] = counts.get(mark["name"], 0) + len(viz.decode(grid, mark["xy"]))
+        assert counts["forager"] == m.n_robots
+        assert counts["food"] == int((m.food > 0).sum()) > 0
+        assert counts["nest"] == 1 and counts["target"] == m.n_targets
         shown = [w.unsafe_innerHTML for w in rc.find(solara.widgets.HTML).widgets]
-        (grid,) = [ET.fromstring(t) for t in shown if 'aria-label="grid at step 2"' in t]
-        marks = [e.get("class") for e in grid.iter()]
-        assert marks.count("forager") == m.n_robots
-        assert marks.count("food") == int((m.food > 0).sum()) > 0
-        assert marks.count("nest") == 1 and marks.count("target") == m.n_targets
         charts = {ET.fromstring(t).get("aria-label") for t in shown if t.startswith("<svg")}
         assert {app.ROBOTS.title, app.FOOD_CHART.title} <= charts
+        tabs = [w.children for w in rc.find(v.Tab).widgets]
+        assert tabs == [["Grid"], ["Knowledge"], ["Compare"]]
         rc.find(v.Tabs).widget.v_model = 1  # the inspector: the rules of R, then K
         tables = [w.total_length for w in rc.find(DataTableWidget).widgets]
         assert tables[:2] == [len(m.knowledge.rules), len(m.knowledge.targets)]

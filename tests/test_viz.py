@@ -1,8 +1,9 @@
 """The shared app components of :mod:`seqq.toolkit.viz`, on the foraging model (a toolkit model).
 
-The figures are SVG text: the tests parse it (it must be well-formed XML) and compare what it
-draws with the model. Components are rendered with ``solara.render`` inside
-``solara.AppLayout``, as Mesa's own tests/test_solara_viz.py does.
+The charts are SVG text: the tests parse it (it must be well-formed XML) and compare what it
+draws with the model. The world is the data its canvas is sent, decoded here. Components are
+rendered with ``solara.render`` inside ``solara.AppLayout``, as Mesa's own
+tests/test_solara_viz.py does.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import pytest
 
 pytest.importorskip("solara", reason="the app needs solara, one of seqq's dependencies")
 
+import ipyvue
 import ipyvuetify as v
 import solara
 from mesa.visualization.components import AgentPortrayalStyle
@@ -103,42 +105,61 @@ def test_a_chart_places_its_points_in_its_frame():
 
 
 # -- the world -------------------------------------------------------------------------------
+def _world(model, portrayal=PORTRAYAL, options=None, **kwargs) -> dict:
+    return viz.world_frame(model, portrayal, options, **kwargs)
+
+
+def _points(frame: dict, name: str) -> np.ndarray:
+    marks = [m for m in frame["agents"] + frame["layers"] if m["name"] == name]
+    return np.concatenate([viz.decode(frame, m["xy"]) for m in marks]) if marks else None
+
+
 def test_every_agent_is_drawn_at_its_cell_as_the_portrayal_says():
     model = ForagingModel(**_small())
     model.robots[1].carrying = True
-    figure = ET.fromstring(viz.world_svg(model, PORTRAYAL, size=200))
-    assert figure.get("aria-label") == "world at step 0"
-    marks = _marks(figure, "forager")
-    assert len(marks) == model.n_robots
-    scale = 200 / 10  # the frame runs from -0.5 to 9.5: cell (x, y) is centred at x, y
-    for robot, mark in zip(model.robots, marks, strict=True):
-        x, y = robot.cell.coordinate
-        assert _at(mark) == pytest.approx(
-            (36 + (x + 0.5) * scale, 10 + (9.5 - y) * scale), abs=0.06
-        )
-        assert mark.get("fill") == ("#ff0000" if robot.carrying else "#0000ff")
+    frame = _world(model)
+    assert frame["label"] == "world at step 0"
     assert viz.world_limits(model) == ((-0.5, 9.5), (-0.5, 9.5))
-    texts = {t.text for t in figure.iter(f"{SVG}text")}
-    assert {"robot", "target in K", "0", "8"} <= texts
+    assert (frame["xlim"], frame["ylim"]) == ([-0.5, 9.5], [-0.5, 9.5])
+    looks = {
+        fill: np.concatenate(
+            [viz.decode(frame, k["xy"]) for k in frame["agents"] if k["fill"] == fill]
+        )
+        for fill in ("#ff0000", "#0000ff")
+    }
+    for robot in model.robots:
+        points = looks["#ff0000" if robot.carrying else "#0000ff"]
+        assert np.abs(points - robot.cell.coordinate).max(axis=1).min() < 1e-3
+    assert sum(len(p) for p in looks.values()) == model.n_robots
+    assert {look["name"] for look in frame["agents"]} == {"forager"}
+    d, filled = viz.marker_path("s", 30)
+    assert {(look["path"], look["filled"]) for look in frame["agents"]} == {(d, filled)}
+    assert frame["xticks"] == [0, 2, 4, 6, 8]  # whole numbers on a grid
+    texts = {t.text for t in ET.fromstring(viz.legend_svg(PORTRAYAL, ())).iter(f"{SVG}text")}
+    assert {"robot", "target in K"} <= texts
 
 
 def test_targets_of_k_follow_their_switch_and_a_style_may_place_an_agent():
     model = ForagingModel(**_small())
     model.knowledge.targets.observe(0, 2.0, 3.0, 0)
-    shown = ET.fromstring(viz.world_svg(model, PORTRAYAL, {"targets": True}))
-    (square,) = _marks(shown, "target")
-    side = float(square.get("width"))
-    frame = svg.Frame(36, 10, viz.WORLD_PX, viz.WORLD_PX, (-0.5, 9.5), (-0.5, 9.5))
-    centre = (float(square.get("x")) + side / 2, float(square.get("y")) + side / 2)
-    assert centre == pytest.approx((frame.x(2.0), frame.y(3.0)), abs=0.1)
-    hidden = ET.fromstring(viz.world_svg(model, PORTRAYAL, {"targets": False}))
-    assert _marks(hidden, "target") == []
-    assert "target in K" not in {t.text for t in hidden.iter(f"{SVG}text")}
+    np.testing.assert_allclose(_points(_world(model, options={"targets": True}), "target"),
+                               [(2.0, 3.0)], atol=1e-3)  # fmt: skip
+    assert _points(_world(model, options={"targets": False}), "target") is None
+    hidden = viz.legend_svg(PORTRAYAL, (("targets", False),))
+    assert "target in K" not in {t.text for t in ET.fromstring(hidden).iter(f"{SVG}text")}
     placed = viz.Portrayal(
         lambda a, o: AgentPortrayalStyle(x=1.0, y=1.0, zorder=-a.unique_id), legend=lambda o: []
     )
-    marks = _marks(ET.fromstring(viz.world_svg(model, placed, {})), "forager")
-    assert {_at(m) for m in marks} == {(frame.x(1.0).round(1), frame.y(1.0).round(1))}
+    np.testing.assert_allclose(_points(_world(model, placed, {}), "forager"),
+                               [(1.0, 1.0)] * model.n_robots, atol=1e-3)  # fmt: skip
+
+
+def test_layers_cells_and_a_box_are_drawn_where_the_model_says():
+    food = np.zeros((10, 10))
+    food[2, 3], food[4, 5] = 1, 4
+    cells, nest = viz.cells(food, "green", 4, "food"), viz.box((4, 4), (6, 6), "brown", 2)
+    assert cells.points.tolist() == [[2, 3], [4, 5]] and cells.alpha.tolist() == [0.25, 1.0]
+    assert nest.points.tolist() == [[5, 5]] and nest.size == 2 and nest.fill is None
 
 
 def test_the_world_limits_of_a_continuous_space_are_its_walls():
@@ -147,6 +168,15 @@ def test_the_world_limits_of_a_continuous_space_are_its_walls():
     model = PursuitModel(seed=1, width=8.0, height=5.0)
     assert viz.world_limits(model) == ((0.0, 8.0), (0.0, 5.0))
     assert viz.position(model.preys[0]) == tuple(map(float, model.preys[0].position))
+    agents, points, names = viz.located(model)
+    assert [a.unique_id for a in agents] == [a.unique_id for a in model.agents]
+    np.testing.assert_array_equal(points, [a.position for a in agents])
+    assert names == ["predator"] * model.n_predators + ["prey"] * model.n_preys
+
+
+def _canvas(rc) -> dict:
+    (widget,) = [w for w in rc.find(ipyvue.VueTemplate).widgets if hasattr(w, "frame")]
+    return widget.frame
 
 
 def test_the_world_component_has_the_portrayals_switches():
@@ -156,9 +186,10 @@ def test_the_world_component_has_the_portrayals_switches():
     world = viz.make_world_component(PORTRAYAL)
     _, rc = solara.render(world(model), handle_error=False)
     try:
-        assert len(_marks(_figure(rc, "world at step 0"), "target")) == 1
+        assert len(_points(_canvas(rc), "target")) == 1
         rc.find(v.Checkbox, label="targets of K").widget.v_model = False
-        assert _marks(_figure(rc, "world at step 0"), "target") == []
+        assert _points(_canvas(rc), "target") is None
+        assert rc.find(v.Checkbox, label="trails").widgets == []  # a plain model records none
     finally:
         PORTRAYAL.switches["targets"][1].value = True
         rc.close()
@@ -281,7 +312,7 @@ def test_an_app_model_turns_text_into_numbers_and_pickles_as_its_own_class():
     for _ in range(3):
         model.step()
         copy.step()
-    assert viz.world_svg(copy, PORTRAYAL) == viz.world_svg(model, PORTRAYAL)
+    assert _world(copy, options={}) == _world(model, options={})
     frame = copy.datacollector.get_model_vars_dataframe()
     assert len(frame) == 7
 
@@ -302,13 +333,12 @@ def test_a_step_waits_for_a_reader():
 def page():
     comparison = viz.Comparison(PORTRAYAL, viz.Chart("pair", {"Delivered": "", "Carrying": ""}))
     inputs = {"seed": {"type": "InputText", "value": "5", "label": "seed"}, "n_robots": 4}
-    components = [
-        (viz.make_world_component(PORTRAYAL), 0),
-        (viz.TrialsChart, 0),
-        *viz.inspector_components(1),
-        *comparison.components(2),
-    ]
-    shown = viz.make_page(AppForaging, components=components, model_params=inputs, name="t")
+    pages = {
+        "World": [viz.make_world_component(PORTRAYAL), viz.TrialsChart],
+        "Knowledge": viz.inspector_components(),
+        "Compare": comparison.components(),
+    }
+    shown = viz.make_page(AppForaging, pages=pages, model_params=inputs, name="t")
     model = solara.reactive(AppForaging(**_small()))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -322,7 +352,8 @@ def test_a_page_steps_resets_and_inspects_its_model(page):
     assert rc.find(v.Checkbox, label="Use Threads").widget.v_model is True
     rc.find(v.Btn, children=["Step"]).widget.click()
     assert model.value.steps == 1
-    assert "world at step 1" in _figures(rc)
+    assert _canvas(rc)["label"] == "world at step 1"
+    assert [w.children for w in rc.find(v.Tab).widgets] == [["World"], ["Knowledge"], ["Compare"]]
     rc.find(v.Btn, children=["Reset"]).widget.click()
     assert model.value.steps == 0 and model.value.params["seed"] == 5
     assert model.value.n_robots == 4
@@ -344,6 +375,7 @@ def test_the_comparison_steps_both_algorithms_on_one_seed(page):
     rc.find(v.Btn, children=["Step both"]).widget.click()
     assert [m.steps for m in pair.models.values()] == [1, 1] and model.value.steps == 0
     figures = _figures(rc)
-    assert "world at step 1" in figures
+    worlds = [w.frame for w in rc.find(ipyvue.VueTemplate).widgets if hasattr(w, "frame")]
+    assert [w["label"] for w in worlds] == ["world at step 1"] * 2
     labels = {e.get("data-series") for e in _marks(figures["pair"], "series")}
     assert labels == {f"{a} {r}" for a in pair.models for r in ("delivered", "carrying")}

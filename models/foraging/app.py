@@ -1,19 +1,21 @@
 """The foraging model's Solara app: ``solara run models/foraging/app.py``.
 
-Mesa's ``SolaraViz`` with three pages, built from :mod:`seqq.toolkit.viz`:
+Three named pages, built from :mod:`seqq.toolkit.viz` around Mesa's controller:
 
-- **Page 0, the run.** The grid (food in green, the nest in brown, robots in blue, orange
-  while they carry food and ringed in black while K guides them; the patches in K as dashed
-  squares), the team's curves and the execution time of each finished trial.
-- **Page 1, the knowledge inspector.** The rules of R, the patches in K, each robot's
-  expertise and the sharing weights, and the settings of the running model.
-- **Page 2, side by side.** ``improved`` and ``conventional`` on one seed, stepped together.
+- **Grid.** The grid (food in green, the nest in brown, robots in blue, orange while they
+  carry food and ringed in black while K guides them; the patches in K as dashed squares;
+  optional trails), the team's curves and the execution time of each finished trial.
+- **Knowledge.** The rules of R, the patches in K, each robot's expertise and the sharing
+  weights, and the settings of the running model.
+- **Compare.** ``improved`` and ``conventional`` on one seed, stepped together.
 
-The sidebar has an input per parameter, made from the model's parameter table.
+The sidebar has Mesa's controller, an input per parameter, made from the model's parameter
+table, and the warm start from a knowledge file.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from typing import Any
 
@@ -27,6 +29,7 @@ __all__ = ["MODEL_PARAMS", "PORTRAYAL", "Page", "agent_portrayal", "page"]
 FOOD, NEST = "#2ca02c", "saddlebrown"
 
 
+@functools.cache  # one style per look: the world draws agents by look
 def robot_style(carrying: bool, guided: bool) -> AgentPortrayalStyle:
     """A robot: blue, orange while it carries food; a black edge while K guides it."""
     return AgentPortrayalStyle(
@@ -55,11 +58,11 @@ def legend(options: Mapping[str, bool]) -> list[tuple[str, viz.Mark]]:
     ]
 
 
-def layers(model: ForagingModel, frame: viz.Frame, options: Mapping[str, bool]) -> list[str]:
+def layers(model: ForagingModel, options: Mapping[str, bool]) -> list[viz.Layer]:
     """Food, shaded by the units a cell holds, and the nest's outline."""
     (nx, ny), r = model.nest, model.nest_radius + 0.5
-    nest = viz.box_svg(frame, (nx - r, ny - r), (nx + r, ny + r), NEST, 2.5, "nest")
-    return [viz.cells_svg(frame, model.food, FOOD, model.food_per_cell, "food"), nest]
+    nest = viz.box((nx - r, ny - r), (nx + r, ny + r), NEST, 2.5, "nest")
+    return [viz.cells(model.food, FOOD, model.food_per_cell, "food"), nest]
 
 
 def title(model: ForagingModel) -> str:
@@ -77,6 +80,7 @@ PORTRAYAL = viz.Portrayal(
     layers=layers,
     title=title,
     switches={"targets": ("patches in K", True)},
+    trail_colours={"forager": "royalblue"},
     name="grid",
     integer_ticks=True,
 )
@@ -106,17 +110,13 @@ class ForagingAppModel(viz.AppModel, ForagingModel):
     """:class:`ForagingModel` built from the app's inputs and stepped under a lock."""
 
 
-Page = viz.make_page(
+Page = viz.model_page(
     ForagingAppModel,
-    components=[
-        (viz.make_world_component(PORTRAYAL), 0),
-        (viz.make_chart_component(ROBOTS), 0),
-        (viz.make_chart_component(FOOD_CHART), 0),
-        (viz.TrialsChart, 0),
-        *viz.inspector_components(1),
-        *COMPARISON.components(2),
-    ],
+    PORTRAYAL,
+    [ROBOTS, FOOD_CHART],
+    COMPARISON,
     model_params=MODEL_PARAMS,
     name="Foraging: robots learning to bring food home",
+    world="Grid",
 )
 page = Page()

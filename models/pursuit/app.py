@@ -1,26 +1,31 @@
 """The pursuit model in the browser: ``solara run models/pursuit/app.py`` (or ``seqq app``).
 
-Mesa's ``SolaraViz`` with three pages, built from :mod:`seqq.toolkit.viz`:
+Three named pages, built from :mod:`seqq.toolkit.viz` around Mesa's controller:
 
-- **Page 0, the run.** The arena in the style of the paper's Figure 3 (predators are asterisks,
+- **Arena.** The arena in the style of the paper's Figure 3 (predators are asterisks,
   coloured by mode; preys are black dots, ringed green once surrounded; optional sensing
-  circles and the targets of K), searching predators and surrounded preys against steps
-  (Figure 4) and the execution time of each finished trial (Figure 6).
-- **Page 1, the knowledge inspector.** The rules of R, the targets of K, each robot's
-  expertise (eq. 12), the sharing weights (eq. 13) and the settings of the running model.
-- **Page 2, side by side.** ``improved`` and ``conventional`` on one seed, stepped together.
+  circles, the targets of K and each robot's trail), searching predators and surrounded
+  preys against steps (Figure 4) and the execution time of each finished trial (Figure 6).
+- **Knowledge.** The rules of R, the targets of K, each robot's expertise (eq. 12), the
+  sharing weights (eq. 13) and the settings of the running model.
+- **Compare.** ``improved`` and ``conventional`` on one seed, stepped together.
 
-The sidebar has one input per model parameter (:data:`models.pursuit.model.PARAMETERS`).
+The sidebar has Mesa's controller, one input per model parameter
+(:data:`models.pursuit.model.PARAMETERS`) and the warm start from a knowledge file.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
 from mesa.visualization.components import AgentPortrayalStyle
 
+from models.pursuit import kernel
 from models.pursuit.agents import Predator
+from models.pursuit.fast import LEARNING
 from models.pursuit.model import PARAMETERS, PursuitModel
 from seqq.toolkit import model_params, viz
 
@@ -31,6 +36,7 @@ MODE_COLOURS = {"tracking": "#d62728", "guided": "#ff7f0e", "searching": "#8c8c8
 ASTERISK = (6, 2, 0)  # a six-armed asterisk, the paper's predator marker
 
 
+@functools.cache  # one style per look: the world draws agents by look
 def predator_style(mode: str | None = None) -> AgentPortrayalStyle:
     """A predator: an asterisk, coloured by ``mode`` (None: red, as in the paper)."""
     paint = "red" if mode is None else MODE_COLOURS[mode]
@@ -55,12 +61,24 @@ def legend(options: Mapping[str, bool]) -> list[tuple[str, viz.Mark]]:
     return rows + [("sensing radius", viz.sensing_mark)] * options["circles"]
 
 
-def layers(model: PursuitModel, frame: viz.Frame, options: Mapping[str, bool]) -> list[str]:
+def layers(model: PursuitModel, options: Mapping[str, bool]) -> list[viz.Layer]:
     """The sensing circles, cut at the walls, and a ring round every surrounded prey."""
-    circles = viz.circles_svg(frame, map(viz.position, model.agents), model.sensing_radius)
-    caught = [viz.position(prey) for prey in model.preys if prey.surrounded]
-    rings = [viz.ring_svg(frame.x(x), frame.y(y)) for x, y in caught]
-    return [circles] * options["circles"] + rings
+    rings = viz.rings(viz.position(prey) for prey in model.preys if prey.surrounded)
+    if not options["circles"]:
+        return [rings]
+    return [viz.circles(viz.located(model)[1], model.sensing_radius), rings]
+
+
+def targets(model: PursuitModel) -> np.ndarray:
+    """The targets of K, read from the compiled engine's arrays while they hold the newest.
+
+    ``model.knowledge`` would first bring the whole learning state over from the engine
+    (130 ms at 2,000 predators) and the next step would copy it back.
+    """
+    fast = model._fast
+    if fast is None or LEARNING not in fast.ahead:
+        return viz.known_targets(model)
+    return fast.target_xy[fast.target_fields[:, kernel.K_IN] != 0]
 
 
 def title(model: PursuitModel) -> str:
@@ -81,6 +99,8 @@ PORTRAYAL = viz.Portrayal(
         "modes": ("colour by mode", True),
         "targets": ("targets of K", True),
     },
+    targets=targets,
+    trail_colours={"predator": "#d62728", "prey": "black"},
     name="arena",
 )
 
@@ -104,28 +124,13 @@ COMPARED = viz.Chart(
 )
 COMPARISON = viz.Comparison(PORTRAYAL, COMPARED, ("improved", "conventional"))
 
-# -- the sidebar: short labels (a slider shares its row with its label), slider ranges ------
-LABELS = {
-    "n_predators": "predators", "n_preys": "preys", "alpha": "α learning rate",
-    "gamma": "γ discount", "epsilon": "ε in trial 1", "epsilon_decay": "ε decay / trial",
-    "epsilon_min": "ε minimum", "reward_approach": "reward: nearer",
-    "reward_away": "reward: away", "n_trials": "trials", "max_trial_steps": "steps / trial max",
-    "surround": "surround rule", "max_step": "predator step", "n_sectors": "sectors",
-    "frame": "sector frame", "share_every": "WSS every n trials",
-    "expertise": "expertise measure", "target_ttl": "target TTL (steps)",
-    "closing_step": "closing step after the last trial",
-    "knowledge": "warm start from knowledge file", "resume": "resume the saved run",
-    "step_data": "per-step rows kept",
-}  # fmt: skip
+#: The sliders' spans where the table's range is too wide for one (a value outside can be typed).
 SLIDERS = {
-    "n_predators": (1, 60, 1), "n_preys": (1, 12, 1), "width": (4.0, 30.0, 1.0),
-    "height": (4.0, 30.0, 1.0), "sensing_radius": (0.1, 4.0, 0.1), "max_step": (0.1, 2.0, 0.1),
-    "prey_step": (0.0, 2.0, 0.1), "min_distance": (0.0, 1.5, 0.05), "n_sectors": (2, 16, 1),
-    "alpha": (0.0, 1.0, 0.01), "gamma": (0.0, 1.0, 0.01), "epsilon": (0.0, 1.0, 0.01),
-    "epsilon_decay": (0.5, 1.0, 0.01), "epsilon_min": (0.0, 0.5, 0.01),
+    "n_predators": (1, 2000, 1), "n_preys": (1, 400, 1), "width": (4.0, 100.0, 1.0),
+    "height": (4.0, 100.0, 1.0), "sensing_radius": (0.1, 4.0, 0.1), "max_step": (0.1, 2.0, 0.1),
+    "prey_step": (0.0, 2.0, 0.1), "min_distance": (0.0, 1.5, 0.05),
     "reward_approach": (-1.0, 1.0, 0.05), "reward_away": (-1.0, 1.0, 0.05),
     "n_trials": (1, 200, 1), "max_trial_steps": (10, 2000, 10), "share_every": (1, 20, 1),
-    "impressibility": (0.0, 1.0, 0.05),
 }  # fmt: skip
 #: What a user reaches for first comes first.
 ORDER = (
@@ -136,9 +141,7 @@ ORDER = (
     "target_ttl", "closing_step",
 )  # fmt: skip
 #: Mesa's ``model_params``: one input per model parameter; numbers without a slider are text.
-MODEL_PARAMS = model_params(
-    PARAMETERS, SLIDERS, leave_out=(), labels=LABELS, order=ORDER, text=True
-)
+MODEL_PARAMS = model_params(PARAMETERS, SLIDERS, order=ORDER, text=True)
 
 
 def prey_number(model: PursuitModel, key: int) -> int:
@@ -150,17 +153,13 @@ class PursuitAppModel(viz.AppModel, PursuitModel):
     """:class:`PursuitModel` built from the app's inputs and stepped under a lock."""
 
 
-COMPONENTS = [
-    (viz.make_world_component(PORTRAYAL), 0),
-    (viz.make_chart_component(FIGURE4), 0),
-    (viz.TrialsChart, 0),
-    *viz.inspector_components(1, number=prey_number),
-    *COMPARISON.components(2),
-]
-Page = viz.make_page(
+Page = viz.model_page(
     PursuitAppModel,
-    components=COMPONENTS,
+    PORTRAYAL,
+    [FIGURE4],
+    COMPARISON,
     model_params=MODEL_PARAMS,
     name="Pursuit: sequential Q-learning with knowledge sharing (Song et al. 2014)",
+    number=prey_number,
 )
 page = Page()

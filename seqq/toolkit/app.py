@@ -37,12 +37,11 @@ def model_params(
             unbounded or wider than a million needs one here, or it is left out.
         fixed: ``name -> value`` for parameters the page does not offer (passed as they are).
         leave_out: Parameters not offered and not passed (they keep their defaults).
-        labels: ``name -> label`` (default: the name with spaces for underscores). Keep them
-            short: a long label squeezes Mesa's slider away.
+        labels: ``name -> label`` (default: the table's one-line meaning, ``Param.help``).
         order: Names shown first, in this order; the rest follow in the table's order.
-        text: Give a text input to every number that has no entry in ``ranges`` or may be
-            None, and to every other parameter with no input (default False: such numbers
-            take the table's range, or are left out). :func:`from_text` reads them.
+        text: Give a text input to every number that may be None or has no slider (no entry
+            in ``ranges`` and no finite table range), and to every other parameter with no
+            input (default False: such numbers are left out). :func:`from_text` reads them.
 
     Returns:
         ``name -> input``, then the fixed values.
@@ -57,7 +56,7 @@ def model_params(
         param = table[name]
         if name in skip:
             continue
-        label = labels.get(name, name.replace("_", " "))
+        label = labels.get(name, param.help)
         if param.choices is not None:
             params[name] = {
                 "type": "Select",
@@ -67,7 +66,7 @@ def model_params(
             }
         elif param.kind is bool:
             params[name] = {"type": "Checkbox", "value": param.default, "label": label}
-        elif text and (param.allow_none or name not in ranges):
+        elif text and (param.allow_none or (name not in ranges and _table_range(param) is None)):
             # Solara's text input gives a string; from_text turns it into a number
             hint = " (empty: none)" if param.allow_none else ""
             value = "" if param.default is None else str(param.default)

@@ -53,8 +53,8 @@ class Pair:
 
 #: Steps per click (and per tick of play) on the comparison page.
 STEPS_PER_TICK = [1, 5, 25, 100]
-#: The comparison page's worlds are smaller: the controls share a grid cell with the first.
-COMPARE_WORLD_PX = 250
+#: The comparison page's worlds are at most this high (pixels), so that both fit a window.
+COMPARE_WORLD_PX = 420
 
 
 class Comparison:
@@ -83,10 +83,9 @@ class Comparison:
         self.pair: solara.Reactive[Pair | None] = solara.reactive(None)
         self.tick = solara.reactive(0)
 
-    def components(self, page: int = 2) -> list[tuple[Callable, int]]:
+    def components(self) -> list[Callable]:
         """The controls with the first world, the second world, the chart and the trials."""
-        parts = [self._controls(), self._second(), self._chart(), self._trials()]
-        return [(part, page) for part in parts]
+        return [self._controls(), self._second(), self._chart(), self._trials()]
 
     def _world(self) -> Callable:
         portrayal, tick = self.portrayal, self.tick
@@ -135,7 +134,7 @@ class Comparison:
             steps = next(iter(current.models.values())).steps
             idle = not current.running
             with solara.Column(gap="2px"):
-                with solara.Row(gap="6px", style={"align-items": "center"}):
+                with solara.Row(gap="6px", style={"align-items": "center", "flex-wrap": "wrap"}):
                     solara.Button("New pair", color="primary", on_click=renew, small=True)
                     solara.Button(
                         "❚❚" if playing.value else "▶",

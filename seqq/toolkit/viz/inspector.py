@@ -39,6 +39,7 @@ __all__ = [
     "rules_frame",
     "settings_frame",
     "sharing_svg",
+    "target_number",
     "targets_frame",
 ]
 
@@ -75,11 +76,12 @@ def rules_frame(model: Any) -> pd.DataFrame:
     )
 
 
-def _target_number(model: Any, key: int) -> int:
+def target_number(model: Any, key: int) -> int:
+    """A target of K is numbered from 1: its key plus 1."""
     return key + 1
 
 
-def targets_frame(model: Any, number: Callable[[Any, int], Any] = _target_number) -> pd.DataFrame:
+def targets_frame(model: Any, number: Callable[[Any, int], Any] = target_number) -> pd.DataFrame:
     """The knowledge base K (eq. 1): each target's last seen position, moving flag and step.
 
     ``number(model, key)`` names the target of K's key ``key`` (default: ``key + 1``).
@@ -235,7 +237,7 @@ def RulesTable(model: Any) -> None:
         solara.DataFrame(frame, items_per_page=10)
 
 
-def make_knowledge_component(number: Callable[[Any, int], Any] = _target_number) -> Callable:
+def make_knowledge_component(number: Callable[[Any, int], Any] = target_number) -> Callable:
     """A component: the knowledge base K, the download of the knowledge, the expertise.
 
     ``number(model, key)`` names the target of K's key ``key``; below the download, each
@@ -300,19 +302,16 @@ RULES_CHART = Chart(
 )
 
 
-def inspector_components(
-    page: int = 1, number: Callable[[Any, int], Any] = _target_number
-) -> list[tuple[Callable, int]]:
-    """The knowledge inspector's components, on ``page``.
+def inspector_components(number: Callable[[Any, int], Any] = target_number) -> list[Callable]:
+    """The knowledge inspector's components.
 
     The rules of R, K (its targets named by ``number``) with the download and the expertise,
     the number of rules against steps, the settings and the sharing weights.
     """
-    parts = [
+    return [
         RulesTable,
         make_knowledge_component(number),
         make_chart_component(RULES_CHART),
         SettingsTable,
         SharingWeights,
     ]
-    return [(part, page) for part in parts]

@@ -4,8 +4,10 @@
 
 from __future__ import annotations
 
+import concurrent.futures
 import functools
 import os
+import sys
 import threading
 from collections.abc import Callable, Mapping, Sequence
 from contextlib import AbstractContextManager, nullcontext
@@ -14,11 +16,24 @@ from typing import Any
 import mesa
 import pandas as pd
 import solara
-from mesa.visualization import SolaraViz
+import solara.lab
+from mesa.visualization.solara_viz import ModelController, ShowSteps
 
 from seqq.toolkit.app import from_text, initial_values
+from seqq.toolkit.viz.controls import NumberInput, ParameterInputs, WarmStart
+from seqq.toolkit.viz.trails import Trails
 
-__all__ = ["AppModel", "aligned", "make_page", "note", "reading", "scrolling", "show"]
+__all__ = [
+    "AppModel",
+    "Pages",
+    "aligned",
+    "make_page",
+    "note",
+    "reading",
+    "scrolling",
+    "show",
+    "untraced",
+]
 
 
 # Reacton's own fast renderer (opt in with REACTON_FAST=1; reacton reads it for each new
@@ -55,6 +70,23 @@ def aligned(columns: Mapping[str, Any]) -> dict[str, list]:
     return {name: v[:n] for name, v in copies.items()}
 
 
+#: Where :func:`untraced` makes figures: one thread, outside Solara's tracing.
+_DRAWER = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="seqq-draw")
+
+
+def untraced(make: Callable[..., Any], *args: Any) -> Any:
+    """``make(*args)``, in a thread that Python does not trace.
+
+    Under "Use Threads", Mesa redraws the page from a ``solara.use_thread`` thread, which
+    traces every line of Python so that it can be cancelled: a frame of 2,400 robots took 17
+    ms there against 7 ms untraced (docs/app.md). Making it in a plain thread, while the
+    redraw waits, costs a hand-over of well under a millisecond.
+    """
+    if sys.gettrace() is None:
+        return make(*args)
+    return _DRAWER.submit(make, *args).result()
+
+
 class AppModel:
     """A mixin for the app's model class: built from the app's inputs, stepped under a lock.
 
@@ -67,6 +99,8 @@ class AppModel:
 
     Attributes:
         lock: Held for the whole of a step, and while the page reads the model.
+        trails: The agents' last positions, recorded after every step while the page's
+            trails are on.
     """
 
     PARAMETERS: Mapping[str, Any]
@@ -74,13 +108,15 @@ class AppModel:
 
     def __init__(self, **kwargs: Any) -> None:
         self.lock = threading.RLock()
+        self.trails = Trails()
         super().__init__(**from_text(type(self).PARAMETERS, kwargs))
         self.datacollector.__class__ = _snapshot_class(type(self.datacollector))
 
     def step(self) -> None:
-        """One step of the model, holding :attr:`lock`."""
+        """One step of the model, holding :attr:`lock`; then the trails' record."""
         with self.lock:
             super().step()
+            self.trails.record(self)
 
     def __getstate__(self) -> dict:
         state = dict(super().__getstate__())
@@ -106,20 +142,80 @@ def reading(model: Any) -> AbstractContextManager:
     return getattr(model, "lock", None) or nullcontext()
 
 
+#: Mesa's controller settings: ``name -> (label, min, max, step)`` of its sliders.
+CONTROLS = {
+    "play": ("Play interval (ms)", 1, 500, 1),
+    "render": ("Render interval (steps)", 1, 100, 2),
+}
+#: A page's first item (the world) takes three fifths of the width, the others stack in the
+#: rest; below 960 px they all stack.
+LEAD, REST = "flex: 3 1 520px; min-width: 0", "flex: 2 1 420px; min-width: 0"
+
+
+@solara.component
+def Controls(
+    model: solara.Reactive,
+    values: solara.Reactive[dict],
+    play: solara.Reactive[int],
+    render: solara.Reactive[int],
+    threads: solara.Reactive[bool],
+) -> None:
+    """Mesa's controller (Reset, Play/Pause, Step) with its intervals, each value shown."""
+    for key, reactive in (("play", play), ("render", render)):
+        label, low, high, step = CONTROLS[key]
+        spec = {"type": "SliderInt", "min": low, "max": high, "step": step}
+
+        def set_value(value: int, reactive: solara.Reactive = reactive, label: str = label,
+                      low: int = low) -> str | None:  # fmt: skip
+            if value < low:
+                return f"{label} must be at least {low}, actual value: {value}"
+            reactive.value = value
+            return None
+
+        NumberInput(label, reactive.value, set_value, spec)
+    if threads.value:
+        solara.Text("Increase play interval to avoid skipping plots")
+    solara.Checkbox(label="Use Threads", value=threads)
+    ModelController(
+        model,
+        model_parameters=values,
+        play_interval=play,
+        render_interval=render,
+        use_threads=threads,
+    )
+
+
+@solara.component
+def Pages(pages: Mapping[str, Sequence[Callable]], model: Any) -> None:
+    """Named tabs: the first component on the left, the others beside it (the open tab only)."""
+    with solara.lab.Tabs(lazy=True):
+        for title, (lead, *rest) in pages.items():
+            with solara.lab.Tab(title), solara.Row(gap="12px", style={"flex-wrap": "wrap"}):
+                with solara.Div(style=LEAD):
+                    lead(model)
+                with solara.Column(gap="12px", style=REST):
+                    for part in rest:
+                        part(model)
+
+
 def make_page(
     model_class: type,
     *,
-    components: Sequence[tuple[Callable, int]],
+    pages: Mapping[str, Sequence[Callable]],
     model_params: Mapping[str, Any],
     name: str,
     use_threads: bool = True,
 ) -> Callable:
-    """The app's page: Mesa's ``SolaraViz``, with a model of its own for each session.
+    """The app's page: Mesa's controller in the sidebar, named pages, a model per session.
+
+    Mesa 3.3's ``SolaraViz`` numbers its pages ("Page 0") and its sliders show no value, so the
+    page is built from Solara and Mesa's own ``ModelController`` and ``ShowSteps``: Step,
+    Play, Pause, Reset and the intervals behave as in ``SolaraViz``.
 
     Args:
         model_class: Built from the inputs' starting values (best an :class:`AppModel`).
-        components: ``(component, page)`` pairs, as ``SolaraViz`` takes them.
-        model_params: The sidebar's inputs.
+        pages: ``title -> components``, each called with the model and redrawn as it steps.
+        model_params: The sidebar's inputs (``seqq.toolkit.model_params``).
         name: The page's title.
         use_threads: Mesa's "Use Threads", ticked (default): Play steps on time while the
             page is drawn in another thread (a redraw takes 10-20 ms); unticked, each step
@@ -131,14 +227,25 @@ def make_page(
 
     @solara.component
     def Page(model: solara.Reactive | None = None) -> None:
-        own = solara.use_memo(lambda: model_class(**initial_values(model_params)), [])
-        SolaraViz(
-            model if model is not None else own,
-            components=list(components),
-            model_params=dict(model_params),
-            name=name,
-            use_threads=use_threads,
-        )
+        start = solara.use_memo(lambda: initial_values(model_params), [])
+        own = solara.use_reactive(solara.use_memo(lambda: model_class(**start), []))
+        current = model if model is not None else own
+        values = solara.use_reactive(dict(start))
+        play, render = solara.use_reactive(100), solara.use_reactive(1)
+        threads = solara.use_reactive(use_threads)
+        with solara.AppBar():
+            solara.AppBarTitle(name)
+            solara.lab.ThemeToggle()
+        with solara.Sidebar(), solara.Column():
+            with solara.Card("Controls"):
+                Controls(current, values, play, render, threads)
+            with solara.Card("Information"):
+                ShowSteps(current.value)
+            with solara.Card("Model parameters (on Reset)"):
+                ParameterInputs(model_class, model_params, values)
+            with solara.Card("Warm start"):
+                WarmStart(current, values, model_class)
+        Pages(pages, current.value)
 
     return Page
 

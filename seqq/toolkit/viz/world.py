@@ -1,29 +1,33 @@
-"""The world as SVG: a continuous space or a Mesa grid, drawn as a :class:`Portrayal` says."""
+"""The world on a canvas: a continuous space or a Mesa grid, drawn as a :class:`Portrayal` says.
+
+The server sends each frame as compact data (:func:`world_frame`): every agent's position as
+two 16-bit integers in base64, grouped by look, and the layers under the agents (sensing
+circles, rings, cells, the targets of K, trails) the same way. The browser draws it on a
+canvas (``world.vue``) that takes the width of the page and the height of the window. A frame
+of 2,400 robots is about 13 kB and takes a few milliseconds to build, where the SVG it
+replaces was 837 kB and took 18 ms (docs/app.md). The legend stays SVG: it does not change.
+"""
 
 # ruff: noqa: N802 - Solara components are named like classes, as in Mesa
 
 from __future__ import annotations
 
+import base64
 import functools
 import math
 from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import solara
+from matplotlib.ticker import MaxNLocator
 from mesa.visualization.components import AgentPortrayalStyle
 from mesa.visualization.utils import update_counter
 
-from seqq.toolkit.viz.session import reading, show
-from seqq.toolkit.viz.svg import (
-    FONT,
-    PX_PER_POINT,
-    Frame,
-    axes_svg,
-    colour,
-    marker_path,
-    svg,
-)
+from seqq.toolkit.viz.session import reading, untraced
+from seqq.toolkit.viz.svg import FONT, PX_PER_POINT, colour, marker_path, svg
+from seqq.toolkit.viz.trails import BREAK, Trails, located
 
 __all__ = [
     "LEGEND_PX",
@@ -32,30 +36,30 @@ __all__ = [
     "SURROUND_COLOUR",
     "TARGET_COLOUR",
     "TARGET_PX",
-    "WORLD_PX",
+    "Layer",
     "Mark",
     "Portrayal",
     "agent_mark",
-    "box_svg",
-    "cells_svg",
-    "circles_svg",
+    "box",
+    "cells",
+    "circles",
+    "decode",
     "default_title",
     "draw_world",
+    "known_targets",
+    "legend_svg",
     "make_world_component",
-    "mark_svg",
-    "position",
     "ring_mark",
-    "ring_svg",
+    "rings",
     "sensing_mark",
     "swatch",
-    "target_svg",
+    "world_frame",
     "world_limits",
-    "world_svg",
 ]
 
-#: Side of the world's square plot area, pixels (the page's grid cell is about 390 px high).
-WORLD_PX = 290
-#: Width of the legend right of the world, pixels.
+#: Pixels per unit at which markers have their full size: the paper's 10 x 10 arena in 290 px.
+FULL_SCALE = 29.0
+#: Width of the legend beside the world, pixels.
 LEGEND_PX = 130
 SURROUND_COLOUR = "#2ca02c"
 SENSING_COLOUR = "#1f77b4"
@@ -63,6 +67,8 @@ TARGET_COLOUR = "#9467bd"
 #: Rings and target squares, as wide as a matplotlib scatter of 320 and 140 points².
 RING_PX = math.sqrt(320) * PX_PER_POINT / 2
 TARGET_PX = math.sqrt(140) * PX_PER_POINT
+#: Trail lengths the slider offers (steps).
+TRAIL_STEPS = (2, 200)
 _MESA_STYLE = AgentPortrayalStyle()
 
 #: A legend row's mark: drawn centred on pixel ``(x, y)``.
@@ -75,7 +81,8 @@ def _style(style: AgentPortrayalStyle, name: str) -> Any:
     return getattr(_MESA_STYLE, name) if value is None else value
 
 
-def mark_svg(style: AgentPortrayalStyle, x: float, y: float, name: str = "agent") -> str:
+# -- the legend (SVG, drawn once per set of switches) ----------------------------------------
+def mark_svg(style: AgentPortrayalStyle, x: float, y: float, name: str = "legend") -> str:
     """A marker drawn as ``style`` says (marker, size, colour, edge, width, alpha) at pixels."""
     d, filled = marker_path(_style(style, "marker"), _style(style, "size"))
     fill = colour(_style(style, "color"))
@@ -90,29 +97,15 @@ def mark_svg(style: AgentPortrayalStyle, x: float, y: float, name: str = "agent"
 
 def agent_mark(style: AgentPortrayalStyle) -> Mark:
     """The legend mark of an agent drawn as ``style`` says."""
-    return functools.partial(mark_svg, style, name="legend")
-
-
-def ring_svg(x: float, y: float, name: str = "surrounded") -> str:
-    """A green ring round pixel ``(x, y)`` (the pursuit's surrounded prey)."""
-    return (
-        f'<circle class="{name}" cx="{x:.1f}" cy="{y:.1f}" r="{RING_PX:.1f}" fill="none" '
-        f'stroke="{SURROUND_COLOUR}" stroke-width="2.75"/>'
-    )
-
-
-def target_svg(x: float, y: float, name: str = "target") -> str:
-    """A dashed square on pixel ``(x, y)``: a target of K."""
-    return (
-        f'<rect class="{name}" x="{x - TARGET_PX / 2:.1f}" y="{y - TARGET_PX / 2:.1f}" '
-        f'width="{TARGET_PX:.1f}" height="{TARGET_PX:.1f}" fill="none" '
-        f'stroke="{TARGET_COLOUR}" stroke-width="1.5" stroke-dasharray="4 2"/>'
-    )
+    return functools.partial(mark_svg, style)
 
 
 def ring_mark(x: float, y: float) -> str:
     """The legend mark of the rings."""
-    return ring_svg(x, y, "legend")
+    return (
+        f'<circle cx="{x:.1f}" cy="{y:.1f}" r="{RING_PX:.1f}" fill="none" '
+        f'stroke="{SURROUND_COLOUR}" stroke-width="2.75"/>'
+    )
 
 
 def sensing_mark(x: float, y: float) -> str:
@@ -123,6 +116,19 @@ def sensing_mark(x: float, y: float) -> str:
     )
 
 
+def _target_mark(x: float, y: float) -> str:
+    side = TARGET_PX
+    return (
+        f'<rect x="{x - side / 2:.1f}" y="{y - side / 2:.1f}" width="{side:.1f}" '
+        f'height="{side:.1f}" fill="none" stroke="{TARGET_COLOUR}" stroke-width="1.5" '
+        'stroke-dasharray="4 2"/>'
+    )
+
+
+def _trail_mark(x: float, y: float) -> str:
+    return f'<path d="M{x - 9:.1f} {y + 4:.1f}q9 -12 18 -4" fill="none" stroke="grey"/>'
+
+
 def swatch(fill: str, stroke: str = "none", width: float = 1.0) -> Mark:
     """A legend mark: a square of ``fill`` with an edge of ``stroke``."""
     return lambda x, y: (
@@ -131,51 +137,81 @@ def swatch(fill: str, stroke: str = "none", width: float = 1.0) -> Mark:
     )
 
 
-def circles_svg(frame: Frame, points: Iterable[Any], radius: float, name: str = "sensing") -> str:
-    """A circle of ``radius`` (data units) round every point, clipped to the frame (the walls)."""
-    left, top, width, height = frame.left, frame.top, frame.width, frame.height
-    clip = f"walls-{width:g}x{height:g}"
-    r = radius * frame.scale
-    return (
-        f'<clipPath id="{clip}"><rect x="{left}" y="{top}" width="{width:.1f}" '
-        f'height="{height:.1f}"/></clipPath><g clip-path="url(#{clip})" fill="none" '
-        f'stroke="{SENSING_COLOUR}" stroke-width="0.75" stroke-opacity="0.35">'
-        + "".join(
-            f'<circle class="{name}" cx="{frame.x(x):.1f}" cy="{frame.y(y):.1f}" r="{r:.1f}"/>'
-            for x, y in points
-        )
-        + "</g>"
-    )
+# -- the layers under the agents ---------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class Layer:
+    """Marks of one kind under the agents, one per point.
+
+    Attributes:
+        kind: ``"circle"`` (``size`` is the radius) or ``"square"`` (``size`` is the side).
+        points: ``(n, 2)`` data coordinates.
+        size: In data units, or in pixels when ``unit`` is ``"px"``.
+        name: What the browser counts them as (``data-drawn``) and the tests look for.
+        fill: A matplotlib colour, or None for none.
+        stroke: A matplotlib colour, or None for none.
+        width: Line width, pixels.
+        opacity: Of the whole layer.
+        alpha: Per point, from 0 to 1 (None: all opaque), times ``opacity``.
+        dash: A canvas line dash (pixels on, off).
+        unit: ``"data"`` or ``"px"``.
+    """
+
+    kind: str
+    points: Any
+    size: float
+    name: str
+    fill: str | None = None
+    stroke: str | None = None
+    width: float = 1.0
+    opacity: float = 1.0
+    alpha: Any = None
+    dash: tuple[float, ...] = ()
+    unit: str = "data"
 
 
-def cells_svg(frame: Frame, values: np.ndarray, fill: str, top: float, name: str = "cell") -> str:
+def circles(points: Iterable[Any], radius: float, name: str = "sensing") -> Layer:
+    """A circle of ``radius`` (data units) round every point, cut at the walls (sensing)."""
+    return Layer("circle", _array(points), radius, name, stroke=SENSING_COLOUR, width=0.75,
+                 opacity=0.35)  # fmt: skip
+
+
+def rings(points: Iterable[Any], name: str = "surrounded") -> Layer:
+    """A green ring round every point (the pursuit's surrounded preys)."""
+    return Layer("circle", _array(points), RING_PX, name, stroke=SURROUND_COLOUR, width=2.75,
+                 unit="px")  # fmt: skip
+
+
+def cells(values: np.ndarray, fill: str, top: float, name: str = "cell") -> Layer:
     """A square per grid cell ``(x, y)`` whose value is above 0, shaded by ``value / top``."""
-    side, paint = frame.scale, colour(fill)
-    return "".join(
-        f'<rect class="{name}" x="{frame.x(x - 0.5):.1f}" y="{frame.y(y + 0.5):.1f}" '
-        f'width="{side:.1f}" height="{side:.1f}" fill="{paint}" '
-        f'fill-opacity="{min(1.0, values[x, y] / top):.3f}"/>'
-        for x, y in zip(*np.nonzero(values > 0), strict=True)
-    )
+    x, y = np.nonzero(values > 0)
+    alpha = np.minimum(1.0, values[x, y] / top)
+    return Layer("square", np.c_[x, y], 1.0, name, fill=colour(fill), alpha=alpha)
 
 
-def box_svg(
-    frame: Frame,
-    low: tuple[float, float],
-    high: tuple[float, float],
-    stroke: str,
-    width: float = 1.0,
-    name: str = "box",
-) -> str:
-    """The outline of the rectangle from data point ``low`` to ``high``."""
-    return (
-        f'<rect class="{name}" x="{frame.x(low[0]):.1f}" y="{frame.y(high[1]):.1f}" '
-        f'width="{(high[0] - low[0]) * frame.scale:.1f}" '
-        f'height="{(high[1] - low[1]) * frame.scale:.1f}" fill="none" '
-        f'stroke="{colour(stroke)}" stroke-width="{width:g}"/>'
-    )
+def box(low: tuple[float, float], high: tuple[float, float], stroke: str, width: float = 1.0,
+        name: str = "box") -> Layer:  # fmt: skip
+    """The outline of the square from data point ``low`` to ``high`` (a nest)."""
+    side = max(high[0] - low[0], high[1] - low[1])
+    centre = [((low[0] + high[0]) / 2, (low[1] + high[1]) / 2)]
+    return Layer("square", np.asarray(centre), side, name, stroke=colour(stroke), width=width)
 
 
+def _targets(points: np.ndarray) -> Layer:
+    return Layer("square", points, TARGET_PX, "target", stroke=TARGET_COLOUR, width=1.5,
+                 dash=(4, 2), unit="px")  # fmt: skip
+
+
+def _array(points: Iterable[Any]) -> np.ndarray:
+    out = np.asarray(list(points) if not isinstance(points, np.ndarray) else points, float)
+    return out.reshape(-1, 2)
+
+
+def known_targets(model: Any) -> np.ndarray:
+    """The last known position of every target in K, ``(n, 2)``."""
+    return _array((t["x"], t["y"]) for t in model.knowledge.targets.records())
+
+
+# -- the model's world ---------------------------------------------------------------------
 def world_limits(model: Any) -> tuple[tuple[float, float], tuple[float, float]]:
     """The x and y range of the model's world: Mesa's grid (cells centred on integers) or space."""
     grid = getattr(model, "grid", None)
@@ -186,13 +222,6 @@ def world_limits(model: Any) -> tuple[tuple[float, float], tuple[float, float]]:
     return (x0, x1), (y0, y1)
 
 
-def position(agent: Any) -> tuple[float, float]:
-    """Where an agent is: its cell's coordinate on a grid, else its position."""
-    cell = getattr(agent, "cell", None)
-    x, y = cell.coordinate if cell is not None else agent.position
-    return float(x), float(y)
-
-
 def default_title(model: Any) -> str:
     """The algorithm, trial, step of the trial and epsilon."""
     return (
@@ -201,7 +230,7 @@ def default_title(model: Any) -> str:
     )
 
 
-def _no_layers(model: Any, frame: Frame, options: Mapping[str, bool]) -> list[str]:
+def _no_layers(model: Any, options: Mapping[str, bool]) -> list[Layer]:
     return []
 
 
@@ -212,20 +241,28 @@ class Portrayal:
         agent: ``agent(agent, options) -> AgentPortrayalStyle``, as Mesa's
             ``agent_portrayal`` but also given the display switches (``name -> on``). A style
             with ``x`` and ``y`` places the agent itself; otherwise it is drawn at its cell or
-            position. Its marks have the class of the agent's type in lower case (the type
-            ``model.agents_by_type`` files it under).
+            position. Its marks are counted under the name of the agent's type in lower case
+            (the type ``model.agents_by_type`` files it under). Return the same style object
+            for agents that look the same (cache it): agents are drawn by look.
         legend: ``legend(options) -> [(label, mark)]``, the rows of the legend (the targets
-            of K are added when they are shown).
-        layers: ``layers(model, frame, options) -> [svg]``, drawn under the agents (cells,
-            rings, sensing circles); the helpers of this module draw them.
+            of K and the trails are added when they are shown).
+        layers: ``layers(model, options) -> [Layer]``, drawn under the agents (cells, rings,
+            sensing circles); :func:`circles`, :func:`rings`, :func:`cells` and :func:`box`
+            make them.
         title: ``title(model) -> str``, shown above the world (default :func:`default_title`).
         switches: ``name -> (label, default)``: the checkboxes above the world. A switch
             named ``targets`` shows the targets of K (without one they are always shown).
-        name: The world's name; its SVG is labelled "NAME at step N".
+        targets: ``targets(model) -> (n, 2) array``, where K's targets were last seen
+            (default :func:`known_targets`).
+        trail_colours: The colour of each agent type's trail (by its lower-case name; grey
+            where missing).
+        name: The world's name; the canvas is labelled "NAME at step N".
         integer_ticks: Whole-number ticks (a grid).
 
     Attributes:
         switches: ``name -> (label, reactive)``; the reactives are per browser session.
+        trails: Draw the trails (a reactive, off at first).
+        trail_steps: The trails' length in steps (a reactive).
     """
 
     def __init__(
@@ -233,9 +270,11 @@ class Portrayal:
         agent: Callable[[Any, Mapping[str, bool]], AgentPortrayalStyle],
         *,
         legend: Callable[[Mapping[str, bool]], list[tuple[str, Mark]]],
-        layers: Callable[[Any, Frame, Mapping[str, bool]], list[str]] = _no_layers,
+        layers: Callable[[Any, Mapping[str, bool]], list[Layer]] = _no_layers,
         title: Callable[[Any], str] = default_title,
         switches: Mapping[str, tuple[str, bool]] | None = None,
+        targets: Callable[[Any], np.ndarray] = known_targets,
+        trail_colours: Mapping[str, str] | None = None,
         name: str = "world",
         integer_ticks: bool = False,
     ) -> None:
@@ -243,12 +282,16 @@ class Portrayal:
         self.legend = legend
         self.layers = layers
         self.title = title
+        self.targets = targets
+        self.trail_colours = dict(trail_colours or {})
         self.name = name
         self.integer_ticks = integer_ticks
         self.switches = {
             key: (label, solara.reactive(default))
             for key, (label, default) in (switches or {}).items()
         }
+        self.trails = solara.reactive(False)
+        self.trail_steps = solara.reactive(20)
 
     def options(self) -> dict[str, bool]:
         """The display switches as they are set now (read in a component: it follows them)."""
@@ -256,87 +299,209 @@ class Portrayal:
 
 
 @functools.lru_cache(maxsize=32)
-def _legend(portrayal: Portrayal, left: float, top: float, options: tuple) -> str:
-    """The legend right of the world, one row per mark, drawn as the world draws it."""
+def legend_svg(portrayal: Portrayal, options: tuple, trails: bool = False) -> str:
+    """The legend, one row per mark, drawn as the world draws it (SVG: it seldom changes)."""
     rows = list(portrayal.legend(dict(options)))
     if dict(options).get("targets", True):
-        rows.append(("target in K", lambda x, y: target_svg(x, y, "legend")))
-    x = left + 10
-    return "".join(
-        draw(x, top + 10 + 24 * i) + f'<text x="{x + 16:.1f}" y="{top + 14 + 24 * i:.1f}" '
-        f"{FONT}>{label}</text>"
+        rows.append(("target in K", _target_mark))
+    if trails:
+        rows.append(("trail", _trail_mark))
+    body = [
+        draw(12, 12 + 24 * i) + f'<text x="28" y="{16 + 24 * i}" {FONT}>{label}</text>'
         for i, (label, draw) in enumerate(rows)
-    )
+    ]
+    return svg(LEGEND_PX, 24 * len(rows) + 4, body, "legend")
 
 
-def world_svg(
+def _encode(points: np.ndarray, xlim: tuple[float, float], ylim: tuple[float, float]) -> str:
+    """Points as little-endian uint16 pairs over the limits (65535 stays for a break), base64."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    scale = np.array([xlim[1] - xlim[0], ylim[1] - ylim[0]])
+    q = np.rint((points - [xlim[0], ylim[0]]) / scale * 65535)
+    q = np.where(np.isnan(q), BREAK, np.clip(q, 0, 65534))
+    return base64.b64encode(q.astype("<u2").tobytes()).decode()
+
+
+def decode(frame: Mapping[str, Any], encoded: str) -> np.ndarray:
+    """The points of a frame's ``xy`` in data coordinates, ``(n, 2)`` (NaN: a break).
+
+    The inverse of the encoding, to within a 65535th of the world's width and height.
+    """
+    q = np.frombuffer(base64.b64decode(encoded), dtype="<u2").reshape(-1, 2).astype(float)
+    (x0, x1), (y0, y1) = frame["xlim"], frame["ylim"]
+    out = q / 65535 * [x1 - x0, y1 - y0] + [x0, y0]
+    out[q[:, 0] == BREAK] = np.nan
+    return out
+
+
+def _layer(layer: Layer, xlim: tuple, ylim: tuple) -> dict[str, Any]:
+    alpha = None
+    if layer.alpha is not None:
+        alpha = np.rint(np.asarray(layer.alpha, float) * 255).astype(np.uint8)
+        alpha = base64.b64encode(alpha.tobytes()).decode()
+    return {
+        "kind": layer.kind,
+        "name": layer.name,
+        "xy": _encode(layer.points, xlim, ylim),
+        "size": layer.size,
+        "unit": layer.unit,
+        "fill": None if layer.fill is None else colour(layer.fill),
+        "stroke": None if layer.stroke is None else colour(layer.stroke),
+        "width": layer.width,
+        "opacity": layer.opacity,
+        "alpha": alpha,
+        "dash": list(layer.dash),
+    }
+
+
+def _looks(model: Any, portrayal: Portrayal, options: Mapping[str, bool]) -> list[dict]:
+    """The agents grouped by look (the same style object), in ``zorder``; each group's points."""
+    agents, points, names = located(model)
+    styles = [portrayal.agent(agent, options) for agent in agents]
+    keys = np.fromiter(map(id, styles), dtype=np.int64, count=len(styles))
+    kinds = np.array(names)
+    looks = []
+    pairs = np.c_[keys, np.unique(kinds, return_inverse=True)[1]]
+    for first in np.sort(np.unique(pairs, axis=0, return_index=True)[1]):  # in agent order
+        style, name = styles[first], names[first]
+        rows = np.flatnonzero((keys == keys[first]) & (kinds == name))
+        xy = points[rows]
+        if style.x is not None:  # the style places the agent itself
+            xy = np.array([(styles[i].x, styles[i].y) for i in rows], dtype=float)
+        d, filled = marker_path(_style(style, "marker"), _style(style, "size"))
+        fill = colour(_style(style, "color"))
+        looks.append(
+            {
+                "name": name,
+                "path": d,
+                "filled": filled,
+                "fill": fill,
+                "stroke": fill if style.edgecolors is None else colour(style.edgecolors),
+                "width": _style(style, "linewidths") * PX_PER_POINT,
+                "alpha": _style(style, "alpha"),
+                "zorder": _style(style, "zorder"),
+                "points": xy,
+            }
+        )
+    looks.sort(key=lambda look: look["zorder"])
+    return looks
+
+
+def _ticks(low: float, high: float, integer: bool) -> list[float]:
+    ticks = MaxNLocator(nbins=6, integer=integer).tick_values(low, high)
+    return [float(f"{t:g}") for t in ticks if low - 1e-9 <= t <= high + 1e-9]
+
+
+def world_frame(
     model: Any,
     portrayal: Portrayal,
     options: Mapping[str, bool] | None = None,
     *,
-    size: float = WORLD_PX,
-) -> str:
-    """The world as SVG, with ticks (the walls are the frame) and a legend on its right.
-
-    Under the agents: the portrayal's layers, then the targets of K as dashed squares. Every
-    agent is drawn as the portrayal says, in its ``zorder``.
+    trails: Trails | None = None,
+    max_px: float | None = None,
+) -> dict[str, Any]:
+    """One frame of the world for the canvas: the layers, the targets of K, the agents, ticks.
 
     Args:
         model: The model.
         portrayal: How to draw it.
         options: The display switches (default: as the page sets them).
-        size: The longer side of the world, pixels.
+        trails: The recorded positions to draw as trails (None: none).
+        max_px: The most pixels the world may be high (None: the window's height).
+
+    Returns:
+        A JSON-ready dict; the points of each layer and look are in ``xy`` (base64).
     """
     options = portrayal.options() if options is None else dict(options)
     xlim, ylim = world_limits(model)
-    scale = size / max(xlim[1] - xlim[0], ylim[1] - ylim[0])
-    width, height = (xlim[1] - xlim[0]) * scale, (ylim[1] - ylim[0]) * scale
-    frame = Frame(36, 10, width, height, xlim, ylim)
-    body = list(portrayal.layers(model, frame, options))
+    layers = list(portrayal.layers(model, options))
+    if trails is not None:
+        for name, path in trails.paths().items():
+            paint = portrayal.trail_colours.get(name, "grey")
+            layers.insert(0, Layer("trail", path, 0, f"trail-{name}", stroke=paint, opacity=0.6))
     if options.get("targets", True):
-        records = model.knowledge.targets.records()
-        body.extend(target_svg(frame.x(t["x"]), frame.y(t["y"])) for t in records)
-    styled = [
-        (kind.__name__.lower(), agent, portrayal.agent(agent, options))
-        for kind, agents in model.agents_by_type.items()
-        for agent in agents
-    ]
-    styled.sort(key=lambda item: _style(item[2], "zorder"))
-    for kind, agent, style in styled:
-        x, y = position(agent) if style.x is None else (style.x, style.y)
-        body.append(mark_svg(style, frame.x(x), frame.y(y), kind))
-    body.append(axes_svg(frame, integer=portrayal.integer_ticks))
-    right = frame.left + frame.width
-    body.append(_legend(portrayal, right + 14, frame.top, tuple(sorted(options.items()))))
-    label = f"{portrayal.name} at step {model.steps}"
-    return svg(right + LEGEND_PX, frame.top + frame.height + 22, body, label)
+        layers.append(_targets(portrayal.targets(model)))
+    encoded = [_layer(layer, xlim, ylim) for layer in layers]
+    for layer, out in zip(layers, encoded, strict=True):
+        if layer.kind == "trail":
+            out["length"] = len(layer.points) // max(1, trails.n_agents(layer.name[6:]))
+    looks = _looks(model, portrayal, options)
+    for look in looks:
+        look["xy"] = _encode(look.pop("points"), xlim, ylim)
+    return {
+        "label": f"{portrayal.name} at step {model.steps}",
+        "step": model.steps,
+        "xlim": list(xlim),
+        "ylim": list(ylim),
+        "xticks": _ticks(*xlim, portrayal.integer_ticks),
+        "yticks": _ticks(*ylim, portrayal.integer_ticks),
+        "layers": encoded,
+        "agents": looks,
+        "full_scale": FULL_SCALE,
+        "max_px": max_px,
+    }
 
 
-def draw_world(model: Any, portrayal: Portrayal, size: float) -> None:
-    """The world's title, then the world as the display switches say."""
-    title = f"<b>{portrayal.title(model)}</b>"
-    solara.HTML(tag="div", unsafe_innerHTML=title, style="font-size: 0.85em")
-    show(world_svg(model, portrayal, size=size))
+@solara.component_vue("world.vue")
+def WorldCanvas(frame: dict, legend: str) -> None:
+    """The canvas that draws a :func:`world_frame`, with the legend beside it."""
+
+
+def draw_world(
+    model: Any, portrayal: Portrayal, max_px: float | None = None, trails: bool = False
+) -> None:
+    """The world's title, then the world as the switches say (made untraced, under the lock).
+
+    ``trails``: draw the positions the model recorded (``model.trails``), if the switch is on.
+    """
+    options = portrayal.options()
+    on = trails and portrayal.trails.value and getattr(model, "trails", None) is not None
+    key = (tuple(sorted(options.items())), on, max_px)
+
+    def make() -> tuple[str, dict[str, Any]]:
+        with reading(model):
+            path = model.trails if on else None
+            frame = world_frame(model, portrayal, options, trails=path, max_px=max_px)
+            return portrayal.title(model), frame
+
+    title, frame = untraced(make)
+    solara.HTML(tag="div", unsafe_innerHTML=f"<b>{title}</b>", style="font-size: 0.85em")
+    WorldCanvas(frame=frame, legend=legend_svg(portrayal, key[0], on))
 
 
 @solara.component
-def _Switches(portrayal: Portrayal) -> None:
-    if not portrayal.switches:
-        return
-    with solara.Row(gap="12px", style={"height": "30px", "align-items": "center"}):
+def _Switches(portrayal: Portrayal, trails: bool) -> None:
+    with solara.Row(gap="12px", style={"align-items": "center", "flex-wrap": "wrap"}):
         for label, value in portrayal.switches.values():
             solara.Checkbox(label=label, value=value, style="margin-top: 0px")
+        if trails:
+            solara.Checkbox(label="trails", value=portrayal.trails, style="margin-top: 0px")
+            if portrayal.trails.value:
+                low, high = TRAIL_STEPS
+                with solara.Div(style={"min-width": "220px"}):
+                    solara.SliderInt(
+                        f"last {portrayal.trail_steps.value} steps",
+                        value=portrayal.trail_steps,
+                        min=low,
+                        max=high,
+                    )
 
 
-def make_world_component(portrayal: Portrayal, size: float = WORLD_PX) -> Callable:
-    """A component that draws the world after every step, with the portrayal's switches."""
+def make_world_component(portrayal: Portrayal, max_px: float | None = None) -> Callable:
+    """A component that draws the world after every step, with the portrayal's switches.
+
+    The trails switch and their length are offered when the model records positions (an
+    :class:`~seqq.toolkit.viz.AppModel` does, while the trails are on).
+    """
 
     @solara.component
     def World(model: Any) -> None:
         update_counter.get()
-        with solara.Column(gap="0px"):
-            _Switches(portrayal)
-            with reading(model):
-                draw_world(model, portrayal, size)
+        trails = getattr(model, "trails", None)
+        if trails is not None:
+            trails.keep(portrayal.trail_steps.value if portrayal.trails.value else 0)
+        with solara.Column(gap="0px", style={"width": "100%"}):
+            _Switches(portrayal, trails is not None)
+            draw_world(model, portrayal, max_px, trails=True)
 
     return World
