@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from seqq.atomic import atomic_write, is_temp_file
@@ -61,6 +62,7 @@ __all__ = [
     "SETTINGS",
     "MissingExtraError",
     "Results",
+    "ResultsScan",
     "RunSpec",
     "SweepAbortedError",
     "SweepSummary",
@@ -69,6 +71,8 @@ __all__ = [
     "load_results",
     "plan_runs",
     "run_sweep",
+    "scan_results",
+    "system_allocator",
 ]
 
 MAX_SEED = 2**63 - 1
@@ -255,13 +259,49 @@ def _check_grid(model_cls: type, parameters: Mapping[str, Any]) -> dict[str, lis
     return grid
 
 
+def _check_cases(
+    model_cls: type, cases: Iterable[Mapping[str, Any]] | None, grid: Mapping[str, list[Any]]
+) -> list[dict[str, Any]]:
+    """Check the parameter sets that vary together; ``[{}]`` when there are none."""
+    if cases is None:
+        return [{}]
+    if isinstance(cases, str | bytes | Mapping) or not isinstance(cases, Iterable):
+        raise TypeError(f"cases must be a list of mappings, actual value: {cases!r}")
+    checked: list[dict[str, Any]] = []
+    for case in cases:
+        if not isinstance(case, Mapping) or not case:
+            raise TypeError(
+                f"each case must be a non-empty mapping of name to value, actual value: {case!r}"
+            )
+        if checked and set(case) != set(checked[0]):
+            raise ValueError(
+                f"every case must set the same parameters ({', '.join(checked[0])}), "
+                f"actual value: {', '.join(case)}"
+            )
+        both = sorted(set(case) & set(grid))
+        if both:
+            raise ValueError(f"parameter {both[0]!r} is both in parameters and in cases")
+        one = _check_grid(model_cls, {name: [value] for name, value in case.items()})
+        value = {name: values[0] for name, values in one.items()}
+        if value in checked:
+            raise ValueError(f"cases lists {value!r} twice; each case must be a distinct run")
+        checked.append(value)
+    if not checked:
+        raise ValueError("cases must hold at least one case, actual value: []")
+    return checked
+
+
 def _iter_runs(
-    grid: Mapping[str, list[Any]], iterations: int, base_seed: int, seed_mode: str
+    grid: Mapping[str, list[Any]],
+    iterations: int,
+    base_seed: int,
+    seed_mode: str,
+    cases: list[dict[str, Any]] | None = None,
 ) -> Iterator[RunSpec]:
     names = list(grid)
     for replicate in range(iterations):
-        for combo in itertools.product(*grid.values()):
-            params = dict(zip(names, combo, strict=True))
+        for combo, case in itertools.product(itertools.product(*grid.values()), cases or [{}]):
+            params = dict(zip(names, combo, strict=True)) | case
             yield RunSpec(
                 run_id=_run_id(params, replicate),
                 replicate=replicate,
@@ -277,6 +317,7 @@ def plan_runs(
     iterations: int = 1,
     base_seed: int = 0,
     seed_mode: str = "paired",
+    cases: Iterable[Mapping[str, Any]] | None = None,
 ) -> Iterator[RunSpec]:
     """List the runs of a sweep, with their ids and seeds, without running them.
 
@@ -285,7 +326,7 @@ def plan_runs(
     """
     settings = _check_settings(iterations=iterations, base_seed=base_seed, seed_mode=seed_mode)
     grid = _check_grid(model_cls, parameters)
-    return _iter_runs(grid, *settings.values())
+    return _iter_runs(grid, *settings.values(), _check_cases(model_cls, cases, grid))
 
 
 def _check_settings(**values: Any) -> dict[str, Any]:
@@ -685,6 +726,7 @@ def run_sweep(
     seed_mode: str = "paired",
     collect_agents: bool = False,
     display_progress: bool = True,
+    cases: Iterable[Mapping[str, Any]] | None = None,
 ) -> SweepSummary:
     """Run a model over a grid of parameters, streaming every run's data to ``out``.
 
@@ -718,6 +760,11 @@ def run_sweep(
         collect_agents: Also write the agent reporters, as the ``agents`` table, at the
             kept steps. Off by default: agent data grow with agents times steps.
         display_progress: Show a progress bar and print the summary line.
+        cases: Parameter sets that vary together, each a mapping of name to one value, all
+            with the same names (none of them in ``parameters``); the sweep runs every
+            combination of ``parameters`` with every case. For example a team size with
+            its arena: ``[{"n_predators": 10, "width": 7.07}, {"n_predators": 40,
+            "width": 14.1}]``. None (default): the grid alone.
 
     Returns:
         The :class:`SweepSummary`.
@@ -745,21 +792,31 @@ def run_sweep(
             f"executor must be a concurrent.futures.Executor, actual value: {executor!r}"
         )
     grid = _check_grid(model_cls, parameters)
+    checked_cases = _check_cases(model_cls, cases, grid)
     out = Path(out)
     settings.pop("number_processes")
-    # Through JSON, so that it compares equal to what sweep.json gives back.
+    # Through JSON, so that it compares equal to what sweep.json gives back; a sweep
+    # without cases keeps the definition it always had
     definition = json.loads(
-        _canonical({"model": _class_path(model_cls), "parameters": grid} | settings)
+        _canonical(
+            {"model": _class_path(model_cls), "parameters": grid}
+            | ({"cases": checked_cases} if cases is not None else {})
+            | settings
+        )
     )
     _prepare_folder(out, definition)
 
     def runs() -> Iterator[RunSpec]:
         return _iter_runs(
-            grid, settings["iterations"], settings["base_seed"], settings["seed_mode"]
+            grid,
+            settings["iterations"],
+            settings["base_seed"],
+            settings["seed_mode"],
+            checked_cases,
         )
 
     finished = _finished_runs(out)
-    total = math.prod(len(v) for v in grid.values()) * iterations
+    total = math.prod(len(v) for v in grid.values()) * len(checked_cases) * iterations
     skipped = sum(run.run_id in finished for run in runs()) if finished else 0
     tasks = (
         _Task(model_cls, run, max_steps, data_collection_period, settings["collect_agents"])
@@ -958,12 +1015,182 @@ class Results:
         return iter((self.steps, self.trials, self.runs))
 
 
-def load_results(out: str | os.PathLike[str]) -> Results:
-    """Read a sweep folder written by :func:`run_sweep`.
+#: A run filter: a column of the runs frame (a parameter, ``replicate``, ``seed``,
+#: ``run_id``) to the value, or the list of values, that a run must have.
+Where = Mapping[str, Any]
 
-    Only runs whose record says ok contribute rows to the data tables; parts left by a
-    killed run and temp files are ignored. Tables are sorted by ``run_id``, then by
-    ``step`` (and ``agent_id``) or ``row``.
+
+@dataclass(frozen=True)
+class ResultsScan:
+    """A sweep folder's index, read without its data: the tables are read on demand.
+
+    :func:`scan_results` makes one. Use it for folders too big to hold whole:
+    :meth:`iter_runs` gives one run's rows at a time, :meth:`read` only the columns and the
+    runs you ask for, :meth:`write` copies a table into one Parquet file part by part.
+
+    Attributes:
+        folder: The sweep folder.
+        sweep: The content of ``sweep.json``.
+        runs: One row per run record, as :attr:`Results.runs`.
+        parts: Per table, the Parquet part of every finished run, in ``run_id`` order.
+        finished: The ids of the runs finished ok (record and parts), in order.
+    """
+
+    folder: Path
+    sweep: dict[str, Any]
+    runs: pd.DataFrame
+    parts: dict[str, dict[str, Path]]
+    finished: tuple[str, ...]
+
+    @property
+    def parameters(self) -> list[str]:
+        """The sweep's parameter names: the grid's, then those its cases set."""
+        return _parameter_names(self.sweep)
+
+    def run_ids(self, where: Where | None = None) -> list[str]:
+        """The finished runs whose columns match ``where`` (all of them by default).
+
+        Raises:
+            ValueError: When ``where`` names a column the runs frame lacks.
+        """
+        ok = self.runs[self.runs["run_id"].isin(self.finished)]
+        for name, wanted in (where or {}).items():
+            if name not in ok.columns:
+                raise ValueError(
+                    f"where must name columns of the runs frame ({', '.join(ok.columns)}), "
+                    f"actual value: {name!r}"
+                )
+            values = _values(name, wanted)
+            ok = ok[ok[name].isin(values)]
+        return ok["run_id"].tolist()
+
+    def columns(self, table: str) -> list[str]:
+        """The columns of ``table`` (those of its first part; [] when it has none)."""
+        paths = self.parts.get(table, {})
+        return pq.read_schema(next(iter(paths.values()))).names if paths else []
+
+    def _paths(self, table: str, where: Where | None) -> list[Path]:
+        paths = self.parts.get(table, {})
+        if where is None:
+            return list(paths.values())
+        return [paths[run] for run in self.run_ids(where) if run in paths]
+
+    def iter_runs(
+        self,
+        table: str = STEPS,
+        *,
+        columns: list[str] | None = None,
+        where: Where | None = None,
+    ) -> Iterator[pd.DataFrame]:
+        """Each matching run's rows of ``table``, one run at a time, in ``run_id`` order.
+
+        Args:
+            table: The table (``steps``, ``trials``, ...).
+            columns: Read only these columns (default: every one).
+            where: Read only the runs that match (see :data:`Where`).
+        """
+        order = _order(table)
+        for path in self._paths(table, where):
+            yield _read_part(path, columns, order)
+
+    def map(
+        self,
+        function: Callable[[pd.DataFrame], Any],
+        table: str = STEPS,
+        *,
+        columns: list[str] | None = None,
+        where: Where | None = None,
+    ) -> list[Any]:
+        """``function`` of each matching run's rows of ``table``, in ``run_id`` order.
+
+        The parts are read and reduced in a few threads (pyarrow reads without the GIL); a
+        thread holds one run's rows at a time, so memory stays that of a few runs whatever
+        the size of the sweep.
+        """
+        order = _order(table)
+
+        def one(path: Path) -> Any:
+            return function(_read_part(path, columns, order))
+
+        with ThreadPoolExecutor(max_workers=_READERS) as pool:
+            results = list(pool.map(one, self._paths(table, where)))
+        _release()
+        return results
+
+    def read(
+        self,
+        table: str = STEPS,
+        *,
+        columns: list[str] | None = None,
+        where: Where | None = None,
+    ) -> pd.DataFrame:
+        """The rows of ``table`` of the matching runs as one frame, as :func:`load_results`."""
+        return _read_parts(self._paths(table, where), table, self.parameters, columns)
+
+    def write(self, table: str, path: str | os.PathLike[str]) -> None:
+        """Copy ``table`` into one Parquet file, part after part, in ``run_id`` order.
+
+        ``pandas.read_parquet(path)`` gives the frame :func:`load_results` gives.
+        """
+        paths = list(self.parts.get(table, {}).values())
+        if not paths:
+            self.read(table).to_parquet(path, index=False)
+            return
+        schema = pa.unify_schemas(
+            [pq.read_schema(p) for p in paths], promote_options="permissive"
+        ).remove_metadata()
+        order = _order(table)
+        with pq.ParquetWriter(path, schema) as writer:
+            for part in paths:
+                data = pq.read_table(part)
+                for name in schema.names:
+                    if name not in data.column_names:
+                        data = data.append_column(
+                            name, pa.nulls(len(data), schema.field(name).type)
+                        )
+                data = data.select(schema.names).cast(schema)
+                keys = [(c, "ascending") for c in order if c in data.column_names]
+                if keys:
+                    data = data.take(pc.sort_indices(data, sort_keys=keys))
+                writer.write_table(data)
+        _release()
+
+
+#: Threads that read a folder's parts.
+_READERS = 4
+
+
+@contextmanager
+def system_allocator() -> Iterator[None]:
+    """Within it, Arrow allocates with the C library's ``malloc``, not its own pool.
+
+    Arrow's default allocator (mimalloc or jemalloc) keeps, per thread, the memory of the
+    tables it freed for reuse: reading a sweep part by part in a few threads then holds
+    100-150 MB more than the data it keeps. The reports read their sweeps inside this. It
+    sets a process-wide default, restored on exit: use it from one thread at a time.
+    """
+    previous = pa.default_memory_pool()
+    pa.set_memory_pool(pa.system_memory_pool())
+    try:
+        yield
+    finally:
+        pa.set_memory_pool(previous)
+
+
+def _release() -> None:
+    """Give the memory Arrow's pool kept from the parts just read back to the system.
+
+    Its allocator (mimalloc or jemalloc) otherwise keeps it for reuse, which is most of
+    what a report holds after reading a sweep part by part.
+    """
+    pa.default_memory_pool().release_unused()
+
+
+def scan_results(out: str | os.PathLike[str]) -> ResultsScan:
+    """Index a sweep folder written by :func:`run_sweep` without reading its tables.
+
+    Only runs whose record says ok and whose parts exist count as finished; the
+    :class:`ResultsScan` reads their tables on demand.
 
     Raises:
         FileNotFoundError: When ``out`` is not a sweep folder.
@@ -975,41 +1202,110 @@ def load_results(out: str | os.PathLike[str]) -> Results:
             + ("it holds no sweep.json" if out.is_dir() else "the folder does not exist")
         )
     sweep = json.loads((out / "sweep.json").read_text())
-    params = list(sweep.get("definition", {}).get("parameters", {}))
     records = []
-    parts: dict[str, list[Path]] = {STEPS: [], "trials": []}
+    finished = []
+    parts: dict[str, dict[str, Path]] = {STEPS: {}, "trials": {}}
     for path in sorted((out / RUNS).glob("*.json")) if (out / RUNS).is_dir() else ():
         record = _read_record(path)
         if record is None:
             continue
         records.append(record)
         if _is_finished(out, record):
+            finished.append(record["run_id"])
             for name, rel in record["parts"].items():
-                parts.setdefault(name, []).append(out / rel)
-    tables = {name: _read_parts(paths, name, params) for name, paths in sorted(parts.items())}
+                parts.setdefault(name, {})[record["run_id"]] = out / rel
+    parts = {name: dict(sorted(found.items())) for name, found in sorted(parts.items())}
+    runs = _runs_frame(records, _parameter_names(sweep))
+    return ResultsScan(out, sweep, runs, parts, tuple(sorted(finished)))
+
+
+def load_results(
+    out: str | os.PathLike[str],
+    *,
+    columns: Mapping[str, list[str]] | None = None,
+    where: Where | None = None,
+) -> Results:
+    """Read a sweep folder written by :func:`run_sweep`.
+
+    Only runs whose record says ok contribute rows to the data tables; parts left by a
+    killed run and temp files are ignored. Tables are sorted by ``run_id``, then by
+    ``step`` (and ``agent_id``) or ``row``. For a folder too big to hold whole, read less
+    (``columns``, ``where``) or use :func:`scan_results`.
+
+    Args:
+        out: The sweep folder.
+        columns: Per table, the only columns to read (``{"steps": ["run_id", "step",
+            "Searching"]}``); a table not named is read whole.
+        where: Read only the rows of the runs that match, e.g. ``{"algorithm":
+            "improved"}`` or ``{"replicate": [0, 1]}`` (see :data:`Where`); ``runs`` still
+            lists every record.
+
+    Raises:
+        FileNotFoundError: When ``out`` is not a sweep folder.
+        ValueError: When ``where`` names a column the runs frame lacks.
+    """
+    scan = scan_results(out)
+    chosen = columns or {}
+    tables = {name: scan.read(name, columns=chosen.get(name), where=where) for name in scan.parts}
     return Results(
         steps=tables[STEPS],
         trials=tables["trials"],
-        runs=_runs_frame(records, params),
+        runs=scan.runs,
         tables=tables,
-        sweep=sweep,
+        sweep=scan.sweep,
     )
+
+
+def _parameter_names(sweep: Mapping[str, Any]) -> list[str]:
+    definition = sweep.get("definition", {})
+    cases = definition.get("cases") or [{}]
+    return [*definition.get("parameters", {}), *cases[0]]
 
 
 def _run_columns(params: list[str]) -> list[str]:
     return [*_RUN_COLUMNS, *(p for p in params if p != "seed")]
 
 
-def _read_parts(paths: list[Path], name: str, params: list[str]) -> pd.DataFrame:
-    order = {STEPS: ["step"], AGENTS: ["step", "agent_id"]}.get(name, ["row"])
+def _order(table: str) -> list[str]:
+    return {STEPS: ["step"], AGENTS: ["step", "agent_id"]}.get(table, ["row"])
+
+
+def _read_part(path: Path, columns: list[str] | None, order: list[str]) -> pd.DataFrame:
+    """One run's part, sorted by ``order`` (parts are written in order: usually no sort)."""
+    read = None if columns is None else list(dict.fromkeys([*columns, *order]))
+    if read is not None:
+        present = set(pq.read_schema(path).names)
+        read = [c for c in read if c in present]
+    frame = pq.read_table(path, columns=read).to_pandas()
+    keys = [c for c in order if c in frame.columns]
+    if keys and not frame[keys[0]].is_monotonic_increasing:
+        frame = frame.sort_values(keys, kind="stable", ignore_index=True)
+    return frame if columns is None else frame[[c for c in columns if c in frame.columns]]
+
+
+def _read_parts(
+    paths: list[Path], name: str, params: list[str], columns: list[str] | None = None
+) -> pd.DataFrame:
+    order = _order(name)
     if not paths:
-        return pd.DataFrame(columns=[*_run_columns(params), *order])
+        empty = [*_run_columns(params), *order]
+        return pd.DataFrame(columns=empty if columns is None else columns)
+    read = None if columns is None else list(dict.fromkeys(["run_id", *columns, *order]))
+
+    def part(path: Path) -> pa.Table:
+        if read is None:
+            return pq.read_table(path)
+        present = set(pq.read_schema(path).names)
+        return pq.read_table(path, columns=[c for c in read if c in present])
+
     # pyarrow reads without the GIL: a few threads overlap the many small files
-    with ThreadPoolExecutor(max_workers=4) as pool:
-        parts = list(pool.map(pq.read_table, paths))
+    with ThreadPoolExecutor(max_workers=_READERS) as pool:
+        parts = list(pool.map(part, paths))
     table = pa.concat_tables(parts, promote_options="permissive")
     frame = table.to_pandas()
-    return frame.sort_values(["run_id", *order], kind="stable", ignore_index=True)
+    keys = [c for c in ["run_id", *order] if c in frame.columns]
+    frame = frame.sort_values(keys, kind="stable", ignore_index=True)
+    return frame if columns is None else frame[[c for c in columns if c in frame.columns]]
 
 
 def _runs_frame(records: list[dict[str, Any]], params: list[str]) -> pd.DataFrame:

@@ -15,6 +15,10 @@ A sweep file names the model, its fixed and swept parameters and the sweep's set
     [sweep]
     algorithm = ["improved", "conventional"]
 
+    [[cases]]                               # optional: parameters that vary together
+    n_predators = 10
+    width = 7.0710678
+
 :func:`load_sweep` checks all of it against the model's ``PARAMETERS`` before any run
 starts and reports a mistake with the file, the key, the allowed values and the actual
 value. :meth:`SweepSpec.run` hands the sweep to :func:`seqq.experiments.batch.run_sweep`.
@@ -86,6 +90,8 @@ class SweepSpec:
         model_cls: The imported model class.
         fixed: Parameters with one value.
         sweep: Swept parameters, each with its list of values.
+        cases: Parameter sets that vary together (``[[cases]]``), each run with every
+            combination of ``sweep``; empty for none.
         replicates: Replicates of each combination (``iterations`` of ``run_sweep``).
         max_steps: Most steps one run takes.
         data_collection_period: Keep every n-th step of the model reporters.
@@ -100,6 +106,7 @@ class SweepSpec:
     model_cls: type
     fixed: dict[str, Any] = field(default_factory=dict)
     sweep: dict[str, list[Any]] = field(default_factory=dict)
+    cases: list[dict[str, Any]] = field(default_factory=list)
     replicates: int = 1
     max_steps: int = 1000
     data_collection_period: int = 1
@@ -134,6 +141,7 @@ class SweepSpec:
             seed_mode=self.seed_mode,
             collect_agents=self.collect_agents,
             display_progress=display_progress,
+            cases=self.cases or None,
         )
 
 
@@ -153,13 +161,13 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
     except tomllib.TOMLDecodeError as exc:
         raise SweepFileError(f"{path}: invalid TOML: {exc}") from None
 
-    known = {"model", *KEYS, *SECTIONS}
+    known = {"model", *KEYS, *SECTIONS, "cases"}
     for key, value in data.items():
         if key not in known:
             kind = "section" if isinstance(value, dict) else "key"
             raise SweepFileError(
                 f"{path}: unknown {kind} {key!r}; known keys: model, {', '.join(KEYS)}; "
-                f"known sections: {', '.join(f'[{s}]' for s in SECTIONS)}"
+                f"known sections: {', '.join(f'[{s}]' for s in SECTIONS)}, [[cases]]"
             )
     if "model" not in data:
         inside = [s for s in SECTIONS if isinstance(data.get(s), dict) and "model" in data[s]]
@@ -193,14 +201,48 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
         checked_sweep[name] = [
             _check_param(path, "sweep", name, value, table, model_cls) for value in values
         ]
+    cases = _cases(path, data.get("cases", []), {**fixed, **sweep}, table, model_cls)
     return SweepSpec(
         path=path,
         model=data["model"],
         model_cls=model_cls,
         fixed=checked_fixed,
         sweep=checked_sweep,
+        cases=cases,
         **settings,
     )
+
+
+def _cases(
+    path: Path,
+    cases: Any,
+    others: Mapping[str, Any],
+    table: Mapping[str, Param] | None,
+    model_cls: type,
+) -> list[dict[str, Any]]:
+    """The ``[[cases]]`` tables, checked: the same keys in each, none in [fixed] or [sweep]."""
+    if not isinstance(cases, list) or not all(isinstance(c, dict) and c for c in cases):
+        raise SweepFileError(
+            f"{path}: 'cases' must be [[cases]] tables of parameters, actual value: {cases!r}"
+        )
+    checked = []
+    for case in cases:
+        if set(case) != set(cases[0]):
+            raise SweepFileError(
+                f"{path}: every [[cases]] table must set {', '.join(cases[0])}, actual "
+                f"value: {', '.join(case)}"
+            )
+        both = sorted(set(case) & set(others))
+        if both:
+            raise SweepFileError(
+                f"{path}: parameter {both[0]!r} is in [[cases]] and in [fixed] or [sweep]; "
+                "keep one"
+            )
+        value = {n: _check_param(path, "cases", n, v, table, model_cls) for n, v in case.items()}
+        if value in checked:
+            raise SweepFileError(f"{path}: [[cases]] lists {value!r} twice")
+        checked.append(value)
+    return checked
 
 
 def _check(path: Path, key: str, param: Param, value: Any, where: str = "") -> Any:
