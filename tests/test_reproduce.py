@@ -30,6 +30,7 @@ FIGURES = [
     "fig6_execution_hull.png",
     "fig6_learning_hull.png",
     "fig_ablation.png",
+    "fig_scaling.png",
 ]
 
 
@@ -46,7 +47,8 @@ def test_every_output_exists(results) -> None:
     for name in FIGURES:
         path = results / "figures" / name
         assert path.is_file() and path.stat().st_size > 10_000, name
-    for name in ["claims.csv", "execution.csv", "ablation.csv", "replicates_paper.csv"]:
+    for name in ["claims.csv", "execution.csv", "ablation.csv", "replicates_paper.csv",
+                 "scaling.csv"]:  # fmt: skip
         assert (results / "tables" / name).is_file(), name
     for sweep in PURSUIT.sweeps:
         assert (results / "data" / f"steps_{sweep}.parquet").is_file()
@@ -80,12 +82,26 @@ def test_report_numbers_agree_with_the_data(results) -> None:
     assert f"conventional {medians['conventional']:.1f}" in text
     md = (results / "report.md").read_text()
     assert text in md
-    assert set(claims["verdict"]) <= {"reproduced", "partly", "not reproduced"}
+    paper = claims[~claims["claim"].str.contains("number of robots")]
+    assert set(paper["verdict"]) <= {"reproduced", "partly", "not reproduced"}
     steps = pd.read_parquet(results / "data" / "steps_paper.parquet")
     first = steps[steps["Trial"] == 1].groupby(["algorithm", "run_id"])["Searching"].mean()
     searching = claims.loc[claims["claim"].str.contains("searching")].iloc[0]["measured"]
     value = float(re.search(r"improved ([\d.]+)", searching).group(1))
     assert value == pytest.approx(first["improved"].median(), abs=0.006)
+
+
+def test_team_size_verdict_is_computed_from_the_data(results) -> None:
+    from models.pursuit.scaling import scaling_claim
+    from seqq.experiments.report import read_sweep
+
+    claims = pd.read_csv(results / "tables" / "claims.csv")
+    row = claims[claims["claim"].str.contains("number of robots")].iloc[0]
+    (want,) = scaling_claim({"scaling": read_sweep(results / "sweeps" / "scaling")})
+    assert (row["measured"], row["verdict"]) == (want["measured"], want["verdict"])
+    assert re.fullmatch(r"the advantage (grows|holds|shrinks) with team size", row["verdict"])
+    table = pd.read_csv(results / "tables" / "scaling.csv")
+    assert set(table["series"]) == {"team", "density"}
 
 
 def test_settings_and_seeds_are_in_the_report(results) -> None:

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from models.pursuit.scaling import figure_scaling, scaling_claim
 from seqq.experiments.experiment import Experiment, Figure, Quick, Recording, Table
 from seqq.experiments.figures import (
     algorithm_color,
@@ -186,10 +187,13 @@ def figure4(out: Path, sweep: Sweep, suffix: str) -> str:
     plt = pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.2))
     n_predators = int(sweep.value("n_predators", 20))
+    # each run's means, one run read at a time: the numbers a pivot of the whole table gives
+    in_first = sweep.step_means(["Searching", "S0"], "TrialStep", trial=1)
+    by_trial = sweep.step_means(["Searching", "S0"], "Trial")
     for algorithm in sweep.algorithms():
-        rows = sweep.steps_of(algorithm)
+        rows = by_trial[by_trial["algorithm"] == algorithm]
         color = algorithm_color(algorithm)
-        first = rows[rows["Trial"] == 1]
+        first = in_first[in_first["algorithm"] == algorithm]
         for column, style in (("Searching", "-"), ("S0", ":")):
             m, x = matrix(first, "run_id", "TrialStep", column)
             mean, low, high = mean_band(m, clip=(0, n_predators))
@@ -226,14 +230,13 @@ def figure5(out: Path, sweep: Sweep) -> str:
         ("Sector1", ("W1_a1", "W1_a8"), 1, "1 or 8"),
         ("Sector4", ("W4_a4", "W4_a5"), 4, "4 or 5"),
     ]
-    # each run's last row of each trial, once per algorithm
-    by_algorithm = {}
-    for algorithm in sweep.algorithms():
-        rows = sweep.steps_of(algorithm)
-        needed = ["run_id", "Trial", "step", *panels[0][1], *panels[1][1]]
-        ends = rows[needed].sort_values("step", kind="stable")
-        ends = ends.groupby(["run_id", "Trial"]).tail(1)
-        by_algorithm[algorithm] = rows, ends
+    # each run's means per trial and last row of each trial, once per algorithm
+    means = sweep.step_means(["Sector1", "Sector4"], "Trial")
+    all_ends = sweep.trial_ends([*panels[0][1], *panels[1][1]])
+    by_algorithm = {
+        a: (means[means["algorithm"] == a], all_ends[all_ends["algorithm"] == a])
+        for a in sweep.algorithms()
+    }
     for ax, (count, pair, sector, actions) in zip(axes, panels, strict=True):
         twin = ax.twinx()
         for algorithm, (rows, ends) in by_algorithm.items():
@@ -245,7 +248,7 @@ def figure5(out: Path, sweep: Sweep) -> str:
             mean, low, high = mean_band(m, clip=(0.0, 1.0))
             twin.plot(x, mean, "-", color=color, linewidth=2, label=f"{algorithm}: weight")
             twin.fill_between(x, low, high, color=color, alpha=0.15)
-        eps = sweep.steps.groupby("Trial")["Epsilon"].median()
+        eps = sweep.step_median("Epsilon", "Trial")
         twin.plot(eps.index, 1 - eps + eps / 8, "--", color="grey", label="ceiling 1 - e + e/N")
         ax.set_xlabel("trial")
         ax.set_ylabel(f"predators seeing a prey in sector {sector}")
@@ -359,8 +362,9 @@ def paper_claims(paper: Sweep, hull: Sweep | None) -> pd.DataFrame:
 
 def _weights_claim(sweep: Sweep) -> dict[str, str]:
     """Figure 5: does the weight of action 1 or 8 (4 or 5) of the improved rules converge?"""
-    rows = sweep.steps_of("improved")
-    final = rows.sort_values("step").groupby("run_id").tail(1)
+    columns = ["step", "Epsilon", "W1_a1", "W1_a8", "W4_a4", "W4_a5"]
+    final = sweep.reduce_steps(lambda rows: rows.tail(1), columns, "final")
+    final = final[final["algorithm"] == "improved"]
     eps = float(final["Epsilon"].median())
     top = 1.0 - eps + eps / 8.0
     w1 = final[["W1_a1", "W1_a8"]].max(axis=1)
@@ -386,16 +390,26 @@ def _weights_claim(sweep: Sweep) -> dict[str, str]:
 
 def claims(sweeps: Mapping[str, Sweep]) -> pd.DataFrame:
     """The paper's claims next to what this run measured, with a verdict each."""
-    return paper_claims(sweeps["paper"], sweeps.get("paper_hull"))
+    table = paper_claims(sweeps["paper"], sweeps.get("paper_hull"))
+    return pd.concat([table, pd.DataFrame(scaling_claim(sweeps))], ignore_index=True)
 
 
 EXPERIMENT = Experiment(
     name="pursuit",
     title="Reproduction of Song et al. (2014)",
     model="models.pursuit:PursuitModel",
-    sweeps={"paper": "paper.toml", "paper_hull": "paper-hull.toml", "ablation": "ablation.toml"},
-    optional={"paper_hull": "run under the convex-hull surround rule", "ablation": "ablation"},
-    all_cost="about three times longer",
+    sweeps={
+        "paper": "paper.toml",
+        "paper_hull": "paper-hull.toml",
+        "ablation": "ablation.toml",
+        "scaling": "scaling.toml",
+    },
+    optional={
+        "paper_hull": "run under the convex-hull surround rule",
+        "ablation": "ablation",
+        "scaling": "team-size experiment",
+    },
+    all_cost="about six times longer",
     quick=Quick(replicates=3, n_trials=4, max_trial_steps=120),
     trial_end="every prey is surrounded",
     baseline=BASELINE,
@@ -449,6 +463,16 @@ EXPERIMENT = Experiment(
             "sequential method.",
             _figure_ablation,
             table="ablation",
+        ),
+        Figure(
+            "Team size",
+            "Team size, the abstract's motivation. Top: 5 to 160 predators (preys 1:5) at the "
+            "paper's density, in an arena of side 10 sqrt(n / 20); bottom: the paper's 20 "
+            "predators at other densities. Median over replicates of the mean execution time "
+            "per trial, the share of trials completed, and each algorithm's ratio of medians "
+            "to conventional with its bootstrap 95% interval (numbers in "
+            "`tables/scaling.csv`; the verdict in the claims table).",
+            figure_scaling,
         ),
     ),
     recording=Recording(

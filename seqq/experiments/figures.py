@@ -159,8 +159,9 @@ def declared_reporters(sweep: Sweep, curves: tuple[str, ...]) -> list[str]:
         names = list(getattr(importlib.import_module(module), name).MODEL_REPORTERS)
     except (ImportError, AttributeError, TypeError, ValueError):
         names = []
-    columns = [c for c in sweep.steps.columns if c[:1].isupper() and c not in _BOOKKEEPING]
-    chosen = [c for c in names if c in sweep.steps.columns] or columns
+    present = sweep.step_columns
+    columns = [c for c in present if c[:1].isupper() and c not in _BOOKKEEPING]
+    chosen = [c for c in names if c in present] or columns
     return [*chosen, *(c for c in curves if c in columns and c not in chosen)]
 
 
@@ -170,14 +171,21 @@ def figure_reporters(out: Path, sweep: Sweep, names: list[str]) -> str | None:
     A point is drawn while at least half the runs are still in that trial. None when there is
     nothing to draw.
     """
-    steps = sweep.steps
-    if not names or "Trial" not in steps.columns or "TrialStep" not in steps.columns:
+    if not names or not {"Trial", "TrialStep"} <= set(sweep.step_columns):
         return None
     plt = pyplot()
-    last = int(steps["Trial"].max())
     # rows are kept every `period` steps of the run, so each trial's come at its own offset:
     # binned by the period, the runs' rows line up
     period = max(1, int(sweep.definition.get("data_collection_period", 1)))
+
+    def binned(rows: pd.DataFrame) -> pd.DataFrame:
+        # the first trial and the run's last: the sweep's last trial is some runs' last
+        rows = rows[rows["Trial"].isin([1, rows["Trial"].max()])]
+        rows = rows.assign(bin=rows["TrialStep"] // period * period)
+        return rows.groupby(["run_id", "algorithm", "Trial", "bin"])[names].mean().reset_index()
+
+    means = sweep.reduce_steps(binned, ["Trial", "TrialStep", *names], ("reporters", period))
+    last = int(means["Trial"].max())
     fig, axes = plt.subplots(
         len(names), 2, figsize=(12, 2.6 * len(names)), squeeze=False, sharex="col"
     )
@@ -185,11 +193,9 @@ def figure_reporters(out: Path, sweep: Sweep, names: list[str]) -> str | None:
         for col, trial in enumerate((1, last)):
             ax = axes[row][col]
             for algorithm in sweep.algorithms():
-                rows = sweep.steps_of(algorithm)
-                rows = rows[rows["Trial"] == trial].copy()
+                rows = means[(means["algorithm"] == algorithm) & (means["Trial"] == trial)]
                 if rows.empty:
                     continue
-                rows["bin"] = rows["TrialStep"] // period * period
                 m, x = matrix(rows, "run_id", "bin", name)
                 mean, low, high = mean_band(m, clip=(0.0, math.inf))
                 # where fewer than half the runs are still in the trial, the mean is theirs

@@ -21,7 +21,7 @@ import json
 import math
 import multiprocessing
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Hashable, Mapping
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from contextlib import ExitStack
 from dataclasses import dataclass, field
@@ -31,7 +31,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from seqq.experiments.batch import load_results
+from seqq.experiments.batch import (
+    STEPS,
+    ResultsScan,
+    Where,
+    scan_results,
+    system_allocator,
+)
 from seqq.experiments.experiment import DEFAULT_EXPERIMENT, Experiment, load_experiment
 from seqq.experiments.stats import bootstrap_median_ratio, mann_whitney, summarize
 
@@ -52,19 +58,32 @@ ALPHA = 0.05
 
 @dataclass
 class Sweep:
-    """One sweep folder read back, with per-replicate metrics."""
+    """One sweep folder read back, with per-replicate metrics.
+
+    The per-step table is not held: it grows with replicates times steps (1.1 million rows
+    for the paper's sweep). Figures and claims reduce it one run at a time
+    (:meth:`step_means`, :meth:`trial_ends`, :meth:`reduce_steps`), each run's part read with
+    only the columns they need, and keep only the small results. :attr:`steps` still gives
+    the whole table, read on demand, for a user who wants it.
+    """
 
     name: str
-    steps: pd.DataFrame
+    scan: ResultsScan
     trials: pd.DataFrame
     runs: pd.DataFrame
     definition: dict[str, Any]
     versions: dict[str, str]
     per_run: pd.DataFrame
-    _steps_by: dict[str, pd.DataFrame] | None = field(default=None, repr=False)
+    _reduced: dict[Any, Any] = field(default_factory=dict, repr=False)
 
     def values(self, name: str, default: Any) -> list[Any]:
-        """The values the sweep gave parameter ``name`` (a list, even for a fixed one)."""
+        """The values the sweep gave parameter ``name`` (a list, even for a fixed one).
+
+        A parameter set by the sweep's cases lists each case's value, in their order.
+        """
+        cases = self.definition.get("cases") or []
+        if cases and name in cases[0]:
+            return list(dict.fromkeys(case[name] for case in cases))
         values = self.definition["parameters"].get(name, default)
         return values if isinstance(values, list) else [values]
 
@@ -90,11 +109,107 @@ class Sweep:
             return self.values("algorithm", None)
         return [self.parameter("algorithm")]
 
+    @property
+    def step_columns(self) -> list[str]:
+        """The columns of the per-step table."""
+        return self.scan.columns(STEPS)
+
+    @property
+    def steps(self) -> pd.DataFrame:
+        """The whole per-step table, read on first use and then kept (it can be large)."""
+        if "steps" not in self._reduced:
+            self._reduced["steps"] = self.scan.read(STEPS)
+        return self._reduced["steps"]
+
     def steps_of(self, algorithm: str) -> pd.DataFrame:
-        """The per-step rows of ``algorithm`` (split once: the table has a row per step)."""
-        if self._steps_by is None:
-            self._steps_by = dict(tuple(self.steps.groupby("algorithm", sort=False)))
-        return self._steps_by.get(algorithm, self.steps.iloc[:0])
+        """The per-step rows of ``algorithm`` (from :attr:`steps`)."""
+        if "steps_by" not in self._reduced:
+            self._reduced["steps_by"] = dict(tuple(self.steps.groupby("algorithm", sort=False)))
+        return self._reduced["steps_by"].get(algorithm, self.steps.iloc[:0])
+
+    def reduce_steps(
+        self,
+        function: Callable[[pd.DataFrame], pd.DataFrame],
+        columns: list[str],
+        key: Hashable,
+        where: Where | None = None,
+    ) -> pd.DataFrame:
+        """``function`` of each run's per-step rows, stacked in ``run_id`` order.
+
+        Each run's rows come with ``run_id``, ``algorithm`` and ``columns`` only, sorted by
+        ``step``; one run at a time is in memory. The result is kept under ``key``.
+        """
+        key = (key, tuple(columns), tuple(sorted((where or {}).items())))
+        if key not in self._reduced:
+            algorithm = self.algorithms()[0]
+            has_algorithm = "algorithm" in self.step_columns
+
+            def one(rows: pd.DataFrame) -> pd.DataFrame:
+                if not has_algorithm:
+                    rows.insert(1, "algorithm", algorithm)
+                return function(rows)
+
+            wanted = list(dict.fromkeys(["run_id", "algorithm", *columns]))
+            parts = self.scan.map(one, STEPS, columns=wanted, where=where)
+            self._reduced[key] = (
+                pd.concat(parts, ignore_index=True)
+                if parts
+                else pd.DataFrame(columns=["run_id", "algorithm", *columns])
+            )
+        return self._reduced[key]
+
+    def step_means(self, values: list[str], by: str, *, trial: int | None = None) -> pd.DataFrame:
+        """Each run's mean of the per-step ``values`` per value of ``by`` (``Trial``, ...).
+
+        Args:
+            values: Per-step columns.
+            by: The column to group a run's rows by.
+            trial: Only the rows of this trial, if given.
+
+        Returns:
+            Rows ``run_id, algorithm, <by>, <values>``: one per run and value of ``by``, the
+            numbers a ``pivot_table`` of the whole table gives.
+        """
+
+        def means(rows: pd.DataFrame) -> pd.DataFrame:
+            if trial is not None:
+                rows = rows[rows["Trial"] == trial]
+            return rows.groupby(["run_id", "algorithm", by])[values].mean().reset_index()
+
+        columns = [*values, by, *(["Trial"] if trial is not None else [])]
+        return self.reduce_steps(means, columns, ("means", by, trial))
+
+    def trial_ends(self, values: list[str]) -> pd.DataFrame:
+        """Each run's last per-step row of every trial.
+
+        Rows ``run_id, algorithm, Trial, step, <values>``.
+        """
+
+        def ends(rows: pd.DataFrame) -> pd.DataFrame:
+            return rows.groupby(["run_id", "Trial"]).tail(1)
+
+        return self.reduce_steps(ends, ["Trial", "step", *values], "ends")
+
+    def step_median(self, value: str, by: str) -> pd.Series:
+        """The median of the per-step ``value`` over every row of the sweep, per ``by``.
+
+        Exact, as the whole table's ``groupby(by)[value].median()``: from the count of each
+        value in each run.
+        """
+
+        def counts(rows: pd.DataFrame) -> pd.DataFrame:
+            return rows.groupby([by, value]).size().rename("n").reset_index()
+
+        table = self.reduce_steps(counts, [by, value], ("counts", by, value))
+        table = table.groupby([by, value])["n"].sum().reset_index()
+        medians = {}
+        for group, rows in table.groupby(by):
+            x, n = rows[value].to_numpy(dtype=float), rows["n"].to_numpy()
+            total, upto = int(n.sum()), np.cumsum(n)
+            hi = x[np.searchsorted(upto, total // 2, side="right")]
+            lo = hi if total % 2 else x[np.searchsorted(upto, total // 2 - 1, side="right")]
+            medians[group] = hi if total % 2 else (hi + lo) / 2
+        return pd.Series(medians, name=value, dtype=float).rename_axis(by)
 
 
 def read_sweep(
@@ -102,14 +217,17 @@ def read_sweep(
 ) -> Sweep:
     """Read a sweep folder and compute each run's metrics.
 
+    The trials table is read whole; the per-step table one run at a time (see
+    :class:`Sweep`).
+
     Args:
         folder: The sweep's folder.
         curves: Per-step columns whose mean in trial 1 and over the run each run gets
             (``<name>_trial1``, ``<name>_run``, the name in lower case).
         trial_means: Columns of the ``trials`` table whose mean each run gets (``<name>_mean``).
     """
-    res = load_results(folder)
-    trials = res.trials
+    scan = scan_results(folder)
+    trials = scan.read("trials")
     group = trials.groupby("run_id")
     columns = {
         "algorithm": group["algorithm"].first(),
@@ -124,23 +242,25 @@ def read_sweep(
         if name in trials.columns:
             columns[f"{name}_mean"] = group[name].mean()
     per_run = pd.DataFrame(columns).reset_index()
-    for name in curves:
-        if {"Trial", name} <= set(res.steps.columns):
-            first = res.steps[res.steps["Trial"] == 1].groupby("run_id")[name].mean()
-            per_run[f"{name.lower()}_trial1"] = per_run["run_id"].map(first)
-            per_run[f"{name.lower()}_run"] = per_run["run_id"].map(
-                res.steps.groupby("run_id")[name].mean()
-            )
-    definition = res.sweep.get("definition", {})
-    return Sweep(
-        folder.name,
-        res.steps,
-        trials,
-        res.runs,
-        definition,
-        res.sweep.get("versions", {}),
-        per_run,
+    definition = scan.sweep.get("definition", {})
+    sweep = Sweep(
+        folder.name, scan, trials, scan.runs, definition, scan.sweep.get("versions", {}), per_run
     )
+    names = [n for n in curves if {"Trial", n} <= set(sweep.step_columns)]
+    if names:
+
+        def curve_means(rows: pd.DataFrame) -> pd.DataFrame:
+            first = rows[rows["Trial"] == 1].groupby("run_id")[names].mean()
+            whole = rows.groupby("run_id")[names].mean()
+            return first.add_suffix("_trial1").join(whole.add_suffix("_run")).reset_index()
+
+        means = sweep.reduce_steps(curve_means, ["Trial", *names], "curves").set_index("run_id")
+        for name in names:
+            for suffix in ("trial1", "run"):
+                per_run[f"{name.lower()}_{suffix}"] = per_run["run_id"].map(
+                    means[f"{name}_{suffix}"]
+                )
+    return sweep
 
 
 # -- statistics ------------------------------------------------------------------------------
@@ -270,6 +390,7 @@ def build_report(
         raise FileNotFoundError(f"no {main} sweep in {out}: expected {out}/sweeps/{main}")
     drawn = dict(drawn or {})
     with ExitStack() as stack:
+        stack.enter_context(system_allocator())
         jobs: dict[str, Future] = {}
         alone = [f for f in experiment.figures if f.alone and f.title not in drawn]
         if side_process and alone:
@@ -327,7 +448,7 @@ def _build_report(
 
 
 def _save_data(out: Path, name: str, sweep: Sweep) -> None:
-    sweep.steps.to_parquet(out / "data" / f"steps_{name}.parquet", index=False)
+    sweep.scan.write(STEPS, out / "data" / f"steps_{name}.parquet")
     sweep.trials.to_parquet(out / "data" / f"trials_{name}.parquet", index=False)
     sweep.per_run.to_csv(out / "tables" / f"replicates_{name}.csv", index=False)
 

@@ -27,6 +27,7 @@ from typing import Any
 
 import pandas as pd
 
+from seqq.experiments.batch import system_allocator
 from seqq.experiments.experiment import Experiment, experiment_of_model
 from seqq.experiments.figures import (
     declared_reporters,
@@ -104,7 +105,11 @@ def build_sweep_report(folder: str | Path, experiment: Experiment | None = None)
         ValueError: When its sweep has no runs of the baseline to compare with, or no
             finished run.
     """
-    folder = Path(folder)
+    with system_allocator():
+        return _build_sweep_report(Path(folder), experiment)
+
+
+def _build_sweep_report(folder: Path, experiment: Experiment | None) -> Path:
     if experiment is None:
         definition = json.loads((folder / "sweep.json").read_text()).get("definition", {})
         experiment = experiment_of_model(str(definition.get("model", "")))
