@@ -48,7 +48,9 @@ def test_main_default_sweeps_and_the_command() -> None:
     assert toy.command == "seqq reproduce --experiment toy"
     assert PURSUIT.command == "seqq reproduce"
     assert PURSUIT.default_sweeps == ("paper",)
-    assert list(PURSUIT.sweeps) == ["paper", "paper_hull", "ablation"]
+    assert list(PURSUIT.sweeps) == [
+        "paper", "paper_hull", "ablation", "scaling", "curve_causes", "guide_limit",
+    ]  # fmt: skip
     assert FORAGING.default_sweeps == tuple(FORAGING.sweeps) == ("foraging",)
 
 

@@ -197,6 +197,9 @@ def draw_curves(sweeps: Mapping[str, Sweep], out: Path) -> list[str]:
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
     fig.tight_layout()
+    tables = out / "tables"
+    tables.mkdir(parents=True, exist_ok=True)
+    curve_table(sweeps).to_csv(tables / "learning_curve.csv", index=False)
     return [save_figure(fig, out / "figures" / "learning_curve_causes.png")]
 
 

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from models.pursuit import curves
 from models.pursuit.scaling import figure_scaling, scaling_claim
 from seqq.experiments.experiment import Experiment, Figure, Quick, Recording, Table
 from seqq.experiments.figures import (
@@ -391,7 +392,8 @@ def _weights_claim(sweep: Sweep) -> dict[str, str]:
 def claims(sweeps: Mapping[str, Sweep]) -> pd.DataFrame:
     """The paper's claims next to what this run measured, with a verdict each."""
     table = paper_claims(sweeps["paper"], sweeps.get("paper_hull"))
-    return pd.concat([table, pd.DataFrame(scaling_claim(sweeps))], ignore_index=True)
+    beyond = [*scaling_claim(sweeps), *curves.claims_rows(sweeps)]
+    return pd.concat([table, pd.DataFrame(beyond)], ignore_index=True)
 
 
 EXPERIMENT = Experiment(
@@ -403,11 +405,14 @@ EXPERIMENT = Experiment(
         "paper_hull": "paper-hull.toml",
         "ablation": "ablation.toml",
         "scaling": "scaling.toml",
+        **curves.SWEEPS,
     },
     optional={
         "paper_hull": "run under the convex-hull surround rule",
         "ablation": "ablation",
         "scaling": "team-size experiment",
+        "curve_causes": "learning-curve section (the suspects: learning, epsilon's decay)",
+        "guide_limit": "learning-curve section (K's pick rule: guide_limit)",
     },
     all_cost="about six times longer",
     quick=Quick(replicates=3, n_trials=4, max_trial_steps=120),
@@ -473,6 +478,17 @@ EXPERIMENT = Experiment(
             "to conventional with its bootstrap 95% interval (numbers in "
             "`tables/scaling.csv`; the verdict in the claims table).",
             figure_scaling,
+        ),
+        Figure(
+            "Learning curve",
+            "Why improved gets slower over trials. Mean execution time per block of 5 trials "
+            "(95% band over the replicates, log scale) of improved with the paper's settings, "
+            "with each suspect turned off on its own (no learning: alpha 0; epsilon held at "
+            "0.5), with guide_limit (at most N predators track or head for one target of K, "
+            "not in the paper), and of conventional, on the seeds of the paper's sweeps "
+            "(numbers in `tables/learning_curve.csv`; the verdicts in the claims table; "
+            "models/pursuit/Readme.md reads them).",
+            curves.draw_curves,
         ),
     ),
     recording=Recording(
