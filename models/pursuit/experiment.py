@@ -15,12 +15,14 @@ from the folder. :data:`EXPERIMENT` declares:
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib.artist import Artist
 
 from models.pursuit import curves
 from models.pursuit.scaling import figure_scaling, scaling_claim
@@ -115,6 +117,75 @@ def draw_figure3(sweeps: Mapping[str, Sweep], out: Path) -> list[str]:
     return figure3(out, pd.read_parquet(out / "trajectories.parquet"), arena)
 
 
+def robot_paths(rows: pd.DataFrame) -> list[np.ndarray]:
+    """The ``(x, y)`` points of each (trial, robot) path in ``rows``, in step order."""
+    keys = rows["trial"].to_numpy() * (int(rows["robot"].max()) + 1 if len(rows) else 1)
+    keys = keys + rows["robot"].to_numpy()
+    order = np.argsort(keys, kind="stable")
+    cuts = np.flatnonzero(np.diff(keys[order])) + 1
+    return np.split(rows[["x", "y"]].to_numpy()[order], cuts)
+
+
+class PathLayer(Artist):
+    """Many paths in one colour and alpha, drawn as one layer in bounded memory (Figure 3).
+
+    Agg rasterises a path with one cell per pixel its outline crosses, all held until the
+    path is filled: the 200,000 points of Figure 3's trajectories as one path took about
+    340 MB. Here each path is rasterised on its own into the axes' pixels, and the paths'
+    coverages are summed and capped at full, as Agg does within one path; the result is
+    laid over the axes once with the layer's colour and alpha, so overlaps do not pile up
+    into a solid colour. Memory: the axes' pixels and one path's cells.
+
+    Args:
+        paths: ``(n, 2)`` arrays of data coordinates, one per path.
+        color: Any matplotlib colour.
+        alpha: The layer's opacity where a path covers a pixel.
+        linewidth: In points.
+    """
+
+    def __init__(
+        self, paths: list[np.ndarray], color: Any, alpha: float, linewidth: float = 0.5
+    ) -> None:
+        super().__init__()
+        self.paths, self.color, self.layer_alpha, self.linewidth = paths, color, alpha, linewidth
+        self.set_zorder(2)  # with the lines, under the markers drawn after it
+
+    def draw(self, renderer: Any) -> None:
+        """Rasterise the paths into the axes' pixels and draw the result as an image."""
+        from matplotlib.backends.backend_agg import RendererAgg
+        from matplotlib.colors import to_rgb
+        from matplotlib.path import Path as MplPath
+        from matplotlib.transforms import Affine2D
+
+        if not self.get_visible() or not self.paths:
+            return
+        box = self.axes.bbox
+        x0, y0 = math.floor(box.x0), math.floor(box.y0)
+        width, height = math.ceil(box.x1) - x0, math.ceil(box.y1) - y0
+        canvas = RendererAgg(width, height, renderer.dpi)
+        gc = canvas.new_gc()
+        gc.set_linewidth(self.linewidth)
+        gc.set_foreground("black")
+        gc.set_capstyle("projecting")  # a Line2D's defaults
+        gc.set_joinstyle("round")
+        to_canvas = self.axes.transData + Affine2D().translate(-x0, -y0)
+        alpha = np.asarray(canvas.buffer_rgba())[..., 3]
+        cover = np.zeros((height, width), np.float32)
+        for xy in self.paths:
+            canvas.clear()
+            canvas.draw_path(gc, MplPath(xy), to_canvas)
+            cover += alpha
+        cover = np.minimum(cover / 255.0, 1.0)
+        image = np.empty((height, width, 4), np.uint8)
+        image[..., :3] = np.round(np.array(to_rgb(self.color)) * 255)
+        image[..., 3] = np.round(cover * self.layer_alpha * 255)
+        out = renderer.new_gc()
+        out.set_clip_rectangle(box)
+        renderer.draw_image(out, x0, y0, image[::-1])  # its rows from the bottom up
+        out.restore()
+        gc.restore()
+
+
 # -- Figures 3-6 ----------------------------------------------------------------------------
 def figure3(out: Path, traj: pd.DataFrame, arena: tuple[float, float]) -> list[str]:
     """Trajectories in the first trials (a, b) and a final surrounding state (c)."""
@@ -124,18 +195,8 @@ def figure3(out: Path, traj: pd.DataFrame, arena: tuple[float, float]) -> list[s
     axes = np.atleast_1d(axes)
     for ax, algorithm in zip(axes, algorithms, strict=True):
         t = traj[traj["algorithm"] == algorithm]
-        # one path per kind of robot, a NaN between two (trial, robot) paths: drawn in one go,
-        # and overlaps do not pile up into a solid colour
         for kind, color, alpha in (("predator", "red", 0.35), ("prey", "black", 0.6)):
-            rows = t[t["kind"] == kind]
-            keys = rows["trial"].to_numpy() * (int(rows["robot"].max()) + 1 if len(rows) else 1)
-            keys = keys + rows["robot"].to_numpy()
-            order = np.argsort(keys, kind="stable")
-            xy = rows[["x", "y"]].to_numpy()[order]
-            cuts = np.flatnonzero(np.diff(keys[order])) + 1
-            xy = np.insert(xy, cuts, np.nan, axis=0)
-            ax.plot(xy[:, 0], xy[:, 1], "-", linewidth=0.5, color=color, alpha=alpha,
-                    rasterized=True)  # fmt: skip
+            ax.add_artist(PathLayer(robot_paths(t[t["kind"] == kind]), color, alpha))
         ends = t[t["step"] == t.groupby("trial")["step"].transform("max")]
         pred, prey = ends[ends["kind"] == "predator"], ends[ends["kind"] == "prey"]
         ax.plot(pred["x"], pred["y"], "*", color="red", markersize=5, label="predator")
