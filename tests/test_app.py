@@ -366,6 +366,8 @@ def test_a_typed_value_takes_effect_on_reset(page):
     assert rebuilt.sensing_radius == 1.5
     rc.find(children=["Step: 0"]).assert_single()
     assert _messages(rc) == []
+    _click(rc, "Reset")  # the inputs outlast a Reset
+    assert model.value.n_predators == 7 and _fields(rc)["number of predators"].v_model == "7"
 
 
 def test_the_slider_sets_the_value_and_shows_it(page):

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import solara
+from solara.components.file_drop import FileDropZone
 
 from seqq.knowledge import SharedKnowledge
 from seqq.params import Param, check_value, describe_range
@@ -26,6 +27,7 @@ from seqq.toolkit.app import from_text
 
 __all__ = [
     "ERROR_STYLE",
+    "FileChooser",
     "NumberInput",
     "ParameterInputs",
     "WarmStart",
@@ -201,6 +203,43 @@ def warm_start(
     return candidate, model_class(**candidate)
 
 
+class _DropOrChoose(FileDropZone):
+    """Solara's drop zone with an input to choose the file too (a drop alone is hard to find)."""
+
+    template_file = (__file__, "upload.vue")
+
+
+@solara.component
+def FileChooser(label: str, on_file: Callable[[str, bytes], None]) -> None:
+    """A file to drop here or to choose; ``on_file(name, data)`` once it has arrived.
+
+    The wiring of ``solara.FileDrop`` (its private ``_FileDrop``), around
+    :class:`_DropOrChoose`.
+    """
+    info, set_info = solara.use_state(None)
+    files, set_files = solara.use_state(None)
+    zone = _DropOrChoose.element(label=label, on_file_info=set_info, multiple=False)
+
+    def wire() -> None:
+        if info:
+            real = solara.get_widget(zone)
+            real.version += 1  # as solara.FileDrop does: its observers were cleared
+            real.reset_stats()
+            set_files(real.get_files())
+
+    solara.use_effect(wire, [info])
+
+    def read(cancel: Any) -> None:
+        if files:
+            (file,) = files
+            on_file(file["name"], file["file_obj"].read())  # in chunks, from the browser
+
+    # not cancelled by tracing: the page re-renders while the file is read and checked
+    result = solara.use_thread(read, [files], intrusive_cancel=False)
+    if result.error:
+        raise result.error
+
+
 @solara.component
 def WarmStart(model: solara.Reactive, values: solara.Reactive[dict], model_class: type) -> None:
     """Drop a knowledge file: the model starts from it, and so does every Reset after.
@@ -212,9 +251,9 @@ def WarmStart(model: solara.Reactive, values: solara.Reactive[dict], model_class
     message = solara.use_reactive(None)
     knowledge = values.value.get("knowledge")
 
-    def on_file(info: Mapping[str, Any]) -> None:
+    def on_file(name: str, data: bytes) -> None:
         try:
-            candidate, built = warm_start(model_class, values.value, info["name"], info["data"])
+            candidate, built = warm_start(model_class, values.value, name, data)
         except (TypeError, ValueError) as exc:
             message.value = str(exc).splitlines()[0]
             return
@@ -226,7 +265,7 @@ def WarmStart(model: solara.Reactive, values: solara.Reactive[dict], model_class
         message.value = None
         values.value = {**values.value, "knowledge": None}
 
-    solara.FileDrop(label="Drop a knowledge file (JSON) here", on_file=on_file, lazy=False)
+    FileChooser("or drop a knowledge file (JSON) here", on_file)
     if isinstance(knowledge, SharedKnowledge):
         rules, targets = len(knowledge.rules), len(knowledge.targets)
         with solara.Row(style={"align-items": "center"}):

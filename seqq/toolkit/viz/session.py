@@ -230,7 +230,7 @@ def make_page(
         start = solara.use_memo(lambda: initial_values(model_params), [])
         own = solara.use_reactive(solara.use_memo(lambda: model_class(**start), []))
         current = model if model is not None else own
-        values = solara.use_reactive(dict(start))
+        values = solara.use_reactive(start)  # the same object each time: it is not reset
         play, render = solara.use_reactive(100), solara.use_reactive(1)
         threads = solara.use_reactive(use_threads)
         with solara.AppBar():
