@@ -5,13 +5,16 @@ Run from the repository root (it needs the ``viz`` extra, ``playwright``, Debian
 
     python -m benchmarks.app_fps                       # 100 ms (default), 50 and 200 ms; 5 repeats
     python -m benchmarks.app_fps --intervals 100 --repeats 3 --seconds 8
+    python -m benchmarks.app_fps --size 2000,400 --intervals 100,21   # a large team
     python -m benchmarks.app_fps --baseline old_app.py # and another version, in the same run
 
 Method: ``solara run --production`` serves the app on a free port of 127.0.0.1 (and the
 baseline app on another); playwright drives headless Chromium (the flags of
 tests/test_browser.py) at 1600 x 1150. The app runs at the paper's size, its default parameters
-(20 predators, 4 preys). Each repeat opens a fresh browser context (a fresh model), sets Mesa's
-"Play Interval (ms)" slider with the keyboard, presses Play, waits for the first played step,
+(20 predators, 4 preys), or with ``--size N,M`` at N predators and M preys in a square arena of
+the paper's density (20 predators in 10 x 10, so 2,000 in 100 x 100): the sizes are typed into
+the sidebar and Reset pressed. Each repeat opens a fresh browser context (a fresh model), types
+the play interval, presses Play, waits for the first played step,
 then reads the sidebar's step counter ("Step: N") after a fixed wall time. The figure is the
 counter's gain per second, as the browser shows it. The page also counts, on every animation
 frame, how often the displayed counter changed: that is "frames/s", the redraws the browser
@@ -22,14 +25,16 @@ baseline's median. Medians over the repeats, with the range, because the machine
 shared; repeats rotate over the intervals and the apps, so that drift spreads over all. A Play
 that shows no step within 60 s has stalled: it counts as 0 steps/s and is reported.
 
-The slider runs from 1 ms in steps of 10, so the intervals a keyboard can reach are 1, 11, 21,
-...; a requested interval other than the default 100 is rounded to the nearest of them.
+An app whose inputs cannot be typed (an earlier version, as a baseline) is measured as it
+starts: give it the size in its own defaults. Its play interval is set with its slider, which
+runs from 1 ms in steps of 10 (1, 11, 21, ...; 100 becomes 101 there).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import shutil
@@ -57,7 +62,10 @@ FLAGS = [
     "--disable-component-update", "--disable-sync", "--no-first-run",
 ]  # fmt: skip
 DEFAULT_INTERVAL = 100  # Mesa's SolaraViz default, in ms
-SLIDER = "Play Interval (ms)"
+SLIDER = "Play Interval (ms)"  # Mesa's own slider, in an app that has no typed inputs
+TYPED_INTERVAL = "Play interval (ms)"
+#: The paper's density: 20 predators and 4 preys in a 10 x 10 arena.
+PAPER = (20, 4, 10.0)
 THREADS = "Use Threads"
 #: Play that shows no step within this many seconds has stalled (it counts as 0 steps/s).
 STALL_SECONDS = 60
@@ -89,22 +97,31 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def checkout(app: Path) -> Path:
+    """The checkout an app file belongs to (the nearest folder with a pyproject.toml)."""
+    return next((p for p in Path(app).resolve().parents if (p / "pyproject.toml").is_file()), ROOT)
+
+
 @contextmanager
 def serve(app: Path, cache: Path = CACHE) -> Iterator[str]:
-    """``solara run`` on a free port of 127.0.0.1; yields the URL; stops its process group."""
+    """``solara run`` on a free port of 127.0.0.1; yields the URL; stops its process group.
+
+    The app imports from its own checkout (a baseline may be another version of seqq).
+    """
     if not (cache / ".built").is_file():
         subprocess.run([str(ROOT / "scripts" / "solara-assets"), str(cache)], check=True)
     port = _free_port()
+    root = checkout(app)
     env = {
         **os.environ,
         "SOLARA_ASSETS_PROXY_CACHE_DIR": str(cache),
         "SOLARA_TELEMETRY_MIXPANEL_ENABLE": "False",
-        "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])),
+        "PYTHONPATH": os.pathsep.join(filter(None, [str(root), os.environ.get("PYTHONPATH")])),
     }
     command = [sys.executable, "-m", "solara", "run", str(app), "--host", "127.0.0.1",
                "--port", str(port), "--no-open", "--production"]  # fmt: skip
     with tempfile.TemporaryFile() as log:
-        proc = subprocess.Popen(command, cwd=ROOT, env=env, stdout=log,
+        proc = subprocess.Popen(command, cwd=root, env=env, stdout=log,
                                 stderr=subprocess.STDOUT, start_new_session=True)  # fmt: skip
         try:
             yield _wait_for(f"http://127.0.0.1:{port}/", proc, log)
@@ -142,8 +159,26 @@ def _stop(proc: subprocess.Popen) -> None:
         proc.wait(timeout=15)
 
 
+def typed(page: Any, label: str) -> Any:
+    """The text field of the sidebar's number called ``label`` (None: the app has none)."""
+    field = page.locator(".seqq-number", has=page.get_by_text(label, exact=True)).locator("input")
+    return field.first if field.count() else None
+
+
+def type_value(page: Any, label: str, value: Any) -> None:
+    """Type ``value`` into the number called ``label``, as a user does (then Enter)."""
+    field = typed(page, label)
+    field.fill(str(value))
+    field.press("Enter")
+    time.sleep(0.3)
+
+
 def _set_interval(page: Any, interval: int) -> int:
-    """Move Mesa's play-interval slider to ``interval`` with the keyboard; return its value."""
+    """Type ``interval`` into the play interval; or move Mesa's slider; return its value."""
+    if typed(page, TYPED_INTERVAL) is not None:
+        if interval != DEFAULT_INTERVAL:
+            type_value(page, TYPED_INTERVAL, interval)
+        return int(typed(page, TYPED_INTERVAL).input_value())
     if interval == DEFAULT_INTERVAL:
         return interval  # untouched (the slider shows 101, the grid point nearest to 100)
     slider = page.locator(".v-input", has_text=SLIDER).get_by_role("slider")
@@ -156,6 +191,27 @@ def _set_interval(page: Any, interval: int) -> int:
     return int(slider.get_attribute("aria-valuenow"))
 
 
+def team(size: str) -> tuple[int, int, float]:
+    """``paper`` or ``N,M``: predators, preys and the arena's side at the paper's density."""
+    if size == "paper":
+        return PAPER
+    predators, preys = (int(x) for x in size.split(","))
+    return predators, preys, round(PAPER[2] * math.sqrt(predators / PAPER[0]), 3)
+
+
+def set_size(page: Any, size: str) -> None:
+    """Type the team and arena of ``size`` into the sidebar and press Reset (if it can)."""
+    if size == "paper" or typed(page, "number of predators") is None:
+        return
+    predators, preys, side = team(size)
+    values = {"arena width": side, "arena height": side, "number of predators": predators,
+              "number of preys": preys}  # fmt: skip
+    for label, value in values.items():
+        type_value(page, label, value)
+    page.get_by_role("button", name="Reset", exact=True).click()
+    page.locator(f"canvas[data-drawn*='\"predator\":{predators}']").first.wait_for(timeout=120_000)
+
+
 def _set_threads(page: Any, threads: str) -> bool:
     """Tick or untick Mesa's "Use Threads" box (``threads``: on, off or default); its state."""
     box = page.get_by_role("checkbox", name=THREADS)
@@ -166,7 +222,12 @@ def _set_threads(page: Any, threads: str) -> bool:
 
 
 def measure(
-    browser: Any, url: str, interval: int, seconds: float, threads: str = "default"
+    browser: Any,
+    url: str,
+    interval: int,
+    seconds: float,
+    threads: str = "default",
+    size: str = "paper",
 ) -> dict[str, Any]:
     """One repeat: a fresh session plays for ``seconds``; returns steps/s and frames/s."""
     context = browser.new_context(viewport={"width": 1600, "height": 1150})
@@ -175,6 +236,7 @@ def measure(
         page.goto(url)
         page.get_by_text("Step: 0", exact=True).wait_for(timeout=120_000)
         time.sleep(1.0)  # let the first render settle
+        set_size(page, size)
         actual = _set_interval(page, interval)
         threaded = _set_threads(page, threads)
         page.evaluate(WATCH_COUNTER)
@@ -253,6 +315,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         default="default",
         help="Mesa's Use Threads box: as the app sets it, ticked or unticked",
     )
+    parser.add_argument(
+        "--size",
+        default="paper",
+        help="paper, or N,M: N predators and M preys at the paper's density (2000,400)",
+    )
     parser.add_argument("--json", type=Path, help="also write the figures to this file")
     args = parser.parse_args(argv)
     if args.repeats < 1 or args.seconds <= 0:
@@ -274,7 +341,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             names = list(apps)[repeat % len(apps) :] + list(apps)[: repeat % len(apps)]
             for interval in intervals:
                 for name in names:
-                    row = measure(browser, urls[name], interval, args.seconds, args.threads)
+                    row = measure(
+                        browser, urls[name], interval, args.seconds, args.threads, args.size
+                    )
                     rows[name][interval].append(row)
                     print(
                         f"repeat {repeat + 1}/{args.repeats}  {name:8}  "
@@ -285,6 +354,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     )
     result = {
         "seconds": args.seconds,
+        "size": dict(zip(("predators", "preys", "side"), team(args.size), strict=True)),
         "machine": machine(),
         **{
             name: {"file": _shown(path), "results": [_summary(rows[name][i]) for i in intervals]}

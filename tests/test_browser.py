@@ -10,6 +10,7 @@ is always stopped, by its own process group.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -20,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from benchmarks import app_fps
-from benchmarks.app_fps import FLAGS, serve
+from benchmarks.app_fps import FLAGS, serve, set_size, type_value, typed
 
 pytestmark = pytest.mark.browser
 
@@ -86,6 +87,9 @@ class Session:
         self.page.on("pageerror", lambda e: self.errors.append(str(e)))
         self.page.goto(url)
         self.page.get_by_text("Step: 0", exact=True).wait_for(timeout=90_000)
+        # The sidebar's counter shows before the rest of the page has arrived; a click then,
+        # on a loaded machine, was once lost (the counter stayed at 0). Wait for the arena.
+        self.arena(0)
 
     def steps(self) -> int:
         try:
@@ -107,10 +111,29 @@ class Session:
         return n
 
     def arena(self, step: int):
-        """The arena's SVG as the browser shows it at ``step`` (it waits for it)."""
-        arena = self.page.locator(f'svg[aria-label="arena at step {step}"]')
-        arena.wait_for(timeout=30_000)
-        return arena
+        """The arena's canvas once the browser has drawn ``step`` (it waits for it)."""
+        canvas = self.page.locator(f'canvas[aria-label="arena at step {step}"][data-drawn]')
+        canvas.wait_for(timeout=60_000)
+        return canvas
+
+    def drawn(self, step: int) -> dict[str, int]:
+        """What the browser drew at ``step``: marks by name (predator, prey, sensing, ...)."""
+        return json.loads(self.arena(step).get_attribute("data-drawn"))
+
+    def wait_drawn(self, name: str, count: int) -> None:
+        """Wait until the arena shows ``count`` marks called ``name`` (a Reset arrived)."""
+        ends = (",", "}")
+        selector = ", ".join(f"canvas[data-drawn*='\"{name}\":{count}{end}']" for end in ends)
+        self.page.locator(selector).first.wait_for(timeout=120_000)
+
+    def tab(self, name: str) -> None:
+        self.page.get_by_role("tab", name=name).click()
+
+    def messages(self) -> list[str]:
+        """The messages in the sidebar (a bad value, a bad file), once there is one."""
+        error = self.page.locator(".seqq-error")
+        error.first.wait_for(timeout=30_000)
+        return [e.inner_text() for e in error.all()]
 
     def assert_healthy(self) -> None:
         assert self.errors == []
@@ -123,14 +146,17 @@ class Session:
 def test_step_play_and_screenshot(browser, server):
     s = Session(browser, server)
     try:
+        assert [t.inner_text() for t in s.page.get_by_role("tab").all()] == [
+            "ARENA", "KNOWLEDGE", "COMPARE"]  # fmt: skip
         for n in (1, 2, 3):
             s.click("Step")
             s.wait_steps(n)
         assert s.steps() == 3
-        arena = s.arena(3)  # drawn by the browser: 20 predators and 4 preys, with a legend
-        assert arena.locator("path.predator").count() == 20
-        assert arena.locator("path.prey").count() == 4
-        assert arena.bounding_box()["width"] > 300
+        drawn = s.drawn(3)  # drawn by the browser: 20 predators and 4 preys, with a legend
+        assert (drawn["predator"], drawn["prey"], drawn["sensing"]) == (20, 4, 24)
+        assert s.arena(3).bounding_box()["width"] > 400  # the arena uses the room it has
+        legend = s.page.locator(".seqq-legend text", has_text="tracking")
+        assert legend.count() == 1
         searching = s.page.locator('polyline[data-series="Searching"]').first
         assert len(searching.get_attribute("points").split()) == 4  # steps 0 to 3
         s.click("▶")
@@ -152,13 +178,101 @@ def test_step_play_and_screenshot(browser, server):
         ARTIFACTS.mkdir(exist_ok=True)
         (ARTIFACTS / "app-speed.txt").write_text(f"{rate:.2f} steps/s\n")
         s.page.screenshot(path=str(ARTIFACTS / "app.png"), full_page=True)
-        for tab in (1, 2):
-            s.page.get_by_role("tab", name=f"Page {tab}").click()
-            s.page.get_by_text("Rules repository R" if tab == 1 else "New pair").first.wait_for()
+        for name, text in (("Knowledge", "Rules repository R"), ("Compare", "New pair")):
+            s.tab(name)
+            s.page.get_by_text(text).first.wait_for()
             time.sleep(2)
-            s.page.screenshot(path=str(ARTIFACTS / f"app-page{tab}.png"), full_page=True)
+            s.page.screenshot(path=str(ARTIFACTS / f"app-{name.lower()}.png"), full_page=True)
         s.click("Step both")
         s.page.get_by_text(re.compile(r"Seed \d+, step 1;")).wait_for(timeout=30_000)
+        s.assert_healthy()
+    finally:
+        s.close()
+
+
+def test_a_value_is_shown_and_typing_one_changes_the_model(browser, server):
+    s = Session(browser, server)
+    try:
+        field = typed(s.page, "number of predators")
+        assert field.input_value() == "20"  # shown without dragging
+        assert typed(s.page, "learning rate (eq. 11)").input_value() == "0.3"
+        s.page.get_by_text("an integer in [1, 1000000]").first.wait_for()  # the table's range
+        type_value(s.page, "number of predators", "7")
+        s.click("Reset")
+        s.wait_drawn("predator", 7)
+        type_value(s.page, "number of predators", "0")
+        assert s.messages() == ["n_predators must be an integer in [1, 1000000], actual value: 0"]
+        type_value(s.page, "lowest epsilon", "0.9")
+        assert s.messages()[1] == "epsilon_min must be in [0, epsilon=0.5], actual value: 0.9"
+        type_value(s.page, "number of predators", "9")
+        s.click("Reset")  # the last good values: 9 predators, epsilon_min as it was
+        s.wait_drawn("predator", 9)
+        assert s.page.locator(".seqq-error").count() == 1  # epsilon_min's message stays
+        s.assert_healthy()
+    finally:
+        s.close()
+
+
+def test_trails_show_each_robots_last_steps(browser, server):
+    s = Session(browser, server)
+    try:
+        s.page.get_by_text("trails", exact=True).click()
+        s.page.get_by_text("last 20 steps").wait_for()
+        for n in (1, 2, 3, 4):
+            s.click("Step")
+            s.wait_steps(n)
+        drawn = s.drawn(4)
+        assert drawn["trail-predator"] == 4 * 20 and drawn["trail-prey"] == 4 * 4
+        s.page.locator(".seqq-legend text", has_text="trail").wait_for()
+        ARTIFACTS.mkdir(exist_ok=True)
+        s.page.screenshot(path=str(ARTIFACTS / "app-trails.png"), full_page=True)
+        s.assert_healthy()
+    finally:
+        s.close()
+
+
+def test_an_upload_warm_starts_and_a_bad_one_shows_its_message(browser, server, tmp_path):
+    from models.pursuit import PursuitModel
+
+    model = PursuitModel(seed=3, n_trials=2, max_trial_steps=30)
+    for _ in range(40):
+        model.step()
+    good = model.knowledge.save(tmp_path / "team.json")
+    rules = len(model.knowledge.rules)
+    (bad := tmp_path / "bad.json").write_text("{not json")
+    s = Session(browser, server)
+    try:
+        chooser = s.page.locator(".solara-file-drop input[type=file]")
+        chooser.set_input_files(str(bad))
+        (message,) = s.messages()
+        assert message.startswith("knowledge file 'bad.json': not valid JSON")
+        chooser.set_input_files(str(good))
+        s.page.get_by_text(re.compile(f"Warm start from team.json: {rules} rules")).wait_for(
+            timeout=60_000
+        )
+        assert s.page.locator(".seqq-error").count() == 0
+        s.tab("Knowledge")
+        s.page.get_by_text(f"{rules} of at most").wait_for(timeout=30_000)  # R came with it
+        s.assert_healthy()
+    finally:
+        s.close()
+
+
+def test_a_large_team_plays(browser, server):
+    s = Session(browser, server)
+    try:
+        set_size(s.page, "2000,400")
+        assert s.drawn(0)["predator"] == 2000 and s.drawn(0)["prey"] == 400
+        s.click("▶")
+        s.wait_steps(3, timeout=90)
+        time.sleep(4)
+        s.click("❚❚")
+        time.sleep(1.5)
+        played = s.steps()
+        assert played >= 10  # a few seconds of Play advanced (about 9 steps a second here)
+        assert s.drawn(played)["predator"] == 2000
+        ARTIFACTS.mkdir(exist_ok=True)
+        s.page.screenshot(path=str(ARTIFACTS / "app-large.png"), full_page=True)
         s.assert_healthy()
     finally:
         s.close()
