@@ -31,6 +31,7 @@ FIGURES = [
     "fig6_learning_hull.png",
     "fig_ablation.png",
     "fig_scaling.png",
+    "learning_curve_causes.png",
 ]
 
 
@@ -48,7 +49,7 @@ def test_every_output_exists(results) -> None:
         path = results / "figures" / name
         assert path.is_file() and path.stat().st_size > 10_000, name
     for name in ["claims.csv", "execution.csv", "ablation.csv", "replicates_paper.csv",
-                 "scaling.csv"]:  # fmt: skip
+                 "scaling.csv", "learning_curve.csv"]:  # fmt: skip
         assert (results / "tables" / name).is_file(), name
     for sweep in PURSUIT.sweeps:
         assert (results / "data" / f"steps_{sweep}.parquet").is_file()
@@ -82,7 +83,7 @@ def test_report_numbers_agree_with_the_data(results) -> None:
     assert f"conventional {medians['conventional']:.1f}" in text
     md = (results / "report.md").read_text()
     assert text in md
-    paper = claims[~claims["claim"].str.contains("number of robots")]
+    paper = claims[~claims["claim"].str.contains("number of robots|beyond the paper")]
     assert set(paper["verdict"]) <= {"reproduced", "partly", "not reproduced"}
     steps = pd.read_parquet(results / "data" / "steps_paper.parquet")
     first = steps[steps["Trial"] == 1].groupby(["algorithm", "run_id"])["Searching"].mean()
@@ -102,6 +103,25 @@ def test_team_size_verdict_is_computed_from_the_data(results) -> None:
     assert re.fullmatch(r"the advantage (grows|holds|shrinks) with team size", row["verdict"])
     table = pd.read_csv(results / "tables" / "scaling.csv")
     assert set(table["series"]) == {"team", "density"}
+
+
+def test_the_learning_curve_section_is_computed_from_the_data(results) -> None:
+    from models.pursuit import curves
+    from seqq.experiments.report import read_sweep
+
+    sweeps = {name: read_sweep(results / "sweeps" / name) for name in PURSUIT.sweeps}
+    claims = pd.read_csv(results / "tables" / "claims.csv")
+    rows = claims[claims["claim"].str.startswith("(beyond the paper) why improved")]
+    why = "(beyond the paper) why"
+    want = [r for r in curves.claims_rows(sweeps) if r["claim"].startswith(why)]
+    assert list(rows["verdict"]) == [r["verdict"] for r in want]
+    assert list(rows["measured"]) == [r["measured"] for r in want]
+    table = pd.read_csv(results / "tables" / "learning_curve.csv")
+    pd.testing.assert_frame_equal(table, curves.curve_table(sweeps), check_dtype=False)
+    md = (results / "report.md").read_text()
+    section = md[md.index("## Learning curve") :]
+    assert "| surround | variant | replicates |" in section
+    assert section.count("| guide_limit 8 |") == 2  # one row per surround rule
 
 
 def test_settings_and_seeds_are_in_the_report(results) -> None:

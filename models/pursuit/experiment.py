@@ -550,6 +550,7 @@ EXPERIMENT = Experiment(
             "(numbers in `tables/learning_curve.csv`; the verdicts in the claims table; "
             "models/pursuit/Readme.md reads them).",
             curves.draw_curves,
+            numbers=curves.curve_table,
         ),
     ),
     recording=Recording(

@@ -87,6 +87,8 @@ class Figure:
     sweeps it needs were not run (the section is then left out)."""
     table: str | None = None
     """The name of a :class:`Table` shown below the figure."""
+    numbers: Callable[[Sweeps], pd.DataFrame] | None = None
+    """A table computed from the sweeps, shown below the figure (its evidence in numbers)."""
     alone: bool = False
     """``draw`` reads only the folder (it is given no sweeps): the report may draw it in a
     second process, and a :class:`Recording` may have drawn it already. It must then be a

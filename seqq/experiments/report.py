@@ -538,6 +538,8 @@ def _markdown(
                 shown = shown.drop(columns=["sweep"])
             lines += [table.intro, ""] if table.intro else []
             lines += [md_table(shown), ""]
+        if figure.numbers is not None:
+            lines += [md_table(figure.numbers(sweeps)), ""]
     missing = [name for name in experiment.optional if name not in sweeps]
     if missing:
         cost = f" ({experiment.all_cost})" if experiment.all_cost else ""
