@@ -2,29 +2,32 @@
 
 A model's ``app.py`` says how its agents look (a :class:`Portrayal`), which reporters it
 plots (a :class:`Chart`) and which parameters it offers (:func:`seqq.toolkit.model_params`),
-and puts these components on the pages of Mesa's ``SolaraViz``:
+and makes its page with :func:`model_page`:
 
-- :func:`make_world_component` (:mod:`~seqq.toolkit.viz.world`): the world as SVG (a
-  continuous space or a Mesa grid), every agent drawn as the portrayal's
-  ``AgentPortrayalStyle`` says, the targets of K as dashed squares, a legend, and the
-  portrayal's display switches;
+- :func:`make_world_component` (:mod:`~seqq.toolkit.viz.world`): the world drawn by the
+  browser on a canvas from compact data (a continuous space or a Mesa grid), every agent
+  drawn as the portrayal's ``AgentPortrayalStyle`` says, the targets of K as dashed squares,
+  the trails (:mod:`~seqq.toolkit.viz.trails`), a legend, and the portrayal's switches;
 - :func:`make_chart_component` (:mod:`~seqq.toolkit.viz.charts`): model reporters against
   steps; :func:`TrialsChart`: the execution time of every finished trial (the ``trials``
-  table);
+  table), both SVG text (:mod:`~seqq.toolkit.viz.svg`);
 - :func:`inspector_components` (:mod:`~seqq.toolkit.viz.inspector`): the rules of R with their
   action weights (eq. 3) and their number, the targets of K with the download of the team's
   knowledge, each robot's expertise (eq. 12) and team weight, the sharing weights (eq. 13),
   the settings;
 - :class:`Comparison` (:mod:`~seqq.toolkit.viz.compare`): two algorithms on one seed, stepped
   together;
-- :class:`AppModel` and :func:`make_page` (:mod:`~seqq.toolkit.viz.session`): a model per
-  browser session, stepped under a lock so that Mesa's "Use Threads" can draw while it steps.
+- the sidebar's inputs (:mod:`~seqq.toolkit.viz.controls`): every number with its value shown
+  and typed, checked as the model checks it, and the warm start from a knowledge file;
+- :class:`AppModel` and :func:`make_page` (:mod:`~seqq.toolkit.viz.session`): named pages
+  around Mesa's own controller, a model per browser session, stepped under a lock so that
+  Mesa's "Use Threads" can draw while it steps.
 
 They read what every seqq model has: ``model.knowledge``, ``model.learner``,
 ``model.datacollector``, ``model.trials_frame()``, ``model.params`` and the class's
 ``PARAMETERS``, with ``trial``, ``trial_step``, ``trials_done``, ``n_trials``,
-``max_trial_steps`` and ``epsilon``. Figures are SVG text (:mod:`~seqq.toolkit.viz.svg`), a
-millisecond to build where a matplotlib PNG took about 100 ms (docs/app.md).
+``max_trial_steps`` and ``epsilon``. Why a canvas and SVG text rather than matplotlib or
+Vega-Lite: docs/app.md.
 """
 
 from seqq.toolkit.viz.charts import Chart, TrialsChart, collected, make_chart_component, trials_svg

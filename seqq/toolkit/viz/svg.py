@@ -1,6 +1,6 @@
 """Figures as SVG text: axes, line and bar charts, and matplotlib's markers.
 
-The apps draw every figure as SVG text shown with ``solara.HTML``, because it was measured to
+The apps draw every chart as SVG text shown with ``solara.HTML``, because it was measured to
 be needed (docs/app.md): a matplotlib figure took about 100 ms to render to PNG (and about as
 long to SVG), an altair chart about 60 ms to build and validate on the server; this text takes
 about a millisecond. Matplotlib still gives the marker shapes, the tick values and the
