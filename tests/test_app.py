@@ -447,6 +447,8 @@ def test_a_warm_start_from_an_uploaded_file_builds_the_model_from_it():
     assert built.steps == 0 and values["knowledge"].saved.source == "knowledge-improved.json"
     again = app.PursuitAppModel(**values)  # Reset starts from it again
     assert again.knowledge.rules.q == source.knowledge.rules.q
+    shown = viz.settings_frame(built).set_index("parameter").loc["knowledge", "value"]
+    assert shown == "knowledge from knowledge-improved.json"
 
 
 @pytest.mark.parametrize(

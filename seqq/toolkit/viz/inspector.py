@@ -203,12 +203,18 @@ def knowledge_bytes(model: Any) -> bytes:
         return persist.encode(persist.document(model.knowledge)).encode()
 
 
+def _shown(value: Any) -> str:
+    """A setting as text; loaded knowledge by the file it came from."""
+    saved = getattr(value, "saved", None)
+    return f"knowledge from {saved.source}" if saved is not None else str(value)
+
+
 def settings_frame(model: Any) -> pd.DataFrame:
     """Every parameter of ``model``: the value in effect, the default and what it means."""
     rows = [
         {
             "parameter": name,
-            "value": str(model.params[name]),
+            "value": _shown(model.params[name]),
             "default": str(param.default),
             "meaning": param.help,
         }

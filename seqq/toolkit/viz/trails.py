@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import weakref
 from collections import deque
 from typing import Any
 
@@ -20,7 +21,9 @@ def position(agent: Any) -> tuple[float, float]:
     return float(x), float(y)
 
 
-_LAST: list[Any] = [None, None]  # the last model and step located, and what was found
+#: The last answer of :func:`located`: ``(key, weak reference to the model, answer)``, replaced
+#: whole, so that a thread reading it never sees half of another's.
+_LAST: list[Any] = [None]
 
 
 def located(model: Any) -> tuple[list[Any], np.ndarray, list[str]]:
@@ -33,8 +36,9 @@ def located(model: Any) -> tuple[list[Any], np.ndarray, list[str]]:
     the same model at the same step.
     """
     key = (id(model), model.steps, len(model.agents))
-    if _LAST[0] == key and _LAST[1][3] is model:
-        return _LAST[1][:3]
+    last = _LAST[0]
+    if last is not None and last[0] == key and last[1]() is model:
+        return last[2]
     agents, names = [], []
     for kind, group in model.agents_by_type.items():
         name = kind.__name__.lower()
@@ -47,9 +51,9 @@ def located(model: Any) -> tuple[list[Any], np.ndarray, list[str]]:
         points = np.asarray(space.agent_positions, dtype=float)[[row[a] for a in agents]]
     else:
         points = np.array([position(a) for a in agents], dtype=float)
-    points = points.reshape(-1, 2)
-    _LAST[:] = key, (agents, points, names, model)
-    return agents, points, names
+    answer = agents, points.reshape(-1, 2), names
+    _LAST[0] = (key, weakref.ref(model), answer)
+    return answer
 
 
 class Trails:
