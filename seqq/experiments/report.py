@@ -147,7 +147,7 @@ class Sweep:
             def one(rows: pd.DataFrame) -> pd.DataFrame:
                 if not has_algorithm:
                     rows.insert(1, "algorithm", algorithm)
-                return function(rows)
+                return _own_text(function(rows))
 
             wanted = list(dict.fromkeys(["run_id", "algorithm", *columns]))
             parts = self.scan.map(one, STEPS, columns=wanted, where=where)
@@ -210,6 +210,19 @@ class Sweep:
             lo = hi if total % 2 else x[np.searchsorted(upto, total // 2 - 1, side="right")]
             medians[group] = hi if total % 2 else (hi + lo) / 2
         return pd.Series(medians, name=value, dtype=float).rename_axis(by)
+
+
+def _own_text(frame: pd.DataFrame) -> pd.DataFrame:
+    """``frame`` with text columns of its own, the same values.
+
+    A run's text columns are Arrow arrays; a slice of them, such as ``rows.tail(1)``, keeps
+    the run's whole buffers, and ``copy()`` shares them: the last row of 1,000 runs held
+    0.6 GB. A round trip through Python strings copies only the rows kept.
+    """
+    for name in frame.columns:
+        if isinstance(frame[name].dtype, pd.StringDtype):
+            frame[name] = frame[name].astype(object).astype(frame[name].dtype)
+    return frame
 
 
 def read_sweep(
