@@ -187,6 +187,19 @@ def test_the_arena_draws_every_agent_as_agent_portrayal_says(page):
     assert {"tracking", "guided", "searching", "prey", "surrounded"} <= set(texts)
 
 
+@pytest.mark.parametrize("engine", ["fast", "mesa"])
+@pytest.mark.parametrize("modes", [True, False])
+def test_the_looks_at_once_are_agent_portrayal_for_each(engine, modes):
+    m = app.PursuitAppModel(seed=4, engine=engine)
+    each = viz.Portrayal(app.agent_portrayal, legend=app.legend, name="arena")
+    options = {"circles": False, "modes": modes, "targets": False}
+    for _ in range(6):
+        m.step()
+        at_once = viz.world_frame(m, app.PORTRAYAL, options)["agents"]
+        one_by_one = viz.world_frame(m, each, options)["agents"]
+        assert sorted(at_once, key=str) == sorted(one_by_one, key=str)  # the same looks
+
+
 def test_a_frame_of_2400_robots_is_compact():
     m = app.PursuitAppModel(n_predators=2000, n_preys=400, width=100, height=100, seed=1)
     m.step()

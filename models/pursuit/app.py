@@ -25,7 +25,7 @@ from mesa.visualization.components import AgentPortrayalStyle
 
 from models.pursuit import kernel
 from models.pursuit.agents import Predator
-from models.pursuit.fast import LEARNING
+from models.pursuit.fast import LEARNING, MODES
 from models.pursuit.model import PARAMETERS, PursuitModel
 from seqq.toolkit import model_params, viz
 
@@ -51,6 +51,28 @@ def agent_portrayal(agent: Any, options: Mapping[str, bool]) -> AgentPortrayalSt
     if isinstance(agent, Predator):
         return predator_style(agent.mode if options.get("modes", True) else None)
     return PREY
+
+
+def looks(model: PursuitModel, options: Mapping[str, bool]) -> list[tuple[Any, np.ndarray]]:
+    """:func:`agent_portrayal` for every robot at once (2,400 calls took 6 ms a frame).
+
+    The modes are read from the compiled engine's arrays when it runs, as ``Predator.mode``
+    reads them.
+    """
+    agents, _, names = viz.located(model)
+    kinds = np.asarray(names)
+    predators = np.flatnonzero(kinds == "predator")
+    preys = (PREY, np.flatnonzero(kinds == "prey"))
+    if not options.get("modes", True):
+        return [(predator_style(None), predators), preys]
+    fast = model._fast
+    if fast is None:
+        codes = np.array([MODES.index(agents[i].mode) for i in predators], dtype=int)
+    else:
+        rows = np.fromiter((agents[i].index for i in predators), dtype=int, count=len(predators))
+        codes = fast.robot_ints[rows, kernel.R_MODE]
+    groups = [(predator_style(mode), predators[codes == c]) for c, mode in enumerate(MODES)]
+    return [group for group in groups if len(group[1])] + [preys]
 
 
 def legend(options: Mapping[str, bool]) -> list[tuple[str, viz.Mark]]:
@@ -100,6 +122,7 @@ PORTRAYAL = viz.Portrayal(
         "targets": ("targets of K", True),
     },
     targets=targets,
+    looks=looks,
     trail_colours={"predator": "#d62728", "prey": "black"},
     name="arena",
 )

@@ -254,6 +254,10 @@ class Portrayal:
             named ``targets`` shows the targets of K (without one they are always shown).
         targets: ``targets(model) -> (n, 2) array``, where K's targets were last seen
             (default :func:`known_targets`).
+        looks: ``looks(model, options) -> [(style, rows)]``: the styles ``agent`` gives, for
+            all agents at once (``rows`` index :func:`located`'s agents). For a large team,
+            where calling ``agent`` for each takes milliseconds; it must give the same
+            styles (the tests check it). None: ``agent`` for each.
         trail_colours: The colour of each agent type's trail (by its lower-case name; grey
             where missing).
         name: The world's name; the canvas is labelled "NAME at step N".
@@ -274,6 +278,8 @@ class Portrayal:
         title: Callable[[Any], str] = default_title,
         switches: Mapping[str, tuple[str, bool]] | None = None,
         targets: Callable[[Any], np.ndarray] = known_targets,
+        looks: Callable[[Any, Mapping[str, bool]], Iterable[tuple[AgentPortrayalStyle, Any]]]
+        | None = None,
         trail_colours: Mapping[str, str] | None = None,
         name: str = "world",
         integer_ticks: bool = False,
@@ -283,6 +289,7 @@ class Portrayal:
         self.layers = layers
         self.title = title
         self.targets = targets
+        self.looks = looks
         self.trail_colours = dict(trail_colours or {})
         self.name = name
         self.integer_ticks = integer_ticks
@@ -354,35 +361,47 @@ def _layer(layer: Layer, xlim: tuple, ylim: tuple) -> dict[str, Any]:
     }
 
 
-def _looks(model: Any, portrayal: Portrayal, options: Mapping[str, bool]) -> list[dict]:
-    """The agents grouped by look (the same style object), in ``zorder``; each group's points."""
-    agents, points, names = located(model)
+def _by_look(
+    model: Any, portrayal: Portrayal, options: Mapping[str, bool]
+) -> list[tuple[AgentPortrayalStyle, np.ndarray]]:
+    """The agents' rows (into :func:`located`) by look: the same style object is one look."""
+    agents, _, _ = located(model)
+    if portrayal.looks is not None:
+        return [
+            (style, np.asarray(rows, dtype=int)) for style, rows in portrayal.looks(model, options)
+        ]
     styles = [portrayal.agent(agent, options) for agent in agents]
     keys = np.fromiter(map(id, styles), dtype=np.int64, count=len(styles))
+    firsts = np.sort(np.unique(keys, return_index=True)[1])  # in agent order
+    return [(styles[i], np.flatnonzero(keys == keys[i])) for i in firsts]
+
+
+def _looks(model: Any, portrayal: Portrayal, options: Mapping[str, bool]) -> list[dict]:
+    """The agents grouped by look and type, in ``zorder``; each group's points."""
+    _, points, names = located(model)
     kinds = np.array(names)
     looks = []
-    pairs = np.c_[keys, np.unique(kinds, return_inverse=True)[1]]
-    for first in np.sort(np.unique(pairs, axis=0, return_index=True)[1]):  # in agent order
-        style, name = styles[first], names[first]
-        rows = np.flatnonzero((keys == keys[first]) & (kinds == name))
-        xy = points[rows]
-        if style.x is not None:  # the style places the agent itself
-            xy = np.array([(styles[i].x, styles[i].y) for i in rows], dtype=float)
-        d, filled = marker_path(_style(style, "marker"), _style(style, "size"))
-        fill = colour(_style(style, "color"))
-        looks.append(
-            {
-                "name": name,
-                "path": d,
-                "filled": filled,
-                "fill": fill,
-                "stroke": fill if style.edgecolors is None else colour(style.edgecolors),
-                "width": _style(style, "linewidths") * PX_PER_POINT,
-                "alpha": _style(style, "alpha"),
-                "zorder": _style(style, "zorder"),
-                "points": xy,
-            }
-        )
+    for style, rows in _by_look(model, portrayal, options):
+        for name in dict.fromkeys(kinds[rows].tolist()):
+            chosen = rows[kinds[rows] == name]
+            xy = points[chosen]
+            if style.x is not None:  # the style places the agent itself
+                xy = np.tile([style.x, style.y], (len(chosen), 1)).astype(float)
+            d, filled = marker_path(_style(style, "marker"), _style(style, "size"))
+            fill = colour(_style(style, "color"))
+            looks.append(
+                {
+                    "name": name,
+                    "path": d,
+                    "filled": filled,
+                    "fill": fill,
+                    "stroke": fill if style.edgecolors is None else colour(style.edgecolors),
+                    "width": _style(style, "linewidths") * PX_PER_POINT,
+                    "alpha": _style(style, "alpha"),
+                    "zorder": _style(style, "zorder"),
+                    "points": xy,
+                }
+            )
     looks.sort(key=lambda look: look["zorder"])
     return looks
 
