@@ -130,11 +130,11 @@ class PathLayer(Artist):
     """Many paths in one colour and alpha, drawn as one layer in bounded memory (Figure 3).
 
     Agg rasterises a path with one cell per pixel its outline crosses, all held until the
-    path is filled: the 200,000 points of Figure 3's trajectories as one path took about
-    340 MB. Here each path is rasterised on its own into the axes' pixels, and the paths'
-    coverages are summed and capped at full, as Agg does within one path; the result is
-    laid over the axes once with the layer's colour and alpha, so overlaps do not pile up
-    into a solid colour. Memory: the axes' pixels and one path's cells.
+    path is filled: one panel's predator paths of Figure 3 (137,000 points) as one path
+    took about 230 MB. Here each path is rasterised on its own into the axes' pixels, and
+    the paths' coverages are summed and capped at full, as Agg does within one path; the
+    result is laid over the axes once with the layer's colour and alpha, so overlaps do not
+    pile up into a solid colour. Memory: the axes' pixels and one path's cells.
 
     Args:
         paths: ``(n, 2)`` arrays of data coordinates, one per path.
