@@ -262,5 +262,5 @@ def note(content: str) -> None:
 
 
 def scrolling() -> Any:
-    """A column that scrolls inside its grid cell."""
-    return solara.Column(style={"overflow": "auto", "height": "100%"})
+    """A column that scrolls when it is higher than most of the window (it keeps its height)."""
+    return solara.Column(style={"overflow": "auto", "max-height": "85vh", "flex": "none"})
