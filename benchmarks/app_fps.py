@@ -10,20 +10,20 @@ Run from the repository root (it needs the ``viz`` extra, ``playwright``, Debian
 
 Method: ``solara run --production`` serves the app on a free port of 127.0.0.1 (and the
 baseline app on another); playwright drives headless Chromium (the flags of
-tests/test_browser.py) at 1600 x 1150. The app runs at the paper's size, its default parameters
-(20 predators, 4 preys), or with ``--size N,M`` at N predators and M preys in a square arena of
-the paper's density (20 predators in 10 x 10, so 2,000 in 100 x 100): the sizes are typed into
-the sidebar and Reset pressed. Each repeat opens a fresh browser context (a fresh model), types
-the play interval, presses Play, waits for the first played step,
-then reads the sidebar's step counter ("Step: N") after a fixed wall time. The figure is the
+tests/toolkit/test_browser.py) at 1600 x 1150. The app runs at the paper's size, its default
+parameters (20 predators, 4 preys), or with ``--size N,M`` at N predators and M preys in a
+square arena of the paper's density (20 predators in 10 x 10, so 2,000 in 100 x 100): the sizes
+are typed into the sidebar and Reset pressed. Each repeat opens a fresh browser context (a
+fresh model), types the play interval, presses Play, waits for the first played step, then
+reads the sidebar's step counter ("Step: N") after a fixed wall time. The figure is the
 counter's gain per second, as the browser shows it. The page also counts, on every animation
 frame, how often the displayed counter changed: that is "frames/s", the redraws the browser
-actually showed (equal to steps/s with Mesa's default render interval of 1, unless updates
-are dropped). Mesa's controller sleeps one interval between steps, so ``1000 / interval`` is
-the limit; each median is printed as a share of it, and with a baseline as a ratio to the
-baseline's median. Medians over the repeats, with the range, because the machine may be
-shared; repeats rotate over the intervals and the apps, so that drift spreads over all. A Play
-that shows no step within 60 s has stalled: it counts as 0 steps/s and is reported.
+actually showed (equal to steps/s with Mesa's default render interval of 1, unless updates are
+dropped). Mesa's controller sleeps one interval between steps, so ``1000 / interval`` is the
+limit; each median is printed as a share of it, and with a baseline as a ratio to the
+baseline's median. Medians over the repeats, with the range, because the machine may be shared;
+repeats rotate over the intervals and the apps, so that drift spreads over all. A Play that
+shows no step within 60 s has stalled: it counts as 0 steps/s and is reported.
 
 An app whose inputs cannot be typed (an earlier version, as a baseline) is measured as it
 starts: give it the size in its own defaults. Its play interval is set with its slider, which

@@ -4,7 +4,7 @@ The model, its Mesa agents, its DataCollector and its trial bookkeeping stay wha
 only the inner loop of a step (every predator's sense, act and learn, the preys' flight and the
 surround rule) runs in :func:`models.pursuit.kernel.run_steps`, over the arrays held here. Both
 engines give the same run for the same seed and parameters, to the last bit
-(``tests/test_fast.py``).
+(``tests/pursuit/test_fast.py``).
 
 Who holds the truth:
 

@@ -5,8 +5,8 @@ One call of :func:`run_steps` runs whole model steps: every predator senses, act
 written. It does, float operation for float operation and random number for random number,
 what the Mesa agents of :mod:`models.pursuit.agents` do with :mod:`seqq.arena`,
 :mod:`seqq.guidance`, :mod:`seqq.learning` and :mod:`seqq.learners`, so that both engines give
-the same trajectories, rules, Q-values and DataCollector rows (``tests/test_fast.py`` checks
-it). Four things make that exact:
+the same trajectories, rules, Q-values and DataCollector rows
+(``tests/pursuit/test_fast.py`` checks it). Four things make that exact:
 
 - The sensing primitives of :mod:`seqq.sensing` are compiled from their own source, with
   ``math.hypot`` bound to (an inlined) :func:`cpython_hypot`, a copy of CPython's algorithm

@@ -17,7 +17,7 @@ from models.foraging import ForagingModel
 from models.foraging.agents import CARRYING
 from seqq.learners import ALGORITHMS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SMALL = dict(n_trials=3, max_trial_steps=120)
 
 

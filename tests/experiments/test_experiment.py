@@ -80,7 +80,7 @@ def test_names_find_the_experiments_beside_the_models() -> None:
     assert load_experiment(DEFAULT_EXPERIMENT) is PURSUIT
     assert experiment_of_model("models.pursuit:PursuitModel") is PURSUIT
     assert experiment_of_model("models.foraging:ForagingModel") is FORAGING
-    assert experiment_of_model("tests.toy_model:ToyModel") is None
+    assert experiment_of_model("tests.experiments.toy_model:ToyModel") is None
     assert experiment_of_model("models.foraging:OtherModel") is None
 
 

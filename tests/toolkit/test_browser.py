@@ -25,7 +25,7 @@ from benchmarks.app_fps import FLAGS, serve, set_size, type_value, typed
 
 pytestmark = pytest.mark.browser
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 APP = app_fps.APP
 CACHE = app_fps.CACHE
 ARTIFACTS = ROOT / "test-artifacts"

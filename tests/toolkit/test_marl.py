@@ -13,7 +13,7 @@ from pettingzoo import ParallelEnv
 
 from seqq.toolkit.marl import EnvLearners, Sighting, heading_action
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SECTION = "## seqq's learners on other people's environments"
 
 

@@ -22,13 +22,13 @@ from seqq.experiments.sweepfile import (
     load_sweep,
     sweep_command,
 )
-from tests.toy_model import ToyModel
+from tests.experiments.toy_model import ToyModel
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TIMING = ["started", "finished", "wall_seconds", "host", "pid"]
 
 VALID = """\
-model = "tests.toy_model:ToyModel"
+model = "tests.experiments.toy_model:ToyModel"
 replicates = 2
 max_steps = 30
 data_collection_period = 2
@@ -71,7 +71,7 @@ def test_a_valid_file_loads_into_a_frozen_spec(tmp_path: Path) -> None:
 
 def test_defaults_and_canonical_values(tmp_path: Path) -> None:
     spec = load_sweep(
-        write(tmp_path, 'model = "tests.toy_model:ToyModel"\n[sweep]\nrate = [0, 1]\n')
+        write(tmp_path, 'model = "tests.experiments.toy_model:ToyModel"\n[sweep]\nrate = [0, 1]\n')
     )
     assert (spec.replicates, spec.max_steps, spec.seed_mode, spec.fixed) == (1, 1000, "paired", {})
     assert spec.sweep == {"rate": [0.0, 1.0]}
@@ -92,23 +92,23 @@ def test_running_a_spec_equals_run_sweep(tmp_path: Path) -> None:
     ("text", "match"),
     [
         (
-            'model = "tests.toy_model:ToyModel"\nrepeats = 3\n',
+            'model = "tests.experiments.toy_model:ToyModel"\nrepeats = 3\n',
             r"unknown key 'repeats'; known keys: model, replicates",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\n[sweeps]\nrate = [0.5]\n',
+            'model = "tests.experiments.toy_model:ToyModel"\n[sweeps]\nrate = [0.5]\n',
             r"unknown section 'sweeps'.*\[fixed\], \[sweep\]",
         ),
         ("replicates = 2\n", r"key 'model' is missing; write model"),
         (
-            'model = "tests.toy_model:ToyModel"\n[fixed]\nmax_steps = 5\n',
+            'model = "tests.experiments.toy_model:ToyModel"\n[fixed]\nmax_steps = 5\n',
             r"\[fixed\] key 'max_steps' is not a parameter of ToyModel; .*"
             r"\(top-level keys must come before the first \[section\]\)",
         ),
         (
-            'model = "tests.toy_model.ToyModel"\n',
+            'model = "tests.experiments.toy_model.ToyModel"\n',
             r"key 'model' must be a string \"module:Class\", "
-            r"actual value: 'tests.toy_model.ToyModel'",
+            r"actual value: 'tests.experiments.toy_model.ToyModel'",
         ),
         ("model = 3\n", r"key 'model' must be a string \"module:Class\", actual value: 3"),
         (
@@ -116,78 +116,80 @@ def test_running_a_spec_equals_run_sweep(tmp_path: Path) -> None:
             r"key 'model': cannot import module 'no_such_package.models' \(ModuleNotFoundError",
         ),
         (
-            'model = "tests.toy_model:NoModel"\n',
-            r"key 'model': module 'tests.toy_model' has no 'NoModel'",
+            'model = "tests.experiments.toy_model:NoModel"\n',
+            r"key 'model': module 'tests.experiments.toy_model' has no 'NoModel'",
         ),
         (
-            'model = "tests.toy_model:CRASH_ENV"\n',
-            r"key 'model' must name a class, actual value: 'tests.toy_model:CRASH_ENV' is a str",
+            'model = "tests.experiments.toy_model:CRASH_ENV"\n',
+            r"key 'model' must name a class, actual value: "
+            r"'tests.experiments.toy_model:CRASH_ENV' is a str",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\nreplicates = 0\n',
+            'model = "tests.experiments.toy_model:ToyModel"\nreplicates = 0\n',
             r"key 'replicates': replicates must be an integer in \[1, inf., actual value: 0",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\nreplicates = "50"\n',
+            'model = "tests.experiments.toy_model:ToyModel"\nreplicates = "50"\n',
             r"key 'replicates': replicates must be an integer .*actual value: '50'",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\nmax_steps = 2.5\n',
+            'model = "tests.experiments.toy_model:ToyModel"\nmax_steps = 2.5\n',
             r"key 'max_steps': max_steps must be an integer in \[1, inf., actual value: 2.5",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\nseed_mode = "crn"\n',
+            'model = "tests.experiments.toy_model:ToyModel"\nseed_mode = "crn"\n',
             r"key 'seed_mode': seed_mode must be one of 'paired', 'independent', "
             r"actual value: 'crn'",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\nbase_seed = -1\n',
+            'model = "tests.experiments.toy_model:ToyModel"\nbase_seed = -1\n',
             r"key 'base_seed': base_seed must be an integer in \[0, 9223372036854775807\], "
             r"actual value: -1",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\nfixed = 3\n',
+            'model = "tests.experiments.toy_model:ToyModel"\nfixed = 3\n',
             r"'fixed' must be a section \[fixed\] of parameters, actual value: 3",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\n[fixed]\nspeed = 2\n',
+            'model = "tests.experiments.toy_model:ToyModel"\n[fixed]\nspeed = 2\n',
             r"\[fixed\] key 'speed' is not a parameter of ToyModel; "
             r"known parameters: rate, n_trials",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\n[fixed]\nrate = 1.5\n',
+            'model = "tests.experiments.toy_model:ToyModel"\n[fixed]\nrate = 1.5\n',
             r"\[fixed\] key 'rate': rate must be a number in \[0, 1\], actual value: 1.5",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\n[fixed]\nrate = [0.5]\n',
+            'model = "tests.experiments.toy_model:ToyModel"\n[fixed]\nrate = [0.5]\n',
             r"\[fixed\] key 'rate' must be a single value; a swept parameter goes in \[sweep\]",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\n[sweep]\nlabel = ["a", "c"]\n',
+            'model = "tests.experiments.toy_model:ToyModel"\n[sweep]\nlabel = ["a", "c"]\n',
             r"\[sweep\] key 'label': label must be one of 'a', 'b', actual value: 'c'",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\n[sweep]\nn_trials = [1, true]\n',
+            'model = "tests.experiments.toy_model:ToyModel"\n[sweep]\nn_trials = [1, true]\n',
             r"\[sweep\] key 'n_trials': n_trials must be an integer .*actual value: True",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\n[sweep]\nrate = []\n',
+            'model = "tests.experiments.toy_model:ToyModel"\n[sweep]\nrate = []\n',
             r"\[sweep\] key 'rate' must be a non-empty list of values, actual value: \[\]",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\n[sweep]\nrate = 0.5\n',
+            'model = "tests.experiments.toy_model:ToyModel"\n[sweep]\nrate = 0.5\n',
             r"\[sweep\] key 'rate' must be a non-empty list of values, actual value: 0.5",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\n[sweep]\nseed = [1, -2]\n',
+            'model = "tests.experiments.toy_model:ToyModel"\n[sweep]\nseed = [1, -2]\n',
             r"\[sweep\] key 'seed': seed must be an integer in \[0, ",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\n[fixed]\nrate = 0.5\n[sweep]\nrate = [0.1]\n',
+            'model = "tests.experiments.toy_model:ToyModel"\n'
+            "[fixed]\nrate = 0.5\n[sweep]\nrate = [0.1]\n",
             r"parameter 'rate' is in both \[fixed\] and \[sweep\]",
         ),
         (
-            'model = "tests.toy_model:ToyModel"\nmax_steps = \n',
+            'model = "tests.experiments.toy_model:ToyModel"\nmax_steps = \n',
             r"invalid TOML: .*\(at line 2, column 13\)",
         ),
     ],
@@ -292,7 +294,7 @@ def test_dask_workers_and_scheduler_are_mutually_exclusive(
 
 
 def test_bad_input_from_a_real_process_prints_no_traceback(tmp_path: Path) -> None:
-    path = write(tmp_path, '[fixed]\nrate = 0.5\nmodel = "tests.toy_model:ToyModel"\n')
+    path = write(tmp_path, '[fixed]\nrate = 0.5\nmodel = "tests.experiments.toy_model:ToyModel"\n')
     code = (
         "import argparse, sys\n"
         "from seqq.experiments.sweepfile import add_sweep_arguments, sweep_command\n"

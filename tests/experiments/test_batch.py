@@ -28,9 +28,9 @@ from seqq.experiments.batch import (
     plan_runs,
     run_sweep,
 )
-from tests.toy_model import CRASH_ENV, ToyModel
+from tests.experiments.toy_model import CRASH_ENV, ToyModel
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TIMING = ["started", "finished", "wall_seconds", "host", "pid"]
 GRID = {"rate": [0.3, 0.6], "label": ["a", "b"]}
 
@@ -203,7 +203,7 @@ def test_agent_reporters_are_written_only_when_asked(tmp_path: Path) -> None:
 def test_folder_layout_and_records(tmp_path: Path) -> None:
     sweep(tmp_path, {"rate": 0.5}, iterations=2)
     definition = json.loads((tmp_path / "sweep.json").read_text())
-    assert definition["definition"]["model"] == "tests.toy_model:ToyModel"
+    assert definition["definition"]["model"] == "tests.experiments.toy_model:ToyModel"
     assert definition["definition"]["parameters"] == {"rate": [0.5]}
     assert {"seqq", "mesa", "numpy", "pandas", "pyarrow", "python"} <= set(definition["versions"])
     records = sorted((tmp_path / "runs").glob("*.json"))
@@ -393,7 +393,7 @@ def test_killed_driver_resumes_without_loss_or_duplicates(tmp_path: Path) -> Non
             f"""
             import sys
             from seqq.experiments.batch import run_sweep
-            from tests.toy_model import ToyModel
+            from tests.experiments.toy_model import ToyModel
 
             if __name__ == "__main__":
                 run_sweep(ToyModel, {params!r}, out=sys.argv[1], number_processes=2,

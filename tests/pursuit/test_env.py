@@ -18,7 +18,7 @@ from seqq.sensing import sector_of  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TOL = 1e-9
 
 PARAMETER_SETS = [

@@ -13,13 +13,13 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-from test_model import run_checked
 
 from models.foraging import PARAMETERS as FORAGING_PARAMETERS
 from models.pursuit import PARAMETERS, PursuitModel
 from seqq.arena import max_random_packing
 from seqq.experiments.cli import main
 from seqq.experiments.sweepfile import SweepFileError, load_sweep
+from tests.pursuit.test_model import run_checked
 
 FUZZ = settings(
     max_examples=60,

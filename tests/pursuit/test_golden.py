@@ -21,9 +21,9 @@ from pathlib import Path
 import pytest
 
 from seqq.learners import ALGORITHMS
-from tests.golden import ENGINES, PARTS, RESUMED_PARTS, digests
+from tests.pursuit.golden import ENGINES, PARTS, RESUMED_PARTS, digests
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 #: The golden digests, one set per algorithm: both engines must give it.
 GOLDEN = {
@@ -160,7 +160,7 @@ def _python(setting: dict[str, str], *args: str) -> str:
 
 
 def _run(setting: dict[str, str], *args: str) -> dict:
-    out = _python(setting, "-m", "tests.golden", *args)
+    out = _python(setting, "-m", "tests.pursuit.golden", *args)
     return json.loads(out.splitlines()[-1]) if out else {}
 
 

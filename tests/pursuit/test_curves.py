@@ -13,7 +13,7 @@ from models.pursuit.experiment import EXPERIMENT
 from seqq.experiments.report import read_sweep
 from seqq.experiments.sweepfile import load_sweep
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SMALL = {"n_trials": 4, "max_trial_steps": 60}
 
 

@@ -5,10 +5,10 @@ every step, the Q-values (R's values and every robot's table), the learned knowl
 targets, the expertise and the team weights omega), the trial table and the DataCollector's
 rows.
 
-``python -m tests.golden`` prints the digests of every algorithm on both engines as JSON, with
-a canary of the C library's ``sin`` (to tell whether an environment setting reached the C
-library); :mod:`tests.test_golden` runs it under settings that imitate other CPUs, and saves a
-checkpoint under one setting to resume it under another (see :func:`main`).
+``python -m tests.pursuit.golden`` prints the digests of every algorithm on both engines as
+JSON, with a canary of the C library's ``sin`` (to tell whether an environment setting reached
+the C library); :mod:`tests.pursuit.test_golden` runs it under settings that imitate other
+CPUs, and saves a checkpoint under one setting to resume it under another (see :func:`main`).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ pettingzoo = pytest.importorskip("pettingzoo", reason="needs the marl extra")
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test  # noqa: E402
 
 from models.foraging.env import env, parallel_env  # noqa: E402
-from tests.test_foraging import check_invariants  # noqa: E402
+from tests.foraging.test_model import check_invariants  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
@@ -94,7 +94,7 @@ def test_the_readmes_python_runs_as_written() -> None:
     import re
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "models" / "foraging" / "Readme.md").read_text()
+    text = (Path(__file__).resolve().parents[2] / "models" / "foraging" / "Readme.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     assert len(blocks) == 2
     space: dict = {}

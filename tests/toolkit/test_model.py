@@ -25,7 +25,7 @@ from seqq.toolkit import (
     sector_key,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def tutorial_blocks() -> list[str]:

@@ -20,7 +20,7 @@ from seqq.fpmath import ordered_sum
 from seqq.knowledge import RulesRepository
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
 from seqq.sharing import team_weights, wss_mix
-from tests.test_robustness import FUZZ, valid_parameters
+from tests.experiments.test_robustness import FUZZ, valid_parameters
 
 
 def _robots(model: PursuitModel) -> list[tuple]:
