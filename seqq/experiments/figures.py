@@ -37,7 +37,9 @@ __all__ = [
 #: The colour of each algorithm of :data:`seqq.learners.ALGORITHMS`, in its order.
 PALETTE = ("tab:red", "tab:blue", "tab:cyan", "tab:orange", "tab:purple")
 #: Reporters of every toolkit model that say how the run is going, not what the task does.
-_BOOKKEEPING = {"Trial", "TrialStep", "TrialsDone", "TrialsCompleted", "Epsilon", "Rules"}
+_BOOKKEEPING = {
+    "Trial", "TrialStep", "TrialsDone", "TrialsCompleted", "LastTrialSteps", "Epsilon", "Rules",
+}  # fmt: skip
 
 
 def pyplot() -> Any:
@@ -161,7 +163,7 @@ def declared_reporters(sweep: Sweep, curves: tuple[str, ...]) -> list[str]:
         names = []
     present = sweep.step_columns
     columns = [c for c in present if c[:1].isupper() and c not in _BOOKKEEPING]
-    chosen = [c for c in names if c in present] or columns
+    chosen = [c for c in names if c in present and c not in _BOOKKEEPING] or columns
     return [*chosen, *(c for c in curves if c in columns and c not in chosen)]
 
 

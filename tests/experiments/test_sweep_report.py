@@ -90,3 +90,19 @@ def test_the_experiment_beside_the_model_gives_the_baseline(report: Path, tmp_pa
     # without one, the model's own: foraging's, whose baseline is conventional
     build_sweep_report(folder)
     assert "ratio_to_conventional" in pd.read_csv(folder / "tables" / "execution.csv")
+
+
+def test_a_pursuit_sweep_reports_its_own_reporters(tmp_path: Path) -> None:
+    """The pursuit model declares every shared reporter too: the bookkeeping ones are not drawn."""
+    spec = tmp_path / "pursuit.toml"
+    spec.write_text(
+        'model = "models.pursuit:PursuitModel"\nreplicates = 2\nmax_steps = 101\nbase_seed = 1\n'
+        "[fixed]\nn_trials = 2\nmax_trial_steps = 50\n"
+        '[sweep]\nalgorithm = ["improved", "conventional"]\n'
+    )
+    out = tmp_path / "pursuit"
+    assert main(["sweep", str(spec), "--out", str(out), "--processes", "1", "--no-progress"]) == 0
+    assert main(["report", str(out)]) == 0
+    md = (out / "report.md").read_text()
+    assert "figures/fig_reporters.png" in md
+    assert (out / "figures" / "fig_reporters.png").stat().st_size > 10_000
