@@ -34,6 +34,8 @@ NEEDS = {
     "app": ("solara", "ipyvuetify", "altair"),
     "sisl": ("pettingzoo", "pygame", "pymunk", "scipy"),
 }
+#: The extra that brings a command's modules, where one does: it is what the message names.
+EXTRAS = {"sisl": "sisl"}
 
 #: Short aliases the paper's users reach for first.
 ALIASES = {"n_trials": ["--trials"], "knowledge": ["--load-knowledge"]}
@@ -325,8 +327,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     missing = missing_modules(NEEDS.get(name, ()))
     if missing:
+        extra = EXTRAS.get(name)
+        fix = f'"seqq[{extra}]"' if extra else " ".join(missing)
         print(f"seqq {name}: error: needs {', '.join(missing)}, which are not installed; "
-              f"install them with: pip install {' '.join(missing)}", file=sys.stderr)  # fmt: skip
+              f"install them with: pip install {fix}", file=sys.stderr)  # fmt: skip
         return EXIT_BAD_INPUT
     try:
         return commands[name][1](rest)

@@ -96,6 +96,18 @@ def test_a_missing_dependency_is_one_line_before_any_work(
     assert not (tmp_path / "out").exists()
 
 
+def test_the_sisl_extra_is_named_when_missing(monkeypatch, capsys) -> None:
+    import seqq.experiments.cli
+
+    monkeypatch.setitem(seqq.experiments.cli.NEEDS, "sisl", ("numpy", "seqq_no_pygame"))
+    assert main(["sisl"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        "seqq sisl: error: needs seqq_no_pygame, which are not installed; "
+        'install them with: pip install "seqq[sisl]"'
+    )
+
+
 def test_the_dask_extra_is_named_when_missing(monkeypatch, capsys, tmp_path) -> None:
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed fails
     out = tmp_path / "out"
