@@ -80,3 +80,25 @@ def test_the_algorithm_imports_no_mesa() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]", out.stdout
+
+
+def test_reading_results_loads_no_model() -> None:
+    """`seqq report` on the paper's folders imports its figures and claims, not the model.
+
+    models.pursuit names its classes lazily (seqq.lazy): Mesa, numba and the compiled kernel
+    are about 100 MB of a report's memory.
+    """
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "import seqq.experiments.report, models.pursuit.experiment\n"
+        "print(sorted({m.split('.')[0] for m in sys.modules} & {'mesa', 'numba', 'solara'}),"
+        " 'models.pursuit.kernel' in sys.modules)\n"
+        "from models.pursuit import PursuitModel, Predator\n"
+        "import models.pursuit\n"
+        "print(PursuitModel.__name__, 'PursuitModel' in dir(models.pursuit))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split("\n")[:2] == ["[] False", "PursuitModel True"], out.stdout
