@@ -54,6 +54,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from seqq.atomic import atomic_write, is_temp_file
+from seqq.lifetime import release_model
 from seqq.params import Param, check_value
 
 __all__ = [
@@ -409,6 +410,10 @@ def _run_task(task: _Task) -> _Outcome:
         status, error = "ok", {}
     except Exception as exc:  # any failure of a run is data, not a crash
         parts, status, error = {}, "failed", _error(exc)
+    finally:
+        # a worker runs many models: Mesa 3.3 would keep every one of them (seqq.lifetime)
+        if model is not None:
+            release_model(model)
     return _Outcome(
         _record(
             task.run,

@@ -48,6 +48,7 @@ except ImportError:  # pragma: no cover - depends on the environment
         'seqq.toolkit.env needs PettingZoo 1.28 or later: pip install "seqq[marl]"'
     ) from None
 
+from seqq.lifetime import release_model
 from seqq.params import Param, check_values
 from seqq.toolkit.model import LearningModel
 
@@ -117,6 +118,7 @@ class ModelParallelEnv(ParallelEnv):
         self._observation_space = self.make_observation_space(probe)
         self._action_space = spaces.Discrete(probe.knowledge.rules.n_actions)
         self._n_actions = probe.knowledge.rules.n_actions
+        release_model(probe)
         self.model: LearningModel | None = None
         self.agents: list[str] = []
 
@@ -169,6 +171,8 @@ class ModelParallelEnv(ParallelEnv):
         self, seed: int | None = None, options: dict | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
         """Start an episode: a new model (one trial), seeded with ``seed``."""
+        if self.model is not None:
+            release_model(self.model)  # Mesa 3.3 would keep every episode's model (seqq.lifetime)
         self.model = model = self.model_cls(**self.params, n_trials=1, seed=seed)
         self.agents = names = list(self.possible_agents)
         return dict(zip(names, self.observe(model), strict=True)), {a: {} for a in names}
@@ -215,6 +219,8 @@ class ModelParallelEnv(ParallelEnv):
 
     def close(self) -> None:
         """Drop the model."""
+        if self.model is not None:
+            release_model(self.model)
         self.model = None
 
 

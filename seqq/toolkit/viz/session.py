@@ -19,6 +19,7 @@ import solara
 import solara.lab
 from mesa.visualization.solara_viz import ModelController, ShowSteps
 
+from seqq.lifetime import release_model
 from seqq.toolkit.app import from_text, initial_values
 from seqq.toolkit.viz.controls import NumberInput, ParameterInputs, WarmStart
 from seqq.toolkit.viz.trails import Trails
@@ -173,6 +174,15 @@ def Controls(
             return None
 
         NumberInput(label, reactive.value, set_value, spec)
+    shown = solara.use_ref(None)
+
+    def let_go() -> None:
+        # a Reset or a warm start builds a new model: let the one before go (seqq.lifetime)
+        if shown.current is not None and shown.current is not model.value:
+            release_model(shown.current)
+        shown.current = model.value
+
+    solara.use_effect(let_go, [model.value])
     if threads.value:
         solara.Text("Increase play interval to avoid skipping plots")
     solara.Checkbox(label="Use Threads", value=threads)
