@@ -405,8 +405,10 @@ def _run_task(task: _Task) -> _Outcome:
         else:
             while model.running and model.steps < task.max_steps:
                 model.step()
-        for name, frame in _tables(model, task).items():
-            parts[name] = _parquet_bytes(_with_run_columns(frame, task.run, name))
+        tables = _tables(model, task)
+        head = _run_head(task.run, tables)
+        for name, frame in tables.items():
+            parts[name] = _parquet_bytes(head, frame)
         status, error = "ok", {}
     except Exception as exc:  # any failure of a run is data, not a crash
         parts, status, error = {}, "failed", _error(exc)
@@ -480,30 +482,47 @@ def _column(values: list[Any], rows: list[int], n: int) -> Any:
     return array if len(rows) == n else array[rows]
 
 
-def _with_run_columns(frame: pd.DataFrame, run: RunSpec, table: str) -> pd.DataFrame:
+def _run_head(run: RunSpec, tables: Mapping[str, pd.DataFrame]) -> pa.Table:
+    """The run's columns for every row of its tables, a one-row Arrow table.
+
+    The columns are run_id, replicate, seed and the parameters, with pandas' metadata.
+
+    Raises:
+        ValueError: When a table has a column of that name.
+    """
     added = {"run_id": run.run_id, "replicate": run.replicate, "seed": run.seed}
     # Sorted, so that parts written by calls that listed the parameters in another
     # order still line up.
     added |= dict(sorted(run.model_kwargs.items()))
-    clash = sorted(set(added) & set(frame.columns))
-    if clash:
-        raise ValueError(
-            f"table {table!r} has a column {clash[0]!r}, which run_sweep adds to every "
-            f"row (run_id, replicate, seed and the parameters); rename that column"
-        )
-    # The dtype comes from the value, so that a table without rows keeps its types; the
-    # column is that one-row Series taken len(frame) times.
-    take = np.zeros(len(frame), dtype=np.intp)
-    head = pd.DataFrame(
-        {k: pd.Series([v]).iloc[take].set_axis(frame.index) for k, v in added.items()},
-        index=frame.index,
-    )
-    return pd.concat([head, frame], axis=1)
+    for table, frame in tables.items():
+        clash = sorted(set(added) & set(frame.columns))
+        if clash:
+            raise ValueError(
+                f"table {table!r} has a column {clash[0]!r}, which run_sweep adds to every "
+                f"row (run_id, replicate, seed and the parameters); rename that column"
+            )
+    # The type comes from the value (pandas' inference), so that a table without rows keeps
+    # its types.
+    head = pd.DataFrame({k: pd.Series([v]) for k, v in added.items()})
+    return pa.Table.from_pandas(head, preserve_index=False)
 
 
-def _parquet_bytes(frame: pd.DataFrame) -> bytes:
+def _parquet_bytes(head: pa.Table, frame: pd.DataFrame) -> bytes:
+    """``frame`` with the run's columns (:func:`_run_head`) in front, as Parquet.
+
+    The same bytes as writing the pandas frame of both (``pd.concat([head, frame],
+    axis=1)``), built in Arrow: the one-row head taken ``len(frame)`` times and the
+    column lists of pandas' metadata joined, which is several times faster for short runs.
+    """
+    body = pa.Table.from_pandas(frame, preserve_index=False)
+    rows = head.take(np.zeros(len(frame), dtype=np.int64))
+    meta = json.loads(body.schema.metadata[b"pandas"])
+    meta["columns"] = json.loads(head.schema.metadata[b"pandas"])["columns"] + meta["columns"]
+    table = pa.Table.from_arrays(
+        [*rows.columns, *body.columns], names=[*rows.column_names, *body.column_names]
+    ).replace_schema_metadata({b"pandas": json.dumps(meta).encode()})
     sink = pa.BufferOutputStream()
-    pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), sink)
+    pq.write_table(table, sink)
     return sink.getvalue().to_pybytes()
 
 

@@ -15,7 +15,9 @@ from multiprocessing import get_context
 from pathlib import Path
 
 import mesa
+import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
@@ -23,6 +25,10 @@ from seqq.experiments.batch import (
     MAX_SEED,
     Results,
     SweepAbortedError,
+    _parquet_bytes,
+    _run_head,
+    _tables,
+    _Task,
     derive_seed,
     load_results,
     plan_runs,
@@ -188,6 +194,55 @@ def test_tables_carry_the_run_columns(tmp_path: Path) -> None:
     for _, group in trials.groupby("run_id"):
         assert group["length"].cumsum().tolist() == group["end_step"].tolist()
     assert (steps.groupby("run_id")["step"].max() == runs.set_index("run_id")["steps_run"]).all()
+
+
+def _concat_bytes(run: object, frame: pd.DataFrame) -> bytes:
+    """The reference for a run's part: the pandas frame of the run columns and the table."""
+    added = {"run_id": run.run_id, "replicate": run.replicate, "seed": run.seed}
+    added |= dict(sorted(run.model_kwargs.items()))
+    take = np.zeros(len(frame), dtype=np.intp)
+    head = pd.DataFrame(
+        {k: pd.Series([v]).iloc[take].set_axis(frame.index) for k, v in added.items()},
+        index=frame.index,
+    )
+    sink = pa.BufferOutputStream()
+    table = pa.Table.from_pandas(pd.concat([head, frame], axis=1), preserve_index=False)
+    pq.write_table(table, sink)
+    return sink.getvalue().to_pybytes()
+
+
+@pytest.mark.parametrize(
+    "frame",
+    [
+        pd.DataFrame({"step": [0, 1, 2], "x": [0.5, 1.5, None], "name": ["a", "b", None]}),
+        pd.DataFrame({"row": [0, 1], "flag": [True, False], "items": [[1, 2], []]}),
+        pd.DataFrame({"row": pd.Series([], dtype="int64"), "empty": pd.Series([], dtype=object)}),
+    ],
+    ids=["numbers-and-text", "bools-and-lists", "no-rows"],
+)
+def test_a_runs_parts_are_the_bytes_of_the_pandas_frame(frame: pd.DataFrame) -> None:
+    """Parts are built in Arrow for speed; they are byte for byte what pandas would write."""
+    grid = {"rate": [0.25], "label": ["b"], "fail_at": [None]}
+    run = next(iter(plan_runs(ToyModel, grid, base_seed=7)))
+    head = _run_head(run, {"t": frame})
+    assert _parquet_bytes(head, frame) == _concat_bytes(run, frame)
+
+
+def test_real_models_parts_are_the_bytes_of_the_pandas_frame() -> None:
+    from models.pursuit import PursuitModel
+
+    params = {"n_trials": [2], "max_trial_steps": [30], "algorithm": ["improved"]}
+    for model_cls, grid in ((ToyModel, GRID), (PursuitModel, params)):
+        run = next(iter(plan_runs(model_cls, grid, base_seed=3)))
+        model = model_cls(**run.model_kwargs, seed=run.seed)
+        while model.running and model.steps < 100:
+            model.step()
+        task = _Task(model_cls, run, 100, 1, True)
+        tables = _tables(model, task)
+        assert tables
+        head = _run_head(run, tables)
+        for frame in tables.values():
+            assert _parquet_bytes(head, frame) == _concat_bytes(run, frame)
 
 
 def test_agent_reporters_are_written_only_when_asked(tmp_path: Path) -> None:
