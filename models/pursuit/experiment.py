@@ -425,7 +425,9 @@ def paper_claims(paper: Sweep, hull: Sweep | None) -> pd.DataFrame:
 def _weights_claim(sweep: Sweep) -> dict[str, str]:
     """Figure 5: does the weight of action 1 or 8 (4 or 5) of the improved rules converge?"""
     columns = ["step", "Epsilon", "W1_a1", "W1_a8", "W4_a4", "W4_a5"]
-    final = sweep.reduce_steps(lambda rows: rows.tail(1), columns, "final")
+    final = sweep.reduce_steps(
+        lambda rows: rows.groupby("run_id").tail(1), columns, "final", batched=True
+    )
     final = final[final["algorithm"] == "improved"]
     eps = float(final["Epsilon"].median())
     top = 1.0 - eps + eps / 8.0

@@ -51,6 +51,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
+import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 from seqq.atomic import atomic_write, is_temp_file
@@ -1065,6 +1066,8 @@ class ResultsScan:
     runs: pd.DataFrame
     parts: dict[str, dict[str, Path]]
     finished: tuple[str, ...]
+    #: Rows of each part read so far (from its Parquet footer), for :meth:`map`'s batches.
+    _rows: dict[Path, int] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def parameters(self) -> list[str]:
@@ -1124,22 +1127,53 @@ class ResultsScan:
         *,
         columns: list[str] | None = None,
         where: Where | None = None,
+        batch_rows: int | None = None,
     ) -> list[Any]:
         """``function`` of each matching run's rows of ``table``, in ``run_id`` order.
 
         The parts are read and reduced in a few threads (pyarrow reads without the GIL); a
         thread holds one run's rows at a time, so memory stays that of a few runs whatever
         the size of the sweep.
+
+        Args:
+            function: Called with one run's rows (a frame), or with several runs' rows when
+                ``batch_rows`` is given.
+            table: The table (``steps``, ``trials``, ...).
+            columns: Read only these columns (default: every one).
+            where: Read only the runs that match (see :data:`Where`).
+            batch_rows: Hand ``function`` the rows of consecutive runs together, as many
+                runs as have at most this many rows in all (at least one run), sorted by
+                ``run_id`` and then by step, as :meth:`read` sorts them. For folders of many
+                short runs, where reading and reducing each run on its own costs more than
+                its rows: ``function`` must then keep the runs apart (group by ``run_id``).
         """
-        order = _order(table)
+        paths = self._paths(table, where)
+        if batch_rows is None:
+            order = _order(table)
 
-        def one(path: Path) -> Any:
-            return function(_read_part(path, columns, order))
+            def one(path: Path) -> Any:
+                return function(_read_part(path, columns, order))
 
+            work: list[Any] = paths
+        else:
+
+            def one(batch: list[Path]) -> Any:
+                return function(_read_parts(batch, table, self.parameters, columns, threads=1))
+
+            work = _batches(paths, self._row_counts(paths), batch_rows)
         with ThreadPoolExecutor(max_workers=_READERS) as pool:
-            results = list(pool.map(one, self._paths(table, where)))
+            results = list(pool.map(one, work))
         _release()
         return results
+
+    def _row_counts(self, paths: list[Path]) -> list[int]:
+        """The rows of each part, read from the footers once and then kept."""
+        todo = [p for p in paths if p not in self._rows]
+        if todo:
+            with ThreadPoolExecutor(max_workers=_READERS) as pool:
+                counts = pool.map(lambda p: pq.read_metadata(p).num_rows, todo)
+                self._rows.update(zip(todo, counts, strict=True))
+        return [self._rows[p] for p in paths]
 
     def read(
         self,
@@ -1163,17 +1197,13 @@ class ResultsScan:
         schema = pa.unify_schemas(
             [pq.read_schema(p) for p in paths], promote_options="permissive"
         ).remove_metadata()
-        order = _order(table)
+        # consecutive runs are read together (pyarrow's dataset reader, which gives a part
+        # without a column the schema's nulls) and written as one row group: a row group
+        # per run made a sweep of many short runs slow to write and to read back
+        keys = [(c, "ascending") for c in ["run_id", *_order(table)] if c in schema.names]
         with pq.ParquetWriter(path, schema) as writer:
-            for part in paths:
-                data = pq.read_table(part)
-                for name in schema.names:
-                    if name not in data.column_names:
-                        data = data.append_column(
-                            name, pa.nulls(len(data), schema.field(name).type)
-                        )
-                data = data.select(schema.names).cast(schema)
-                keys = [(c, "ascending") for c in order if c in data.column_names]
+            for batch in _batches(paths, [p.stat().st_size for p in paths], _WRITE_BYTES):
+                data = ds.dataset(batch, schema=schema, format="parquet").to_table()
                 if keys:
                     data = data.take(pc.sort_indices(data, sort_keys=keys))
                 writer.write_table(data)
@@ -1182,6 +1212,8 @@ class ResultsScan:
 
 #: Threads that read a folder's parts.
 _READERS = 4
+#: :meth:`ResultsScan.write` reads and writes together runs of up to this many Parquet bytes.
+_WRITE_BYTES = 256 * 1024
 
 
 @contextmanager
@@ -1307,8 +1339,29 @@ def _read_part(path: Path, columns: list[str] | None, order: list[str]) -> pd.Da
     return frame if columns is None else frame[[c for c in columns if c in frame.columns]]
 
 
+def _batches(paths: list[Path], sizes: list[int], limit: int) -> list[list[Path]]:
+    """``paths`` cut, in order, into batches whose ``sizes`` add up to at most ``limit``.
+
+    Each batch has at least one path.
+    """
+    batches: list[list[Path]] = []
+    total = 0
+    for path, size in zip(paths, sizes, strict=True):
+        if not batches or total + size > limit:
+            batches.append([])
+            total = 0
+        batches[-1].append(path)
+        total += size
+    return batches
+
+
 def _read_parts(
-    paths: list[Path], name: str, params: list[str], columns: list[str] | None = None
+    paths: list[Path],
+    name: str,
+    params: list[str],
+    columns: list[str] | None = None,
+    *,
+    threads: int = _READERS,
 ) -> pd.DataFrame:
     order = _order(name)
     if not paths:
@@ -1322,9 +1375,12 @@ def _read_parts(
         present = set(pq.read_schema(path).names)
         return pq.read_table(path, columns=[c for c in read if c in present])
 
-    # pyarrow reads without the GIL: a few threads overlap the many small files
-    with ThreadPoolExecutor(max_workers=_READERS) as pool:
-        parts = list(pool.map(part, paths))
+    if threads > 1:
+        # pyarrow reads without the GIL: a few threads overlap the many small files
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            parts = list(pool.map(part, paths))
+    else:
+        parts = [part(path) for path in paths]
     table = pa.concat_tables(parts, promote_options="permissive")
     frame = table.to_pandas()
     keys = [c for c in ["run_id", *order] if c in frame.columns]

@@ -182,11 +182,13 @@ def figure_reporters(out: Path, sweep: Sweep, names: list[str]) -> str | None:
 
     def binned(rows: pd.DataFrame) -> pd.DataFrame:
         # the first trial and the run's last: the sweep's last trial is some runs' last
-        rows = rows[rows["Trial"].isin([1, rows["Trial"].max()])]
+        last = rows.groupby("run_id")["Trial"].transform("max")
+        rows = rows[(rows["Trial"] == 1) | (rows["Trial"] == last)]
         rows = rows.assign(bin=rows["TrialStep"] // period * period)
         return rows.groupby(["run_id", "algorithm", "Trial", "bin"])[names].mean().reset_index()
 
-    means = sweep.reduce_steps(binned, ["Trial", "TrialStep", *names], ("reporters", period))
+    columns = ["Trial", "TrialStep", *names]
+    means = sweep.reduce_steps(binned, columns, ("reporters", period), batched=True)
     last = int(means["Trial"].max())
     fig, axes = plt.subplots(
         len(names), 2, figsize=(12, 2.6 * len(names)), squeeze=False, sharex="col"

@@ -54,6 +54,9 @@ __all__ = [
 
 #: The significance level of every test in the reports.
 ALPHA = 0.05
+#: Rows of the runs that a batched reduction reads together (:meth:`Sweep.reduce_steps`): one
+#: run of the paper's sweep (about 11,000 rows), a few hundred of the team-size sweep's (30-100).
+BATCH_ROWS = 10_000
 
 
 @dataclass
@@ -133,13 +136,20 @@ class Sweep:
         columns: list[str],
         key: Hashable,
         where: Where | None = None,
+        *,
+        batched: bool = False,
     ) -> pd.DataFrame:
         """``function`` of each run's per-step rows, stacked in ``run_id`` order.
 
         Each run's rows come with ``run_id``, ``algorithm`` and ``columns`` only, sorted by
         ``step``; one run at a time is in memory. The result is kept under ``key``.
+
+        With ``batched``, ``function`` gets the rows of a few consecutive runs at once (up to
+        :data:`BATCH_ROWS` rows, see :meth:`ResultsScan.map`) and must keep them apart
+        by ``run_id``, as a ``groupby("run_id", ...)`` does: the same result, with much less
+        overhead on sweeps of many short runs.
         """
-        key = (key, tuple(columns), tuple(sorted((where or {}).items())))
+        key = (key, tuple(columns), tuple(sorted((where or {}).items())), batched)
         if key not in self._reduced:
             algorithm = self.algorithms()[0]
             has_algorithm = "algorithm" in self.step_columns
@@ -150,7 +160,8 @@ class Sweep:
                 return _own_text(function(rows))
 
             wanted = list(dict.fromkeys(["run_id", "algorithm", *columns]))
-            parts = self.scan.map(one, STEPS, columns=wanted, where=where)
+            rows = BATCH_ROWS if batched else None
+            parts = self.scan.map(one, STEPS, columns=wanted, where=where, batch_rows=rows)
             self._reduced[key] = (
                 pd.concat(parts, ignore_index=True)
                 if parts
@@ -177,7 +188,7 @@ class Sweep:
             return rows.groupby(["run_id", "algorithm", by])[values].mean().reset_index()
 
         columns = [*values, by, *(["Trial"] if trial is not None else [])]
-        return self.reduce_steps(means, columns, ("means", by, trial))
+        return self.reduce_steps(means, columns, ("means", by, trial), batched=True)
 
     def trial_ends(self, values: list[str]) -> pd.DataFrame:
         """Each run's last per-step row of every trial.
@@ -188,7 +199,7 @@ class Sweep:
         def ends(rows: pd.DataFrame) -> pd.DataFrame:
             return rows.groupby(["run_id", "Trial"]).tail(1)
 
-        return self.reduce_steps(ends, ["Trial", "step", *values], "ends")
+        return self.reduce_steps(ends, ["Trial", "step", *values], "ends", batched=True)
 
     def step_median(self, value: str, by: str) -> pd.Series:
         """The median of the per-step ``value`` over every row of the sweep, per ``by``.
@@ -200,7 +211,7 @@ class Sweep:
         def counts(rows: pd.DataFrame) -> pd.DataFrame:
             return rows.groupby([by, value]).size().rename("n").reset_index()
 
-        table = self.reduce_steps(counts, [by, value], ("counts", by, value))
+        table = self.reduce_steps(counts, [by, value], ("counts", by, value), batched=True)
         table = table.groupby([by, value])["n"].sum().reset_index()
         medians = {}
         for group, rows in table.groupby(by):
@@ -267,7 +278,8 @@ def read_sweep(
             whole = rows.groupby("run_id")[names].mean()
             return first.add_suffix("_trial1").join(whole.add_suffix("_run")).reset_index()
 
-        means = sweep.reduce_steps(curve_means, ["Trial", *names], "curves").set_index("run_id")
+        means = sweep.reduce_steps(curve_means, ["Trial", *names], "curves", batched=True)
+        means = means.set_index("run_id")
         for name in names:
             for suffix in ("trial1", "run"):
                 per_run[f"{name.lower()}_{suffix}"] = per_run["run_id"].map(

@@ -600,3 +600,27 @@ def test_executor_and_number_processes_together_are_refused(tmp_path: Path) -> N
 def test_strings_and_scalars_are_single_values(tmp_path: Path) -> None:
     assert len(list(plan_runs(ToyModel, {"label": "ab"[0], "rate": 0.5}))) == 1
     assert len(list(plan_runs(ToyModel, {"label": ("a", "b"), "rate": range(0, 2)}))) == 4
+
+
+@pytest.mark.parametrize("batch_rows", [1, 25, 10**9])
+def test_batched_map_gives_the_runs_whole_and_the_same_result(
+    tmp_path: Path, batch_rows: int
+) -> None:
+    from seqq.experiments.batch import scan_results
+
+    sweep(tmp_path)
+    scan = scan_results(tmp_path)
+    whole = scan.read("steps", columns=["run_id", "step", "draw"])
+
+    def means(rows: pd.DataFrame) -> pd.DataFrame:
+        return rows.groupby("run_id")[["draw"]].mean().reset_index()
+
+    one_by_one = pd.concat(scan.map(means, columns=["run_id", "draw"]), ignore_index=True)
+    frames = scan.map(lambda rows: rows, columns=["run_id", "step", "draw"], batch_rows=batch_rows)
+    assert len(frames) == {1: 8, 25: len(frames), 10**9: 1}[batch_rows]
+    pd.testing.assert_frame_equal(pd.concat(frames, ignore_index=True), whole)
+    counts = whole["run_id"].value_counts().to_dict()
+    for frame in frames:  # whole runs only: each run's rows are in one frame
+        assert all(counts[r] == n for r, n in frame["run_id"].value_counts().items())
+    batched = scan.map(means, columns=["run_id", "draw"], batch_rows=batch_rows)
+    pd.testing.assert_frame_equal(pd.concat(batched, ignore_index=True), one_by_one)
