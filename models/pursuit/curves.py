@@ -63,6 +63,18 @@ def _label(row: pd.Series) -> str:
     return _NO_LIMIT
 
 
+def _labels(trials: pd.DataFrame) -> pd.Series:
+    """:func:`_label` of every row, computed once per distinct setting of the parameters."""
+    keys = [c for c in ("guide_limit", "alpha", "epsilon_decay") if c in trials.columns]
+    if not keys:
+        return pd.Series(_NO_LIMIT, index=trials.index, dtype=object)
+    settings = trials[keys].drop_duplicates()
+    settings = settings.assign(variant=settings.apply(_label, axis=1))
+    # a left merge keeps the rows' order (and matches missing values to missing values)
+    variant = trials[keys].merge(settings, on=keys, how="left")["variant"]
+    return variant.set_axis(trials.index)
+
+
 def variant_curves(sweeps: Mapping[str, Sweep]) -> dict[str, dict[str, np.ndarray]]:
     """Per surround rule and variant: the execution time of each replicate's trials.
 
@@ -88,7 +100,7 @@ def variant_curves(sweeps: Mapping[str, Sweep]) -> dict[str, dict[str, np.ndarra
                 frames.append(frame)
         for sweep in ran:
             trials = sweep.trials[sweep.trials["surround"] == surround]
-            frames.append(trials.assign(variant=trials.apply(_label, axis=1)))
+            frames.append(trials.assign(variant=_labels(trials)))
         frames = [f for f in frames if len(f)]
         if not frames:
             continue
@@ -163,7 +175,7 @@ def _completion(sweeps: Mapping[str, Sweep]) -> dict[tuple[str, str], float]:
                 out[(surround, algorithm)] = float(group["completed"].mean())
         for sweep in ran:
             trials = sweep.trials[sweep.trials["surround"] == surround]
-            for variant, group in trials.groupby(trials.apply(_label, axis=1), sort=False):
+            for variant, group in trials.groupby(_labels(trials), sort=False):
                 out[(surround, _variant_name(variant))] = float(group["completed"].mean())
     return out
 
