@@ -20,10 +20,13 @@ the command again into the same folder skips the runs already done.
 from __future__ import annotations
 
 import json
+import multiprocessing
+import os
 import sys
 import time
-from collections.abc import Mapping
-from concurrent.futures import Executor, Future, ThreadPoolExecutor
+from collections.abc import Iterator, Mapping
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import replace
 from importlib import resources
 from pathlib import Path
@@ -90,6 +93,26 @@ def _warm_up(spec: SweepSpec) -> None:
         spec.model_cls(**params, **chosen).step()
 
 
+@contextmanager
+def _workers(executor: Executor | None, number_processes: int | None) -> Iterator[Executor | None]:
+    """The executor the sweeps share: the one given, or local worker processes.
+
+    None (each run in this process) for one process.
+    """
+    if executor is not None or number_processes == 1:
+        yield executor
+        return
+    workers = number_processes or os.cpu_count() or 1
+    # spawn, as a sweep's own pool does (seqq.experiments.batch)
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    try:
+        yield pool
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
 def reproduce(
     out: str | Path | None = None,
     *,
@@ -138,8 +161,9 @@ def reproduce(
     main = sweep_spec(experiment, experiment.main, quick=quick)
     _warm_up(main)
     # the recording step goes alongside the sweeps, in a thread of this process, which
-    # otherwise only waits for the workers (and has everything imported already)
-    with ThreadPoolExecutor(1) as side:
+    # otherwise only waits for the workers (and has everything imported already); the
+    # sweeps share one set of worker processes, which start (and import) once
+    with ThreadPoolExecutor(1) as side, _workers(executor, number_processes) as pool:
         recording = experiment.recording
         job: Future | None = None
         if recording is not None:
@@ -151,7 +175,7 @@ def reproduce(
                 print(f"[{sweep}] {spec.description}", file=sys.stderr)
             summary = spec.run(
                 out / "sweeps" / sweep,
-                executor=executor,
+                executor=pool,
                 number_processes=number_processes,
                 display_progress=display_progress,
             )
