@@ -6,7 +6,9 @@ Python and numpy: sensing (:mod:`seqq.sensing`), the behaviours database
 :mod:`seqq.persist`), Q-learning (:mod:`seqq.learning`), expertise and weighted strategy
 sharing (:mod:`seqq.sharing`), the algorithms (:mod:`seqq.learners`), K's guidance
 (:mod:`seqq.guidance`), the continuous arena (:mod:`seqq.arena`, :mod:`seqq.surround`),
-portable floating point (:mod:`seqq.fpmath`) and the parameter table (:mod:`seqq.params`).
+portable floating point (:mod:`seqq.fpmath`) and the parameter table (:mod:`seqq.params`);
+two helpers for packages built on it: names imported on first use (:mod:`seqq.lazy`) and
+letting a finished Mesa model go (:mod:`seqq.lifetime`).
 
 Mesa appears in the toolkit (:mod:`seqq.toolkit`, the pieces for your own models), in the
 experiment tooling (:mod:`seqq.experiments`: sweeps, reports, the reproduction, the command

@@ -233,7 +233,7 @@ def reproduce_command(argv: list[str]) -> int:
         "--all",
         action="store_true",
         help="also the experiment's optional sweeps (the paper's: the convex-hull surround "
-        "rule, the ablation and the team-size experiment, about 6 times longer)",
+        "rule, the ablation and the team-size experiment, about 5 times longer)",
     )
     parser.add_argument("--processes", type=int, default=None,
                         help="local worker processes (default: one per core)")  # fmt: skip
