@@ -22,7 +22,7 @@ import math
 import multiprocessing
 import re
 from collections.abc import Callable, Hashable, Mapping
-from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -385,6 +385,7 @@ def build_report(
     *,
     side_process: bool = False,
     drawn: Mapping[str, list[str]] | None = None,
+    executor: Executor | None = None,
 ) -> Path:
     """Write figures, tables, data and ``report.md``/``report.html`` for the folder ``out``.
 
@@ -400,6 +401,10 @@ def build_report(
             ``if __name__ == "__main__":`` guard (``seqq report`` uses it).
         drawn: Figures drawn already, by title (``seqq reproduce``'s recording step draws its
             own while the sweeps run).
+        executor: Draw the other figures in its workers (``seqq reproduce`` gives its own,
+            idle once the sweeps are done), each given the sweeps, while this process writes
+            the tables, the claims and the data files: the same files, sooner on several
+            cores. Each worker then holds what its figure reads.
 
     Returns:
         The path of ``report.md``.
@@ -423,7 +428,7 @@ def build_report(
                 ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
             )
             jobs = {f.title: side.submit(f.draw, {}, out) for f in alone}
-        return _build_report(out, experiment, jobs, drawn)
+        return _build_report(out, experiment, jobs, drawn, executor)
 
 
 def _experiment_of(out: Path, experiment: Experiment | str | None) -> Experiment:
@@ -437,7 +442,11 @@ def _experiment_of(out: Path, experiment: Experiment | str | None) -> Experiment
 
 
 def _build_report(
-    out: Path, experiment: Experiment, jobs: dict[str, Future], drawn: dict[str, list[str]]
+    out: Path,
+    experiment: Experiment,
+    jobs: dict[str, Future],
+    drawn: dict[str, list[str]],
+    executor: Executor | None = None,
 ) -> Path:
     sweeps = {
         name: read_sweep(
@@ -454,7 +463,14 @@ def _build_report(
         # the data files are written while the figures are drawn (pyarrow encodes and
         # compresses without holding the GIL)
         saved = [writer.submit(_save_data, out, name, s) for name, s in sweeps.items()]
-        figs = _figures(out, experiment, sweeps, jobs, drawn)
+        if executor is not None:
+            jobs = jobs | {
+                f.title: executor.submit(f.draw, sweeps, out)
+                for f in experiment.figures
+                if not f.alone and f.title not in drawn and f.title not in jobs
+            }
+        else:
+            figs = _figures(out, experiment, sweeps, jobs, drawn)
         tables = {}
         for table in experiment.tables:
             frames = [execution_table(sweeps[n], experiment.baseline)
@@ -464,6 +480,8 @@ def _build_report(
                 tables[table.name].to_csv(out / "tables" / f"{table.name}.csv", index=False)
         claim_table = experiment.claims(sweeps)
         claim_table.to_csv(out / "tables" / "claims.csv", index=False)
+        if executor is not None:
+            figs = _figures(out, experiment, sweeps, jobs, drawn)
         for job in saved:
             job.result()
     text = _markdown(experiment, sweeps, meta, figs, tables, claim_table)

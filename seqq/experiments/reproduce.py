@@ -187,30 +187,34 @@ def reproduce(
         if job is not None and recording is not None:
             seconds, drawn = job.result()
             side_timings[recording.label] = seconds
-    if failed:
-        where = "; ".join(
-            f"{n}: {k} (see {out / 'sweeps' / n / 'runs'})" for n, k in failed.items()
+        if failed:
+            where = "; ".join(
+                f"{n}: {k} (see {out / 'sweeps' / n / 'runs'})" for n, k in failed.items()
+            )
+            raise ReproduceError(
+                f"runs failed, so no report was built: {where}. Run the same command again "
+                "to retry only the failed runs."
+            )
+        meta = {
+            "experiment": name,
+            "quick": quick,
+            "sweeps": chosen,
+            "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
+            "wall_seconds": time.time() - started,
+            "stage_seconds": timings,
+            "side_seconds": side_timings,
+            "number_processes": number_processes,
+            "executor": type(executor).__name__ if executor is not None else "local processes",
+            "base_seed": main.base_seed,
+        }
+        (out / "reproduce.json").write_text(json.dumps(meta, indent=2))
+        # our own workers, idle now, draw the report's figures (an executor given may run
+        # elsewhere, where this folder is not)
+        report = build_report(
+            out, experiment, drawn=drawn, executor=pool if not executor else None
         )
-        raise ReproduceError(
-            f"runs failed, so no report was built: {where}. Run the same command again to "
-            "retry only the failed runs."
-        )
-    meta = {
-        "experiment": name,
-        "quick": quick,
-        "sweeps": chosen,
-        "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
-        "wall_seconds": time.time() - started,
-        "stage_seconds": timings,
-        "side_seconds": side_timings,
-        "number_processes": number_processes,
-        "executor": type(executor).__name__ if executor is not None else "local processes",
-        "base_seed": main.base_seed,
-    }
-    (out / "reproduce.json").write_text(json.dumps(meta, indent=2))
-    report = build_report(out, experiment, drawn=drawn)
     if display_progress:
-        print(f"report: {report} ({meta['wall_seconds']:.0f} s)", file=sys.stderr)
+        print(f"report: {report} ({time.time() - started:.0f} s)", file=sys.stderr)
     return report
 
 

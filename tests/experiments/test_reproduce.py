@@ -135,9 +135,12 @@ def test_settings_and_seeds_are_in_the_report(results) -> None:
 
 
 def test_report_rebuilds_from_the_folder_alone(results, capsys) -> None:
-    before = pd.read_csv(results / "tables" / "claims.csv")
+    """`seqq report` draws in one process what `seqq reproduce`'s workers drew: the same files."""
+    files = sorted([*results.glob("figures/*.png"), *results.glob("tables/*.csv")])
+    assert len(files) > 10
+    before = {path.name: path.read_bytes() for path in files}
     assert main(["report", str(results)]) == 0
-    pd.testing.assert_frame_equal(before, pd.read_csv(results / "tables" / "claims.csv"))
+    assert {path.name: path.read_bytes() for path in files} == before
 
 
 def test_report_of_a_folder_without_results_is_one_line(tmp_path, capsys) -> None:
