@@ -176,7 +176,8 @@ def reproduce(
             summary = spec.run(
                 out / "sweeps" / sweep,
                 executor=pool,
-                number_processes=number_processes,
+                # the shared workers are sized already; without them, one process
+                number_processes=None if pool is not None else number_processes,
                 display_progress=display_progress,
             )
             timings[sweep] = time.perf_counter() - t0
