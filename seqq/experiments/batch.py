@@ -886,11 +886,20 @@ def _execute(
         _drain(executor, tasks, _executor_width(executor), handle)
         return
     workers = min(number_processes or os.cpu_count() or 1, todo)
-    # Spawn, as `import mesa` does for the whole process anyway; explicit, so that
-    # results do not depend on the platform's default start method.
+    with local_processes(workers) as pool:
+        _drain(pool, tasks, workers, handle)
+
+
+@contextmanager
+def local_processes(workers: int) -> Iterator[ProcessPoolExecutor]:
+    """``workers`` local worker processes, shut down on exit (at once on an error).
+
+    Started with spawn, as ``import mesa`` does for the whole process anyway; explicit, so
+    that results do not depend on the platform's default start method.
+    """
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
     try:
-        _drain(pool, tasks, workers, handle)
+        yield pool
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
         raise

@@ -20,17 +20,17 @@ the command again into the same folder skips the runs already done.
 from __future__ import annotations
 
 import json
-import multiprocessing
 import os
 import sys
 import time
 from collections.abc import Iterator, Mapping
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures import Executor, Future, ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 
+from seqq.experiments.batch import local_processes
 from seqq.experiments.experiment import (
     DEFAULT_EXPERIMENT,
     Experiment,
@@ -102,15 +102,8 @@ def _workers(executor: Executor | None, number_processes: int | None) -> Iterato
     if executor is not None or number_processes == 1:
         yield executor
         return
-    workers = number_processes or os.cpu_count() or 1
-    # spawn, as a sweep's own pool does (seqq.experiments.batch)
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-    try:
+    with local_processes(number_processes or os.cpu_count() or 1) as pool:
         yield pool
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
 
 
 def reproduce(
