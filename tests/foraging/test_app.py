@@ -48,7 +48,9 @@ def test_the_page_steps_the_model_and_draws_the_grid() -> None:
         _, rc = solara.render(page, handle_error=False)
     try:
         rc.find(v.Btn, children=["Step"]).widget.click()
+        viz.settle()
         rc.find(v.Btn, children=["Step"]).widget.click()
+        viz.settle()
         m = model.value
         assert m.steps == 2
         rc.find(children=["Step: 2"]).assert_single()

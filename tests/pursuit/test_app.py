@@ -61,7 +61,9 @@ def _initial() -> dict:
 
 
 def _click(rc, label: str) -> None:
+    """Click a button, then wait for the live world and charts to draw what it did."""
     rc.find(v.Btn, children=[label]).widget.click()
+    viz.settle()
 
 
 SVG = "{http://www.w3.org/2000/svg}"
@@ -227,7 +229,8 @@ def test_a_surrounded_prey_gets_a_ring_and_a_target_of_k_a_square(page):
     prey = m.preys[1]
     prey.surrounded = True
     m.knowledge.targets.observe(prey.index, 2.5, 7.5, m.steps)
-    update_counter.value += 1
+    m.changed()  # edited outside a step: the live arena redraws
+    viz.settle()
     arena = _arena(rc)
     np.testing.assert_allclose(_xy(arena, _layer(arena, "surrounded")["xy"]), [prey.position],
                                atol=EXACT)  # fmt: skip
@@ -492,7 +495,8 @@ def test_knowledge_table_fills_as_rules_are_added(page):
     assert start == 1  # R_0 only
     for _ in range(60):
         model.value.step()
-    update_counter.value += 1
+    update_counter.value += 1  # the tables follow Mesa's redraw, the rules chart the steps
+    viz.settle()
     frame = viz.rules_frame(model.value)
     assert len(frame) > start
     assert _table_lengths(rc)[0] == len(frame)

@@ -25,7 +25,6 @@ import ipyvue
 import ipyvuetify as v
 import solara
 from mesa.visualization.components import AgentPortrayalStyle
-from mesa.visualization.utils import update_counter
 
 from models.foraging import ForagingModel
 from seqq.knowledge import SharedKnowledge
@@ -351,6 +350,7 @@ def test_a_page_steps_resets_and_inspects_its_model(page):
     model, rc, _ = page
     assert rc.find(v.Checkbox, label="Use Threads").widget.v_model is True
     rc.find(v.Btn, children=["Step"]).widget.click()
+    viz.settle()
     assert model.value.steps == 1
     assert _canvas(rc)["label"] == "world at step 1"
     assert [w.children for w in rc.find(v.Tab).widgets] == [["World"], ["Knowledge"], ["Compare"]]
@@ -360,7 +360,7 @@ def test_a_page_steps_resets_and_inspects_its_model(page):
     rc.find(v.Tabs).widget.v_model = 1
     for _ in range(20):
         model.value.step()
-    update_counter.value += 1
+    viz.settle()  # the rules chart follows the steps by itself
     figures = _figures(rc)
     (line,) = _marks(figures["Rules in the shared repository R"], "series")
     assert len(line.get("points").split()) == 21

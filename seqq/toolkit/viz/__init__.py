@@ -19,6 +19,9 @@ and makes its page with :func:`model_page`:
   together;
 - the sidebar's inputs (:mod:`~seqq.toolkit.viz.controls`): every number with its value shown
   and typed, checked as the model checks it, and the warm start from a knowledge file;
+- :func:`use_live` (:mod:`~seqq.toolkit.viz.live`): the world and the charts follow the
+  model's steps from a thread of their own, without re-rendering the page (:func:`settle`
+  waits until they show the newest step);
 - :class:`AppModel` and :func:`make_page` (:mod:`~seqq.toolkit.viz.session`): named pages
   around Mesa's own controller, a model per browser session, stepped under a lock so that
   Mesa's "Use Threads" can draw while it steps.
@@ -56,6 +59,7 @@ from seqq.toolkit.viz.inspector import (
     target_number,
     targets_frame,
 )
+from seqq.toolkit.viz.live import Follower, settle, use_live
 from seqq.toolkit.viz.page import model_page
 from seqq.toolkit.viz.session import AppModel, Pages, make_page, reading
 from seqq.toolkit.viz.svg import Frame, Series, chart_svg, marker_path, thin
@@ -88,6 +92,7 @@ __all__ = [
     "AppModel",
     "Chart",
     "Comparison",
+    "Follower",
     "Frame",
     "Layer",
     "Mark",
@@ -134,6 +139,7 @@ __all__ = [
     "rules_frame",
     "sensing_mark",
     "settings_frame",
+    "settle",
     "sharing_svg",
     "swatch",
     "target_number",
@@ -141,6 +147,7 @@ __all__ = [
     "thin",
     "trials_svg",
     "upload",
+    "use_live",
     "warm_start",
     "world_frame",
     "world_limits",

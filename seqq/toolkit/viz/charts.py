@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import solara
-from mesa.visualization.utils import update_counter
 
+from seqq.toolkit.viz.live import use_live
 from seqq.toolkit.viz.session import aligned, reading, show
 from seqq.toolkit.viz.svg import (
     Series,
@@ -20,6 +20,7 @@ from seqq.toolkit.viz.svg import (
 )
 
 __all__ = [
+    "CHART_SECONDS",
     "DASHES",
     "MODEL_COLOURS",
     "Chart",
@@ -31,6 +32,11 @@ __all__ = [
 
 #: The colour of each model's line where several are drawn in one chart.
 MODEL_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd")
+#: At most this many seconds between two redraws of a live chart while the model plays: ten a
+#: second draw a line smoothly, and a chart of thousands of steps is SVG of up to 40 kB (6 ms
+#: to build), which at every step took a quarter of the arena's frames at 2,400 robots after
+#: 5,000 steps (docs/app.md). The newest step is always drawn when a period is over.
+CHART_SECONDS = 0.1
 #: The dash of each reporter's line after the first, where models are told apart by colour.
 DASHES = (None, "5 3", "1 2", "8 2 2 2")
 
@@ -84,15 +90,19 @@ def collected(model: Any, names: Iterable[str]) -> tuple[np.ndarray, dict[str, l
     return np.arange(first, first + rows), columns
 
 
-def make_chart_component(chart: Chart) -> Callable:
-    """A component that draws ``chart`` after every step."""
+def make_chart_component(chart: Chart, period: float = CHART_SECONDS) -> Callable:
+    """A component that draws ``chart`` after every step (it follows the model by itself).
+
+    ``period``: at least this many seconds between two redraws (the newest step is drawn).
+    """
 
     @solara.component
     def LiveChart(model: Any) -> None:
-        update_counter.get()
-        with reading(model):
-            content = chart.svg(model)
-        show(content)
+        def make() -> str:
+            with reading(model):
+                return chart.svg(model)
+
+        use_live(model, show(make()), lambda: {"unsafe_innerHTML": make()}, period=period)
 
     return LiveChart
 
@@ -120,11 +130,11 @@ def trials_svg(frames: Mapping[str, pd.DataFrame], max_steps: int) -> str:
 @solara.component
 def TrialsChart(model: Any) -> None:
     """The learning curve (the ``trials`` table), redrawn when a trial has finished."""
-    update_counter.get()
 
-    def draw() -> str:
+    def make() -> str:
         with reading(model):
             frame = model.trials_frame()
             return trials_svg({model.params["algorithm"]: frame}, model.max_trial_steps)
 
-    show(solara.use_memo(draw, [model, model.trials_done]))
+    figure = show(solara.use_memo(make, [model]))
+    use_live(model, figure, lambda: {"unsafe_innerHTML": make()}, key=lambda m: m.trials_done)

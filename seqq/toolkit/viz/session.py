@@ -100,6 +100,10 @@ class AppModel:
 
     Attributes:
         lock: Held for the whole of a step, and while the page reads the model.
+        stepped: A condition of :attr:`lock`, notified after every step and every
+            :meth:`changed`: the page's live parts (:func:`~seqq.toolkit.viz.live.use_live`)
+            wait on it.
+        changes: How many steps and :meth:`changed` calls there have been.
         trails: The agents' last positions, recorded after every step while the page's
             trails are on.
     """
@@ -109,6 +113,8 @@ class AppModel:
 
     def __init__(self, **kwargs: Any) -> None:
         self.lock = threading.RLock()
+        self.stepped = threading.Condition(self.lock)
+        self.changes = 0
         self.trails = Trails()
         super().__init__(**from_text(type(self).PARAMETERS, kwargs))
         self.datacollector.__class__ = _snapshot_class(type(self.datacollector))
@@ -118,10 +124,22 @@ class AppModel:
         with self.lock:
             super().step()
             self.trails.record(self)
+            self.changes += 1
+            self.stepped.notify_all()
+
+    def changed(self) -> None:
+        """Redraw the page's live parts: the model was changed outside a step.
+
+        A control of the app's own that edits the model (removes an agent, moves a target)
+        calls it, as Mesa's ``force_update`` redraws the page.
+        """
+        with self.lock:
+            self.changes += 1
+            self.stepped.notify_all()
 
     def __getstate__(self) -> dict:
         state = dict(super().__getstate__())
-        del state["lock"]  # a lock does not pickle
+        del state["lock"], state["stepped"]  # a lock does not pickle
         # pickled as the collector's own class, which a fresh process can import
         own = next(c for c in type(self.datacollector).__mro__ if not issubclass(c, _Snapshots))
         plain = state["datacollector"] = object.__new__(own)
@@ -135,6 +153,7 @@ class AppModel:
         else:
             parent(state)
         self.lock = threading.RLock()
+        self.stepped = threading.Condition(self.lock)
         self.datacollector.__class__ = _snapshot_class(type(self.datacollector))
 
 
@@ -260,9 +279,9 @@ def make_page(
     return Page
 
 
-def show(content: str) -> None:
-    """Put HTML (an SVG figure) on the page."""
-    solara.HTML(tag="div", unsafe_innerHTML=content)
+def show(content: str) -> Any:
+    """Put HTML (an SVG figure) on the page; the element."""
+    return solara.HTML(tag="div", unsafe_innerHTML=content)
 
 
 def note(content: str) -> None:

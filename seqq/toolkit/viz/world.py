@@ -23,8 +23,8 @@ import numpy as np
 import solara
 from matplotlib.ticker import MaxNLocator
 from mesa.visualization.components import AgentPortrayalStyle
-from mesa.visualization.utils import update_counter
 
+from seqq.toolkit.viz.live import use_live
 from seqq.toolkit.viz.session import reading, untraced
 from seqq.toolkit.viz.svg import FONT, PX_PER_POINT, colour, marker_path, svg
 from seqq.toolkit.viz.trails import BREAK, Trails, located
@@ -463,29 +463,37 @@ def world_frame(
 
 @solara.component_vue("world.vue")
 def WorldCanvas(frame: dict, legend: str) -> None:
-    """The canvas that draws a :func:`world_frame`, with the legend beside it."""
+    """The canvas that draws a :func:`world_frame` (its title above), with the legend beside it."""
 
 
 def draw_world(
-    model: Any, portrayal: Portrayal, max_px: float | None = None, trails: bool = False
+    model: Any,
+    portrayal: Portrayal,
+    max_px: float | None = None,
+    trails: bool = False,
+    live: bool = False,
 ) -> None:
-    """The world's title, then the world as the switches say (made untraced, under the lock).
+    """The world as the switches say, with its title (made untraced, under the lock).
 
     ``trails``: draw the positions the model recorded (``model.trails``), if the switch is on.
+    ``live``: redraw it after every step of the model (:func:`~seqq.toolkit.viz.live.use_live`)
+    without re-rendering the component; otherwise it is drawn when the component renders.
     """
     options = portrayal.options()
     on = trails and portrayal.trails.value and getattr(model, "trails", None) is not None
-    key = (tuple(sorted(options.items())), on, max_px)
 
-    def make() -> tuple[str, dict[str, Any]]:
+    def make() -> dict[str, Any]:
         with reading(model):
             path = model.trails if on else None
             frame = world_frame(model, portrayal, options, trails=path, max_px=max_px)
-            return portrayal.title(model), frame
+            frame["title"] = portrayal.title(model)
+            return frame
 
-    title, frame = untraced(make)
-    solara.HTML(tag="div", unsafe_innerHTML=f"<b>{title}</b>", style="font-size: 0.85em")
-    WorldCanvas(frame=frame, legend=legend_svg(portrayal, key[0], on))
+    canvas = WorldCanvas(
+        frame=untraced(make), legend=legend_svg(portrayal, tuple(sorted(options.items())), on)
+    )
+    if live:
+        use_live(model, canvas, lambda: {"frame": make()})
 
 
 @solara.component
@@ -509,18 +517,20 @@ def _Switches(portrayal: Portrayal, trails: bool) -> None:
 def make_world_component(portrayal: Portrayal, max_px: float | None = None) -> Callable:
     """A component that draws the world after every step, with the portrayal's switches.
 
+    The world follows the model's steps by itself (:func:`~seqq.toolkit.viz.live.use_live`):
+    the component renders only when a switch changes or the model is replaced.
+
     The trails switch and their length are offered when the model records positions (an
     :class:`~seqq.toolkit.viz.AppModel` does, while the trails are on).
     """
 
     @solara.component
     def World(model: Any) -> None:
-        update_counter.get()
         trails = getattr(model, "trails", None)
         if trails is not None:
             trails.keep(portrayal.trail_steps.value if portrayal.trails.value else 0)
         with solara.Column(gap="0px", style={"width": "100%"}):
             _Switches(portrayal, trails is not None)
-            draw_world(model, portrayal, max_px, trails=True)
+            draw_world(model, portrayal, max_px, trails=True, live=True)
 
     return World

@@ -1,8 +1,11 @@
 <template>
-  <div class="seqq-world" ref="box" style="display: flex; flex-wrap: wrap; gap: 8px; align-items: flex-start; width: 100%">
-    <canvas ref="canvas" role="img" :aria-label="frame.label" :data-step="frame.step"
-            style="display: block"></canvas>
-    <div class="seqq-legend" v-html="legend" style="flex: none"></div>
+  <div style="width: 100%">
+    <div class="seqq-title" style="font-size: 0.85em"><b>{{ frame.title }}</b></div>
+    <div class="seqq-world" ref="box" style="display: flex; flex-wrap: wrap; gap: 8px; align-items: flex-start; width: 100%">
+      <canvas ref="canvas" role="img" :aria-label="frame.label" :data-step="frame.step"
+              style="display: block"></canvas>
+      <div class="seqq-legend" v-html="legend" style="flex: none"></div>
+    </div>
   </div>
 </template>
 <script>

@@ -1,0 +1,214 @@
+"""The page's live parts (seqq.toolkit.viz.live): a thread per part follows the model's steps."""
+
+from __future__ import annotations
+
+import threading
+import time
+import warnings
+from types import SimpleNamespace
+
+import pytest
+
+pytest.importorskip("solara", reason="the app needs solara, one of seqq's dependencies")
+
+import solara
+
+from models.foraging import ForagingModel
+from seqq.toolkit import viz
+from seqq.toolkit.viz import live
+
+pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
+
+
+class AppForaging(viz.AppModel, ForagingModel):
+    """The foraging model as an app builds it."""
+
+
+def _model(**kwargs) -> AppForaging:
+    return AppForaging(n_robots=4, width=10, height=10, n_patches=2, seed=3, **kwargs)
+
+
+class Box:
+    """A stand-in widget: records the values set and the messages (one per hold_sync)."""
+
+    def __init__(self) -> None:
+        self.steps, self.messages = None, 0
+
+    def hold_sync(self):
+        box = self
+
+        class Hold:
+            def __enter__(self):
+                return box
+
+            def __exit__(self, *exc):
+                box.messages += 1
+
+        return Hold()
+
+
+def _follow(model, box, **kwargs) -> viz.Follower:
+    return viz.Follower(model, lambda: box, lambda: {"steps": model.steps}, **kwargs).start()
+
+
+def _wait_for(condition, timeout: float = 10.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.002)
+
+
+def test_a_follower_shows_each_step_of_an_app_model_in_one_message():
+    model, box = _model(), Box()
+    follower = _follow(model, box)
+    try:
+        viz.settle()
+        assert box.steps == 0 and follower.drawn == 1  # a first redraw when it starts
+        for n in range(1, 4):
+            model.step()
+            viz.settle()
+            assert box.steps == n == model.steps
+        assert box.messages == follower.drawn == 4  # one message a redraw
+    finally:
+        follower.stop()
+
+
+def test_a_follower_redraws_on_changed_outside_a_step():
+    model, box = _model(), Box()
+    follower = _follow(model, box)
+    try:
+        viz.settle()
+        model.changed()
+        viz.settle()
+        assert follower.drawn == 2 and box.steps == 0
+    finally:
+        follower.stop()
+
+
+def test_a_follower_polls_a_model_that_does_not_announce_its_steps():
+    model, box = SimpleNamespace(steps=0), Box()
+    follower = _follow(model, box)
+    try:
+        model.steps = 5
+        viz.settle()
+        assert box.steps == 5
+    finally:
+        follower.stop()
+
+
+def test_a_key_redraws_only_when_it_changes():
+    model, box = _model(), Box()
+    follower = _follow(model, box, key=lambda m: m.steps // 3)
+    try:
+        viz.settle()
+        for _ in range(2):
+            model.step()
+        viz.settle()
+        assert follower.drawn == 1 and box.steps == 0
+        model.step()
+        viz.settle()
+        assert follower.drawn == 2 and box.steps == 3
+    finally:
+        follower.stop()
+
+
+def test_a_period_spaces_the_redraws_and_the_newest_step_is_shown():
+    model, box = _model(), Box()
+    began = time.monotonic()
+    follower = _follow(model, box, period=0.3)
+    try:
+        for _ in range(5):  # within one period of the first redraw: one more, of the last
+            model.step()
+        viz.settle()
+        assert time.monotonic() - began >= 0.3
+        assert box.steps == 5 and follower.drawn == 2
+    finally:
+        follower.stop()
+
+
+def test_the_newest_step_is_drawn_when_steps_come_faster_than_redraws():
+    model, box = _model(), Box()
+    slow = threading.Event()
+
+    def make() -> dict:
+        slow.wait(0.05)  # a redraw of 50 ms
+        return {"steps": model.steps}
+
+    follower = viz.Follower(model, lambda: box, make).start()
+    try:
+        for _ in range(20):
+            model.step()
+        viz.settle()
+        assert box.steps == 20 and follower.drawn < 20
+    finally:
+        follower.stop()
+
+
+def test_stop_ends_the_thread():
+    model = _model()
+    follower = _follow(model, Box())
+    follower.stop()
+    follower._thread.join(2)
+    assert not follower._thread.is_alive()
+    assert follower not in live._FOLLOWERS
+
+
+def test_a_redraw_waits_for_a_step_under_way():
+    model, box = _model(), Box()
+    follower = _follow(model, box)
+    try:
+        viz.settle()
+        with viz.reading(model):  # a step under way holds the lock
+            model.changed()
+            time.sleep(0.1)
+            assert follower.drawn == 1
+        viz.settle()
+        assert follower.drawn == 2
+    finally:
+        follower.stop()
+
+
+def test_settle_names_a_part_that_does_not_catch_up():
+    model, box = _model(), Box()
+    stuck = threading.Event()
+    follower = viz.Follower(model, lambda: box, lambda: (stuck.wait(5), {})[1]).start()
+    try:
+        with pytest.raises(TimeoutError, match=r"did not catch up within 0\.2 s"):
+            viz.settle(0.2)
+    finally:
+        stuck.set()
+        follower.stop()
+
+
+def test_use_live_follows_the_model_and_a_new_model_gets_a_new_follower():
+    model = solara.reactive(_model())
+
+    @solara.component
+    def Steps() -> None:  # noqa: N802 - a component, named as Solara's are
+        m = model.value
+        element = solara.HTML(tag="div", unsafe_innerHTML=str(m.steps))
+        viz.use_live(m, element, lambda: {"unsafe_innerHTML": str(m.steps)})
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, rc = solara.render(Steps(), handle_error=False)
+    try:
+        widget = rc.find(solara.widgets.HTML).widget
+        first = model.value
+        for _ in range(2):
+            first.step()
+        viz.settle()
+        assert widget.unsafe_innerHTML == "2"
+        followers = {f.model for f in live._FOLLOWERS}
+        assert first in followers
+        model.value = _model()  # as Reset does: the same seed, so the same first element
+        viz.settle()
+        assert widget.unsafe_innerHTML == "0"  # which reacton alone would not send again
+        _wait_for(lambda: first not in {f.model for f in live._FOLLOWERS})
+        first.step()  # the old model is no longer followed
+        model.value.step()
+        viz.settle()
+        assert widget.unsafe_innerHTML == "1"
+    finally:
+        rc.close()
+    _wait_for(lambda: not any(f.model is model.value for f in live._FOLLOWERS))
