@@ -2,8 +2,7 @@
   <div style="width: 100%">
     <div class="seqq-title" style="font-size: 0.85em"><b>{{ frame.title }}</b></div>
     <div class="seqq-world" ref="box" style="display: flex; flex-wrap: wrap; gap: 8px; align-items: flex-start; width: 100%">
-      <canvas ref="canvas" role="img" :aria-label="frame.label" :data-step="frame.step"
-              style="display: block"></canvas>
+      <canvas ref="canvas" role="img" style="display: block"></canvas>
       <div class="seqq-legend" v-html="legend" style="flex: none"></div>
     </div>
   </div>
@@ -12,19 +11,28 @@
 // Draws one frame of the world (seqq.toolkit.viz.world.world_frame) on a canvas: the
 // positions come as little-endian uint16 in base64, scaled over the world's limits. The
 // canvas takes the width it is given and the height of the window, whichever is less.
+//
+// A frame is drawn at the browser's next animation frame, once, however many frames came in
+// since the last: a large world arriving faster than the screen shows it would otherwise be
+// drawn for nothing, and starve the screen's own redraws (docs/app.md).
 module.exports = {
   mounted() {
-    this.observer = new ResizeObserver(() => this.draw());
+    this.observer = new ResizeObserver(() => this.schedule());
     this.observer.observe(this.$refs.box);
-    window.addEventListener("resize", this.draw);
+    window.addEventListener("resize", this.schedule);
     this.draw();
   },
   destroyed() {
     if (this.observer) this.observer.disconnect();
-    window.removeEventListener("resize", this.draw);
+    window.removeEventListener("resize", this.schedule);
+    if (this.pending) cancelAnimationFrame(this.pending);
   },
-  watch: { frame() { this.draw(); } },
+  watch: { frame() { this.schedule(); } },
   methods: {
+    schedule() {
+      if (this.pending) return;
+      this.pending = requestAnimationFrame(() => { this.pending = null; this.draw(); });
+    },
     decode(text) {
       const bin = atob(text || "");
       const bytes = new Uint8Array(bin.length);
@@ -47,8 +55,11 @@ module.exports = {
                                          (Math.min(high, f.max_px || 1e9) - pad.t - pad.b) / dy));
       const w = dx * scale, h = dy * scale;
       const cw = w + pad.l + pad.r, ch = h + pad.t + pad.b, ratio = window.devicePixelRatio || 1;
-      canvas.width = Math.round(cw * ratio); canvas.height = Math.round(ch * ratio);
-      canvas.style.width = cw + "px"; canvas.style.height = ch + "px";
+      const wide_px = Math.round(cw * ratio), high_px = Math.round(ch * ratio);
+      if (canvas.width !== wide_px || canvas.height !== high_px) {  // a new size only: a new bitmap
+        canvas.width = wide_px; canvas.height = high_px;
+        canvas.style.width = cw + "px"; canvas.style.height = ch + "px";
+      }
       const ctx = canvas.getContext("2d");
       ctx.setTransform(ratio, 0, 0, ratio, 0, 0);
       ctx.clearRect(0, 0, cw, ch);
@@ -120,7 +131,10 @@ module.exports = {
       ctx.textAlign = "right"; ctx.textBaseline = "middle";
       for (const t of f.yticks) { ctx.moveTo(pad.l, Y(t)); ctx.lineTo(pad.l - 4, Y(t)); ctx.fillText(String(t), pad.l - 6, Y(t)); }
       ctx.stroke();
-      canvas.setAttribute("data-drawn", JSON.stringify(counts));  // for the tests
+      // what was drawn (not what came last): the label, the step and the marks, for the tests
+      canvas.setAttribute("aria-label", f.label);
+      canvas.setAttribute("data-step", f.step);
+      canvas.setAttribute("data-drawn", JSON.stringify(counts));
       canvas.setAttribute("data-ms", (performance.now() - began).toFixed(1));  // the benchmark
     },
   },
