@@ -70,25 +70,37 @@ THREADS = "Use Threads"
 #: Play that shows no step within this many seconds has stalled (it counts as 0 steps/s).
 STALL_SECONDS = 60
 
-#: In the page: ``__counter()`` reads the sidebar's "Step: N"; ``__frames`` counts, once per
-#: animation frame, how often the displayed counter changed.
+#: In the page: ``__counter()`` reads the sidebar's "Step: N" and ``__arena()`` the step the
+#: arena's canvas last drew (its ``data-step``, set when it is drawn); once per animation
+#: frame, ``__frames`` counts how often the displayed counter changed and ``__drawn`` how often
+#: the drawn arena did.
 WATCH_COUNTER = """() => {
   window.__counter = () => {
     const el = [...document.querySelectorAll('.v-navigation-drawer *')]
       .find(e => e.childElementCount === 0 && /^Step: \\d+$/.test(e.textContent.trim()));
     return el ? parseInt(el.textContent.trim().slice(6)) : null;
   };
+  window.__arena = () => {
+    const el = document.querySelector('canvas[data-step]');
+    return el ? el.getAttribute('data-step') : null;
+  };
   window.__frames = 0;
-  let last = window.__counter();
+  window.__drawn = 0;
+  let last = window.__counter(), drawn = window.__arena();
   const tick = () => {
-    const now = window.__counter();
+    const now = window.__counter(), arena = window.__arena();
     if (now !== last) { window.__frames += 1; last = now; }
+    if (arena !== drawn) { window.__drawn += 1; drawn = arena; }
     requestAnimationFrame(tick);
   };
   requestAnimationFrame(tick);
 }"""
-#: Both figures at one instant: the counter, and the changes seen since the last call.
-READ = "() => { const r = [window.__counter(), window.__frames]; window.__frames = 0; return r; }"
+#: The figures at one instant: the counter, and the changes seen since the last call.
+READ = """() => {
+  const r = [window.__counter(), window.__frames, window.__drawn];
+  window.__frames = 0; window.__drawn = 0;
+  return r;
+}"""
 
 
 def _free_port() -> int:
@@ -240,17 +252,18 @@ def measure(
         actual = _set_interval(page, interval)
         threaded = _set_threads(page, threads)
         page.evaluate(WATCH_COUNTER)
-        start, _ = page.evaluate(READ)
+        start, *_ = page.evaluate(READ)
         page.get_by_role("button", name="▶", exact=True).click()
         deadline = time.monotonic() + STALL_SECONDS
         while (first := page.evaluate(READ))[0] == start:  # the first played step
             if time.monotonic() > deadline:  # a stall: as a user sees it, 0 steps/s
-                stalled = {"steps_per_s": 0.0, "frames_per_s": 0.0, "stalled": True}
+                stalled = {"steps_per_s": 0.0, "frames_per_s": 0.0, "arena_per_s": 0.0,
+                           "stalled": True}  # fmt: skip
                 return {"interval_ms": actual, "use_threads": threaded, **stalled}
             time.sleep(0.01)
         t0 = time.monotonic()
         time.sleep(seconds)
-        end, frames = page.evaluate(READ)
+        end, frames, drawn = page.evaluate(READ)
         t1 = time.monotonic()
         page.get_by_role("button", name="❚❚", exact=True).click()
         return {
@@ -258,6 +271,7 @@ def measure(
             "use_threads": threaded,
             "steps_per_s": (end - first[0]) / (t1 - t0),
             "frames_per_s": frames / (t1 - t0),
+            "arena_per_s": drawn / (t1 - t0),
             "stalled": False,
         }
     finally:
@@ -278,6 +292,7 @@ def machine() -> dict[str, Any]:
 def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     rates = [r["steps_per_s"] for r in rows]
     frames = [r["frames_per_s"] for r in rows]
+    arena = [r["arena_per_s"] for r in rows]
     interval = rows[0]["interval_ms"]
     median = statistics.median(rates)
     return {
@@ -289,6 +304,7 @@ def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "steps_per_s_min": round(min(rates), 2),
         "steps_per_s_max": round(max(rates), 2),
         "frames_per_s_median": round(statistics.median(frames), 2),
+        "arena_per_s_median": round(statistics.median(arena), 2),
         "share_of_limit": round(median * interval / 1000, 3),
     }
 
@@ -348,7 +364,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     print(
                         f"repeat {repeat + 1}/{args.repeats}  {name:8}  "
                         f"{row['interval_ms']:>3} ms  {row['steps_per_s']:5.2f} steps/s  "
-                        f"{row['frames_per_s']:5.2f} frames/s"
+                        f"{row['frames_per_s']:5.2f} frames/s  {row['arena_per_s']:5.2f} arena/s"
                         + (f"  (stalled: no step in {STALL_SECONDS} s)" if row["stalled"] else ""),
                         flush=True,
                     )
@@ -361,13 +377,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             for name, path in apps.items()
         },
     }
-    print(f"\n{'':9} {'interval':>9} {'steps/s':>8} {'range':>13} {'frames/s':>9} {'of limit':>9}")
+    print(f"\n{'':9} {'interval':>9} {'steps/s':>8} {'range':>13} {'frames/s':>9} {'arena/s':>8}"
+          f" {'of limit':>9}")  # fmt: skip
     for name in apps:
         for r in result[name]["results"]:
             spread = f"{r['steps_per_s_min']:.2f}-{r['steps_per_s_max']:.2f}"
             print(
                 f"{name:9} {r['interval_ms']:>6} ms {r['steps_per_s_median']:8.2f} {spread:>13}"
-                f" {r['frames_per_s_median']:9.2f} {r['share_of_limit']:9.0%}"
+                f" {r['frames_per_s_median']:9.2f} {r['arena_per_s_median']:8.2f}"
+                f" {r['share_of_limit']:9.0%}"
                 + (f"  ({r['stalled']} stalled)" if r["stalled"] else "")
             )
     if args.baseline:

@@ -258,11 +258,25 @@ def test_an_upload_warm_starts_and_a_bad_one_shows_its_message(browser, server, 
         s.close()
 
 
+#: Collects, at every animation frame, the step the arena's canvas has drawn.
+SHOWN_STEPS = """() => {
+  window.__shown = new Set();
+  const tick = () => {
+    const canvas = document.querySelector('canvas[data-step]');
+    if (canvas) window.__shown.add(canvas.getAttribute('data-step'));
+    requestAnimationFrame(tick);
+  };
+  requestAnimationFrame(tick);
+}"""
+
+
 def test_a_large_team_plays(browser, server):
     s = Session(browser, server)
     try:
         set_size(s.page, "2000,400")
         assert s.drawn(0)["predator"] == 2000 and s.drawn(0)["prey"] == 400
+        # the steps the arena showed: its canvas's data-step, read at every animation frame
+        s.page.evaluate(SHOWN_STEPS)
         s.click("▶")
         s.wait_steps(3, timeout=90)
         time.sleep(4)
@@ -271,6 +285,8 @@ def test_a_large_team_plays(browser, server):
         played = s.steps()
         assert played >= 10  # a few seconds of Play advanced (about 9 steps a second here)
         assert s.drawn(played)["predator"] == 2000
+        shown = s.page.evaluate("() => window.__shown.size")
+        assert shown >= played // 2  # the arena followed the steps, not only the counter
         ARTIFACTS.mkdir(exist_ok=True)
         s.page.screenshot(path=str(ARTIFACTS / "app-large.png"), full_page=True)
         s.assert_healthy()
