@@ -8,6 +8,8 @@ tests/test_solara_viz.py does.
 
 from __future__ import annotations
 
+import base64
+import io
 import pickle
 import re
 import threading
@@ -23,6 +25,7 @@ pytest.importorskip("solara", reason="the app needs solara, one of seqq's depend
 
 import ipyvue
 import ipyvuetify as v
+import matplotlib.image
 import solara
 from mesa.visualization.components import AgentPortrayalStyle
 
@@ -280,6 +283,34 @@ def test_expertise_and_sharing_are_drawn_only_for_the_algorithms_that_have_them(
     assert len(_marks(bars, "bar")) == 2 * n  # expertise, then the team weights
     assert viz.sharing_svg(ForagingModel(**_small(algorithm="conventional"))) is None
     assert viz.expertise_svg(ForagingModel(**_small(algorithm="shared_table"))) is None
+
+
+def test_a_large_teams_sharing_weights_are_one_picture_of_the_block_means():
+    model = ForagingModel(**_small(n_robots=300, width=40, height=40, max_trial_steps=5))
+    while model.trial < 2:
+        model.step()
+    text = viz.sharing_svg(model)
+    assert len(text) < 200_000  # a rectangle per cell was 90,000 of them, about 19 MB
+    figure = ET.fromstring(text)
+    assert not _marks(figure, "share")
+    (image,) = _marks(figure, "shares")
+    assert image.get("data-n") == "300"
+    png = base64.b64decode(image.get("href").split(",", 1)[1])
+    picture = matplotlib.image.imread(io.BytesIO(png))[..., :3]
+    w = wss_weights(model.learner.expertise(model.trial), 0.5)
+    expected = viz.shares_picture(w, 234)
+    assert picture.shape == (234, 234, 3) == expected.shape
+    np.testing.assert_array_equal(np.round(picture * 255).astype(np.uint8), expected)
+
+
+def test_shares_picture_shades_each_pixel_by_its_blocks_mean_weight():
+    w = np.eye(4)
+    picture = viz.shares_picture(w, 2)  # blocks of 2 x 2 cells: 0.5 on the diagonal, 0 off
+    blue, white = np.array([0x1F, 0x77, 0xB4]), np.array([255, 255, 255])
+    shade = np.round(255 * (1 - np.sqrt(0.5)) + blue * np.sqrt(0.5)).astype(np.uint8)
+    np.testing.assert_array_equal(picture[0, 0], shade)
+    np.testing.assert_array_equal(picture[0, 1], white)
+    np.testing.assert_array_equal(viz.shares_picture(w, 4)[2, 2], blue)  # a cell a pixel
 
 
 def test_the_knowledge_download_loads_and_warm_starts_a_model(tmp_path):

@@ -4,10 +4,13 @@
 
 from __future__ import annotations
 
+import base64
+import io
 import math
 from collections.abc import Callable
 from typing import Any
 
+import matplotlib.image
 import numpy as np
 import pandas as pd
 import solara
@@ -129,12 +132,51 @@ def expertise_svg(model: Any) -> str | None:
     return expertise + weights
 
 
+#: Up to this many robots the heat map has a rectangle per cell, with its value as a tooltip
+#: (400 cells at the paper's size); above, it is one picture of at most a pixel per cell: at
+#: 2,000 robots a rectangle per cell was 4 million of them, about 830 MB of SVG.
+CELLS_MAX = 40
+BLUE = np.array([0x1F, 0x77, 0xB4], dtype=float)
+
+
+def shares_picture(w: np.ndarray, pixels: int) -> np.ndarray:
+    """The heat map of ``w`` as RGB, at most ``pixels`` a side: each pixel a block's mean.
+
+    A pixel's shade is the square root of the mean weight of the cells it covers, drawn over
+    white as the rectangles are (``#1f77b4`` at that opacity).
+    """
+    n = len(w)
+    if n > pixels:
+        edges = np.linspace(0, n, pixels + 1).round().astype(int)
+        sums = np.add.reduceat(np.add.reduceat(w, edges[:-1], axis=0), edges[:-1], axis=1)
+        sizes = np.diff(edges)
+        w = sums / np.outer(sizes, sizes)
+    alpha = np.sqrt(np.clip(w, 0.0, 1.0))[..., None]
+    return np.round(255.0 * (1 - alpha) + BLUE * alpha).astype(np.uint8)
+
+
+def _shares_image(w: np.ndarray, left: float, top: float, side: float) -> str:
+    """The heat map as a PNG inside the SVG, its pixels kept square and sharp."""
+    picture = shares_picture(w, int(side))
+    buffer = io.BytesIO()
+    matplotlib.image.imsave(buffer, picture, format="png")
+    data = base64.b64encode(buffer.getvalue()).decode()
+    return (
+        f'<image class="shares" data-n="{len(w)}" data-pixels="{len(picture)}" '
+        f'x="{left:.1f}" y="{top:.1f}" width="{side:.1f}" height="{side:.1f}" '
+        f'preserveAspectRatio="none" style="image-rendering: pixelated" '
+        f'href="data:image/png;base64,{data}"><title>{len(w)} robots: each pixel is the mean '
+        f"weight of the cells it covers</title></image>"
+    )
+
+
 def sharing_svg(model: Any) -> str | None:
     """Eq. (13)'s sharing weights ``W`` as a heat map (None: the algorithm does not share).
 
     Row ``i``, column ``j``: the share of robot ``j``'s table that robot ``i`` takes at a
     sharing step with this trial's expertise; every row sums to 1. The shade is the square
-    root of the weight, so that the small shares beside the diagonal still show.
+    root of the weight, so that the small shares beside the diagonal still show. Above
+    :data:`CELLS_MAX` robots the cells are one picture (:func:`shares_picture`).
     """
     learner = model.learner
     if not learner.settings.wss or learner.n == 0:
@@ -151,15 +193,18 @@ def sharing_svg(model: Any) -> str | None:
         f"(eq. 13), impressibility {learner.settings.impressibility:g}, trial "
         f"{model.trial}</text>"
     ]
-    for i, row in enumerate(w.tolist()):
-        for j, share in enumerate(row):
-            body.append(
-                f'<rect class="share" data-i="{i + 1}" data-j="{j + 1}" data-w="{share!r}" '
-                f'x="{left + j * cell:.2f}" y="{top + i * cell:.2f}" width="{cell:.2f}" '
-                f'height="{cell:.2f}" fill="#1f77b4" '
-                f'fill-opacity="{math.sqrt(share):.3f}"><title>robot {i + 1} takes '
-                f"{share:.3f} of robot {j + 1}'s table</title></rect>"
-            )
+    if n <= CELLS_MAX:
+        for i, row in enumerate(w.tolist()):
+            for j, share in enumerate(row):
+                body.append(
+                    f'<rect class="share" data-i="{i + 1}" data-j="{j + 1}" data-w="{share!r}" '
+                    f'x="{left + j * cell:.2f}" y="{top + i * cell:.2f}" width="{cell:.2f}" '
+                    f'height="{cell:.2f}" fill="#1f77b4" '
+                    f'fill-opacity="{math.sqrt(share):.3f}"><title>robot {i + 1} takes '
+                    f"{share:.3f} of robot {j + 1}'s table</title></rect>"
+                )
+    else:
+        body.append(_shares_image(w, left, top, side))
     body.append(
         f'<rect x="{left:.1f}" y="{top:.1f}" width="{side:.1f}" height="{side:.1f}" '
         'fill="none" stroke="black" stroke-width="0.8"/>'
