@@ -144,6 +144,30 @@ def test_the_newest_step_is_drawn_when_steps_come_faster_than_redraws():
         follower.stop()
 
 
+def test_a_failed_redraw_is_logged_once_and_the_following_goes_on(caplog):
+    model, box = _model(), Box()
+    failing = [True]
+
+    def make() -> dict:
+        if failing[0]:
+            raise ValueError("a portrayal's bug")
+        return {"steps": model.steps}
+
+    follower = viz.Follower(model, lambda: box, make).start()
+    try:
+        viz.settle()
+        model.step()
+        viz.settle()
+        assert isinstance(follower.error, ValueError) and box.steps is None
+        assert caplog.text.count("failed to redraw") == 1
+        failing[0] = False
+        model.step()
+        viz.settle()
+        assert box.steps == 2
+    finally:
+        follower.stop()
+
+
 def test_stop_ends_the_thread():
     model = _model()
     follower = _follow(model, Box())

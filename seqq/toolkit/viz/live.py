@@ -14,6 +14,7 @@ the newest step and skips the others, as Mesa's drawing thread does.
 from __future__ import annotations
 
 import contextlib
+import logging
 import threading
 import time
 import weakref
@@ -26,6 +27,7 @@ from seqq.toolkit.viz.session import reading
 
 __all__ = ["Follower", "settle", "use_live"]
 
+LOG = logging.getLogger(__name__)
 #: How often a follower looks at a model that does not announce its steps (an AppModel does).
 POLL_SECONDS = 0.02
 
@@ -63,6 +65,7 @@ class Follower:
         self.period = period
         self.shown: Any = _UNSHOWN  # the first redraw comes at once
         self.drawn = 0  # redraws made
+        self.error: Exception | None = None  # the last redraw's error (the first is logged)
         self._stop = threading.Event()
         self._busy = threading.Event()
         self._thread = threading.Thread(target=self._run, name="seqq-live", daemon=True)
@@ -124,6 +127,11 @@ class Follower:
             self._busy.set()
             try:
                 self._draw()
+            except Exception as exc:  # a redraw that fails must not end the following
+                self.shown = self.key(self.model)
+                if self.error is None:
+                    LOG.exception("a live part of the page failed to redraw; it goes on")
+                self.error = exc
             finally:
                 self._busy.clear()
             last = time.monotonic()
