@@ -92,6 +92,31 @@ def test_unknown_measure_is_rejected_with_the_choices():
 # --- eq. (13), normalised ------------------------------------------------------------------
 
 
+def _wss_weights_by_rows(e: np.ndarray, a: float) -> np.ndarray:
+    """Eq. (13) row by row, each row's gains added in index order."""
+    n = len(e)
+    w = np.zeros((n, n))
+    for i in range(n):
+        gains = [e[j] - e[i] if e[j] - e[i] > 0.0 else 0.0 for j in range(n)]
+        total = 0.0
+        for g in gains:
+            total += g
+        for j in range(n):
+            if total > 0.0:
+                w[i, j] = a * gains[j] / total
+        w[i, i] = 1.0 - a if total > 0.0 else 1.0
+    return w
+
+
+@given(
+    st.lists(st.floats(-1e6, 1e6, allow_nan=False), min_size=0, max_size=30),
+    st.floats(0.0, 1.0),
+)
+def test_wss_weights_are_eq_13_row_by_row_to_the_bit(e, a):
+    e = np.array(e, dtype=float)
+    assert wss_weights(e, a).tobytes() == _wss_weights_by_rows(e, a).tobytes()
+
+
 def test_wss_weights_three_robots_by_hand():
     # e = [1, 2, 4], a = 0.5
     # robot 0: gains [0, 1, 3], sum 4 -> [1 - a, a * 1/4, a * 3/4]
