@@ -520,7 +520,7 @@ def test_sharing_weights_are_eq_13_for_the_algorithms_that_share(page):
     m = model.value
     while m.trial < 3 and m.steps < 3000:  # two trials ended: the robots' expertise differs
         m.step()
-    update_counter.value += 1
+    viz.settle()  # the heat map follows the model by itself
     figure = _figures(rc)["Sharing weights W (eq. 13)"]
     cells = _marks(figure, "share")
     n = m.n_predators

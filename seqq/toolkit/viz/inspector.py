@@ -21,6 +21,7 @@ from seqq import persist
 from seqq.sensing import key_to_bits
 from seqq.sharing import wss_weights
 from seqq.toolkit.viz.charts import Chart, make_chart_component
+from seqq.toolkit.viz.live import use_live
 from seqq.toolkit.viz.session import note, reading, scrolling, show
 from seqq.toolkit.viz.svg import (
     FONT,
@@ -30,6 +31,8 @@ from seqq.toolkit.viz.svg import (
 )
 
 __all__ = [
+    "CELLS_MAX",
+    "FIGURE_SECONDS",
     "RULES_CHART",
     "RulesTable",
     "SettingsTable",
@@ -41,6 +44,7 @@ __all__ = [
     "rule_weights",
     "rules_frame",
     "settings_frame",
+    "shares_picture",
     "sharing_svg",
     "target_number",
     "targets_frame",
@@ -132,6 +136,10 @@ def expertise_svg(model: Any) -> str | None:
     return expertise + weights
 
 
+#: At most this many seconds between two redraws of the expertise and the sharing weights
+#: while the model plays: at 2,000 robots the two are about 460 kB of SVG and 60 to 100 ms to
+#: make, after every step (docs/app.md).
+FIGURE_SECONDS = 0.5
 #: Up to this many robots the heat map has a rectangle per cell, with its value as a tooltip
 #: (400 cells at the paper's size); above, it is one picture of at most a pixel per cell: at
 #: 2,000 robots a rectangle per cell was 4 million of them, about 830 MB of SVG.
@@ -293,6 +301,8 @@ def make_knowledge_component(number: Callable[[Any, int], Any] = target_number) 
 
     ``number(model, key)`` names the target of K's key ``key``; below the download, each
     robot's expertise (eq. 12) and team weight, for algorithms with the robots' own tables.
+    The table of K follows Mesa's redraw; the expertise follows the model by itself, at most
+    every :data:`FIGURE_SECONDS` (:func:`~seqq.toolkit.viz.live.use_live`).
     """
 
     @solara.component
@@ -300,8 +310,16 @@ def make_knowledge_component(number: Callable[[Any, int], Any] = target_number) 
         update_counter.get()
         with reading(model):
             frame = targets_frame(model, number)
-            chart = expertise_svg(model)
         algorithm = model.params["algorithm"]
+
+        def make() -> str:
+            with reading(model):
+                chart = expertise_svg(model)
+            if chart is None:
+                return _line(f"<code>{algorithm}</code> learns one shared table: no per-robot "
+                             "expertise.")  # fmt: skip
+            return chart
+
         with scrolling():
             uses_k = model.learner.settings.knowledge_base
             note(
@@ -314,12 +332,16 @@ def make_knowledge_component(number: Callable[[Any, int], Any] = target_number) 
                 filename=f"knowledge-{algorithm}-trial{model.trial}.json",
                 label="Download the knowledge (JSON)",
             )
-            if chart is None:
-                note(f"<code>{algorithm}</code> learns one shared table: no per-robot expertise.")
-            else:
-                show(chart)
+            # made when the model is first shown; then redrawn by the follower alone
+            figure = show(solara.use_memo(make, [model]))
+            use_live(model, figure, lambda: {"unsafe_innerHTML": make()}, period=FIGURE_SECONDS)
 
     return KnowledgeAndExpertise
+
+
+def _line(text: str) -> str:
+    """A line of HTML text, as :func:`~seqq.toolkit.viz.session.note` puts it on the page."""
+    return f'<div style="margin: 4px 0">{text}</div>'
 
 
 @solara.component
@@ -333,18 +355,24 @@ def SettingsTable(model: Any) -> None:
 
 @solara.component
 def SharingWeights(model: Any) -> None:
-    """Eq. (13)'s sharing weights between the robots, for the algorithms that share."""
-    update_counter.get()
-    with reading(model):
-        chart = sharing_svg(model)
-    with scrolling():
+    """Eq. (13)'s sharing weights between the robots, for the algorithms that share.
+
+    Redrawn by a follower, at most every :data:`FIGURE_SECONDS`.
+    """
+
+    def make() -> str:
+        with reading(model):
+            chart = sharing_svg(model)
         if chart is None:
-            note(
+            return _line(
                 f"<b>Sharing weights W</b> (eq. 13): <code>{model.params['algorithm']}</code> "
                 "does not share tables between robots (no WSS)."
             )
-        else:
-            show(chart)
+        return chart
+
+    with scrolling():
+        figure = show(solara.use_memo(make, [model]))
+        use_live(model, figure, lambda: {"unsafe_innerHTML": make()}, period=FIGURE_SECONDS)
 
 
 #: The number of rules in R against steps.
