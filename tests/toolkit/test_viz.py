@@ -303,6 +303,26 @@ def test_a_large_teams_sharing_weights_are_one_picture_of_the_block_means():
     np.testing.assert_array_equal(np.round(picture * 255).astype(np.uint8), expected)
 
 
+def test_a_y_axis_label_stays_clear_of_long_tick_labels():
+    def leftmost(text: str) -> tuple[float, float]:
+        figure = ET.fromstring(text)
+        label = next(e for e in figure.iter(f"{SVG}text") if e.text == "w")
+        ticks = [e for e in figure.iter(f"{SVG}text") if e.get("text-anchor") == "end"]
+        widest = max(len(t.text) for t in ticks)
+        return float(label.get("x")), min(float(t.get("x")) for t in ticks) - 6 * widest
+
+    short = svg.chart_svg(
+        [svg.Series("s", [0, 1], [0, 20], "red")], ylabel="w", xlim=(0, 1), title="t"
+    )
+    long = svg.chart_svg(
+        [svg.Series("s", [0, 1], [0, 0.0005], "red")], ylabel="w", xlim=(0, 1), title="t"
+    )
+    for text in (short, long):
+        label, ticks = leftmost(text)
+        assert 0 < label < ticks  # left of the widest tick label, inside the figure
+    assert leftmost(short)[0] == 18  # as before, for labels of up to four characters
+
+
 def test_shares_picture_shades_each_pixel_by_its_blocks_mean_weight():
     w = np.eye(4)
     picture = viz.shares_picture(w, 2)  # blocks of 2 x 2 cells: 0.5 on the diagonal, 0 off

@@ -112,6 +112,21 @@ class Frame:
         return self.width / (self.xlim[1] - self.xlim[0])
 
 
+#: About the width of a tick label's character in :data:`FONT`, pixels.
+CHAR_PX = 6.0
+
+
+def tick_labels(low: float, high: float, integer: bool = False) -> list[str]:
+    """The labels of matplotlib's ticks between ``low`` and ``high``, as the axes draw them."""
+    ticks = MaxNLocator(nbins=6, integer=integer).tick_values(low, high)
+    return [f"{t:g}" for t in ticks[(ticks >= low - 1e-9) & (ticks <= high + 1e-9)]]
+
+
+def _label_room(ylim: tuple[float, float], integer: bool) -> float:
+    """Pixels the y tick labels take left of the axis (at most four characters: 24)."""
+    return CHAR_PX * max(4, *(len(label) for label in tick_labels(*ylim, integer)))
+
+
 @functools.lru_cache(maxsize=64)
 def axes_svg(frame: Frame, xlabel: str = "", ylabel: str = "", integer: bool = False) -> str:
     """The frame, its ticks and labels (matplotlib's tick values), and the axis labels.
@@ -146,8 +161,8 @@ def axes_svg(frame: Frame, xlabel: str = "", ylabel: str = "", integer: bool = F
             f'<text x="{frame.left + frame.width / 2:.1f}" y="{bottom + 30:.1f}" '
             f'text-anchor="middle" {FONT}>{html.escape(xlabel)}</text>'
         )
-    if ylabel:
-        cx, cy = frame.left - 36, frame.top + frame.height / 2
+    if ylabel:  # beside the widest tick label
+        cx, cy = frame.left - 12 - _label_room(frame.ylim, integer), frame.top + frame.height / 2
         out.append(
             f'<text x="{cx:.1f}" y="{cy:.1f}" text-anchor="middle" '
             f'transform="rotate(-90 {cx:.1f} {cy:.1f})" {FONT}>{html.escape(ylabel)}</text>'
@@ -278,7 +293,7 @@ def chart_svg(
         margin = 0.05 * (high - low)  # as matplotlib's autoscale; bars start at 0
         ylim = (low - margin if low < 0 else low, high + margin)
     width, height = size
-    left, right = 54, width - 12
+    left, right = 30 + _label_room(ylim, integer_x), width - 12  # 54 for labels of 4 characters
     body = [
         f'<text x="{width / 2:.1f}" y="15" text-anchor="middle" font-family="sans-serif" '
         f'font-size="12.5">{html.escape(title)}</text>'
