@@ -168,6 +168,27 @@ def test_a_failed_redraw_is_logged_once_and_the_following_goes_on(caplog):
         follower.stop()
 
 
+def test_a_refresh_during_a_redraw_gets_a_redraw_of_its_own():
+    model, box = _model(), Box()
+    began, release = threading.Event(), threading.Event()
+
+    def make() -> dict:
+        began.set()
+        release.wait(5)
+        return {"steps": model.steps}
+
+    follower = viz.Follower(model, lambda: box, make).start()
+    try:
+        assert began.wait(5)  # the first redraw is under way, its values not yet made
+        follower.refresh()
+        release.set()
+        viz.settle()
+        assert follower.drawn == 2
+    finally:
+        release.set()
+        follower.stop()
+
+
 def test_stop_ends_the_thread():
     model = _model()
     follower = _follow(model, Box())

@@ -32,7 +32,6 @@ LOG = logging.getLogger(__name__)
 POLL_SECONDS = 0.02
 
 _FOLLOWERS: weakref.WeakSet[Follower] = weakref.WeakSet()
-_UNSHOWN = object()  # what a follower has shown before its first redraw
 
 
 class Follower:
@@ -63,8 +62,10 @@ class Follower:
         self.model, self.widget, self.make = model, widget, make
         self.key = key or _changes
         self.period = period
-        self.shown: Any = _UNSHOWN  # the first redraw comes at once
+        self.shown: Any = None  # the key of the state the widget shows
         self.drawn = 0  # redraws made
+        # redraws asked for by refresh() and served: the first one comes at once
+        self._asked, self._served = 1, 0
         self.error: Exception | None = None  # the last redraw's error (the first is logged)
         self._stop = threading.Event()
         self._busy = threading.Event()
@@ -83,8 +84,11 @@ class Follower:
         _FOLLOWERS.discard(self)
 
     def refresh(self) -> None:
-        """Redraw, even if the model has not changed (the widget may show something else)."""
-        self.shown = _UNSHOWN
+        """Redraw, even if the model has not changed (the widget may show something else).
+
+        A redraw already under way does not count: it may have made its values before.
+        """
+        self._asked += 1
         self._wake()
 
     def _wake(self) -> None:
@@ -101,7 +105,7 @@ class Follower:
         return self._busy.is_set() or (not self._stop.is_set() and self._changed())
 
     def _changed(self) -> bool:
-        return self.key(self.model) != self.shown
+        return self._asked != self._served or self.key(self.model) != self.shown
 
     def _wait(self) -> None:
         """Until the model has changed or the follower is stopped."""
@@ -125,6 +129,7 @@ class Follower:
             if wait > 0 and self._stop.wait(wait):
                 return
             self._busy.set()
+            asked = self._asked
             try:
                 self._draw()
             except Exception as exc:  # a redraw that fails must not end the following
@@ -133,6 +138,7 @@ class Follower:
                     LOG.exception("a live part of the page failed to redraw; it goes on")
                 self.error = exc
             finally:
+                self._served = asked
                 self._busy.clear()
             last = time.monotonic()
 
