@@ -60,7 +60,7 @@ from seqq.toolkit.viz.inspector import (
     target_number,
     targets_frame,
 )
-from seqq.toolkit.viz.live import Follower, settle, use_live
+from seqq.toolkit.viz.live import Follower, live_html, settle, use_live
 from seqq.toolkit.viz.page import model_page
 from seqq.toolkit.viz.session import AppModel, Pages, make_page, reading
 from seqq.toolkit.viz.svg import Frame, Series, chart_svg, marker_path, thin
@@ -124,6 +124,7 @@ __all__ = [
     "knowledge_bytes",
     "known_targets",
     "legend_svg",
+    "live_html",
     "located",
     "make_chart_component",
     "make_knowledge_component",

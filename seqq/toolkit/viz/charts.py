@@ -12,8 +12,8 @@ import numpy as np
 import pandas as pd
 import solara
 
-from seqq.toolkit.viz.live import use_live
-from seqq.toolkit.viz.session import aligned, reading, show
+from seqq.toolkit.viz.live import live_html
+from seqq.toolkit.viz.session import aligned, reading
 from seqq.toolkit.viz.svg import (
     Series,
     chart_svg,
@@ -102,7 +102,7 @@ def make_chart_component(chart: Chart, period: float = CHART_SECONDS) -> Callabl
             with reading(model):
                 return chart.svg(model)
 
-        use_live(model, show(make()), lambda: {"unsafe_innerHTML": make()}, period=period)
+        live_html(model, make, period=period)
 
     return LiveChart
 
@@ -136,5 +136,4 @@ def TrialsChart(model: Any) -> None:
             frame = model.trials_frame()
             return trials_svg({model.params["algorithm"]: frame}, model.max_trial_steps)
 
-    figure = show(solara.use_memo(make, [model]))
-    use_live(model, figure, lambda: {"unsafe_innerHTML": make()}, key=lambda m: m.trials_done)
+    live_html(model, make, key=lambda m: m.trials_done)

@@ -21,8 +21,8 @@ from seqq import persist
 from seqq.sensing import key_to_bits
 from seqq.sharing import wss_weights
 from seqq.toolkit.viz.charts import Chart, make_chart_component
-from seqq.toolkit.viz.live import use_live
-from seqq.toolkit.viz.session import note, reading, scrolling, show
+from seqq.toolkit.viz.live import live_html
+from seqq.toolkit.viz.session import note, reading, scrolling
 from seqq.toolkit.viz.svg import (
     FONT,
     Series,
@@ -332,9 +332,7 @@ def make_knowledge_component(number: Callable[[Any, int], Any] = target_number) 
                 filename=f"knowledge-{algorithm}-trial{model.trial}.json",
                 label="Download the knowledge (JSON)",
             )
-            # made when the model is first shown; then redrawn by the follower alone
-            figure = show(solara.use_memo(make, [model]))
-            use_live(model, figure, lambda: {"unsafe_innerHTML": make()}, period=FIGURE_SECONDS)
+            live_html(model, make, period=FIGURE_SECONDS)
 
     return KnowledgeAndExpertise
 
@@ -371,8 +369,7 @@ def SharingWeights(model: Any) -> None:
         return chart
 
     with scrolling():
-        figure = show(solara.use_memo(make, [model]))
-        use_live(model, figure, lambda: {"unsafe_innerHTML": make()}, period=FIGURE_SECONDS)
+        live_html(model, make, period=FIGURE_SECONDS)
 
 
 #: The number of rules in R against steps.

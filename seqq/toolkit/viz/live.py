@@ -23,9 +23,9 @@ from typing import Any
 
 import solara
 
-from seqq.toolkit.viz.session import reading
+from seqq.toolkit.viz.session import reading, show
 
-__all__ = ["Follower", "settle", "use_live"]
+__all__ = ["Follower", "live_html", "settle", "use_live"]
 
 LOG = logging.getLogger(__name__)
 #: How often a follower looks at a model that does not announce its steps (an AppModel does).
@@ -208,3 +208,18 @@ def use_live(
         return follower.current.start().stop
 
     solara.use_effect(follow, [model])
+
+
+def live_html(
+    model: Any,
+    make: Callable[[], str],
+    *,
+    key: Callable[[Any], Any] | None = None,
+    period: float = 0.0,
+) -> None:
+    """HTML (an SVG figure) made by ``make()`` when ``model`` is first shown, then by a follower.
+
+    ``key`` and ``period`` as for :class:`Follower`. Call it in a component.
+    """
+    figure = show(solara.use_memo(make, [model]))
+    use_live(model, figure, lambda: {"unsafe_innerHTML": make()}, key=key, period=period)
