@@ -5,6 +5,8 @@ from __future__ import annotations
 import threading
 import time
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from types import SimpleNamespace
 
 import pytest
@@ -47,8 +49,15 @@ class Box:
         return Hold()
 
 
-def _follow(model, box, **kwargs) -> viz.Follower:
-    return viz.Follower(model, lambda: box, lambda: {"steps": model.steps}, **kwargs).start()
+@contextmanager
+def _following(model, box, make=None, **kwargs) -> Iterator[viz.Follower]:
+    """A follower of ``model`` setting ``box`` (by default to the model's step), then stopped."""
+    make = make or (lambda: {"steps": model.steps})
+    follower = viz.Follower(model, lambda: box, make, **kwargs).start()
+    try:
+        yield follower
+    finally:
+        follower.stop()
 
 
 def _wait_for(condition, timeout: float = 10.0) -> None:
@@ -60,8 +69,7 @@ def _wait_for(condition, timeout: float = 10.0) -> None:
 
 def test_a_follower_shows_each_step_of_an_app_model_in_one_message():
     model, box = _model(), Box()
-    follower = _follow(model, box)
-    try:
+    with _following(model, box) as follower:
         viz.settle()
         assert box.steps == 0 and follower.drawn == 1  # a first redraw when it starts
         for n in range(1, 4):
@@ -69,37 +77,28 @@ def test_a_follower_shows_each_step_of_an_app_model_in_one_message():
             viz.settle()
             assert box.steps == n == model.steps
         assert box.messages == follower.drawn == 4  # one message a redraw
-    finally:
-        follower.stop()
 
 
 def test_a_follower_redraws_on_changed_outside_a_step():
     model, box = _model(), Box()
-    follower = _follow(model, box)
-    try:
+    with _following(model, box) as follower:
         viz.settle()
         model.changed()
         viz.settle()
         assert follower.drawn == 2 and box.steps == 0
-    finally:
-        follower.stop()
 
 
 def test_a_follower_polls_a_model_that_does_not_announce_its_steps():
     model, box = SimpleNamespace(steps=0), Box()
-    follower = _follow(model, box)
-    try:
+    with _following(model, box):
         model.steps = 5
         viz.settle()
         assert box.steps == 5
-    finally:
-        follower.stop()
 
 
 def test_a_key_redraws_only_when_it_changes():
     model, box = _model(), Box()
-    follower = _follow(model, box, key=lambda m: m.steps // 3)
-    try:
+    with _following(model, box, key=lambda m: m.steps // 3) as follower:
         viz.settle()
         for _ in range(2):
             model.step()
@@ -108,22 +107,17 @@ def test_a_key_redraws_only_when_it_changes():
         model.step()
         viz.settle()
         assert follower.drawn == 2 and box.steps == 3
-    finally:
-        follower.stop()
 
 
 def test_a_period_spaces_the_redraws_and_the_newest_step_is_shown():
     model, box = _model(), Box()
     began = time.monotonic()
-    follower = _follow(model, box, period=0.3)
-    try:
+    with _following(model, box, period=0.3) as follower:
         for _ in range(5):  # within one period of the first redraw: one more, of the last
             model.step()
         viz.settle()
         assert time.monotonic() - began >= 0.3
         assert box.steps == 5 and follower.drawn == 2
-    finally:
-        follower.stop()
 
 
 def test_the_newest_step_is_drawn_when_steps_come_faster_than_redraws():
@@ -134,14 +128,11 @@ def test_the_newest_step_is_drawn_when_steps_come_faster_than_redraws():
         slow.wait(0.05)  # a redraw of 50 ms
         return {"steps": model.steps}
 
-    follower = viz.Follower(model, lambda: box, make).start()
-    try:
+    with _following(model, box, make) as follower:
         for _ in range(20):
             model.step()
         viz.settle()
         assert box.steps == 20 and follower.drawn < 20
-    finally:
-        follower.stop()
 
 
 def test_a_failed_redraw_is_logged_once_and_the_following_goes_on(caplog):
@@ -153,8 +144,7 @@ def test_a_failed_redraw_is_logged_once_and_the_following_goes_on(caplog):
             raise ValueError("a portrayal's bug")
         return {"steps": model.steps}
 
-    follower = viz.Follower(model, lambda: box, make).start()
-    try:
+    with _following(model, box, make) as follower:
         viz.settle()
         model.step()
         viz.settle()
@@ -164,8 +154,6 @@ def test_a_failed_redraw_is_logged_once_and_the_following_goes_on(caplog):
         model.step()
         viz.settle()
         assert box.steps == 2
-    finally:
-        follower.stop()
 
 
 def test_a_refresh_during_a_redraw_gets_a_redraw_of_its_own():
@@ -177,21 +165,20 @@ def test_a_refresh_during_a_redraw_gets_a_redraw_of_its_own():
         release.wait(5)
         return {"steps": model.steps}
 
-    follower = viz.Follower(model, lambda: box, make).start()
-    try:
-        assert began.wait(5)  # the first redraw is under way, its values not yet made
-        follower.refresh()
-        release.set()
-        viz.settle()
-        assert follower.drawn == 2
-    finally:
-        release.set()
-        follower.stop()
+    with _following(model, box, make) as follower:
+        try:
+            assert began.wait(5)  # the first redraw is under way, its values not yet made
+            follower.refresh()
+            release.set()
+            viz.settle()
+            assert follower.drawn == 2
+        finally:
+            release.set()
 
 
 def test_stop_ends_the_thread():
     model = _model()
-    follower = _follow(model, Box())
+    follower = viz.Follower(model, lambda: None, lambda: {}).start()
     follower.stop()
     follower._thread.join(2)
     assert not follower._thread.is_alive()
@@ -200,8 +187,7 @@ def test_stop_ends_the_thread():
 
 def test_a_redraw_waits_for_a_step_under_way():
     model, box = _model(), Box()
-    follower = _follow(model, box)
-    try:
+    with _following(model, box) as follower:
         viz.settle()
         with viz.reading(model):  # a step under way holds the lock
             model.changed()
@@ -209,20 +195,17 @@ def test_a_redraw_waits_for_a_step_under_way():
             assert follower.drawn == 1
         viz.settle()
         assert follower.drawn == 2
-    finally:
-        follower.stop()
 
 
 def test_settle_names_a_part_that_does_not_catch_up():
     model, box = _model(), Box()
     stuck = threading.Event()
-    follower = viz.Follower(model, lambda: box, lambda: (stuck.wait(5), {})[1]).start()
-    try:
-        with pytest.raises(TimeoutError, match=r"did not catch up within 0\.2 s"):
-            viz.settle(0.2)
-    finally:
-        stuck.set()
-        follower.stop()
+    with _following(model, box, lambda: (stuck.wait(5), {})[1]):
+        try:
+            with pytest.raises(TimeoutError, match=r"did not catch up within 0\.2 s"):
+                viz.settle(0.2)
+        finally:
+            stuck.set()
 
 
 def test_use_live_follows_the_model_and_a_new_model_gets_a_new_follower():
