@@ -116,10 +116,15 @@ class Frame:
 CHAR_PX = 6.0
 
 
+def ticks(low: float, high: float, integer: bool = False) -> np.ndarray:
+    """Matplotlib's ticks (``MaxNLocator``, 6 bins) between ``low`` and ``high``."""
+    values = MaxNLocator(nbins=6, integer=integer).tick_values(low, high)
+    return values[(values >= low - 1e-9) & (values <= high + 1e-9)]
+
+
 def tick_labels(low: float, high: float, integer: bool = False) -> list[str]:
-    """The labels of matplotlib's ticks between ``low`` and ``high``, as the axes draw them."""
-    ticks = MaxNLocator(nbins=6, integer=integer).tick_values(low, high)
-    return [f"{t:g}" for t in ticks[(ticks >= low - 1e-9) & (ticks <= high + 1e-9)]]
+    """The labels of the :func:`ticks` between ``low`` and ``high``, as the axes draw them."""
+    return [f"{t:g}" for t in ticks(low, high, integer)]
 
 
 def _label_room(ylim: tuple[float, float], integer: bool) -> float:
@@ -139,8 +144,7 @@ def axes_svg(frame: Frame, xlabel: str = "", ylabel: str = "", integer: bool = F
         f'height="{frame.height:.1f}" fill="none" stroke="black" stroke-width="0.8"/>'
     ]
     for axis, (low, high) in (("x", frame.xlim), ("y", frame.ylim)):
-        ticks = MaxNLocator(nbins=6, integer=integer).tick_values(low, high)
-        for tick in ticks[(ticks >= low - 1e-9) & (ticks <= high + 1e-9)]:
+        for tick in ticks(low, high, integer):
             label = f"{tick:g}"
             if axis == "x":
                 px = frame.x(tick)

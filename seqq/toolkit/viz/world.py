@@ -21,12 +21,11 @@ from typing import Any
 
 import numpy as np
 import solara
-from matplotlib.ticker import MaxNLocator
 from mesa.visualization.components import AgentPortrayalStyle
 
 from seqq.toolkit.viz.live import use_live
 from seqq.toolkit.viz.session import reading, untraced
-from seqq.toolkit.viz.svg import FONT, PX_PER_POINT, colour, marker_path, svg
+from seqq.toolkit.viz.svg import FONT, PX_PER_POINT, colour, marker_path, svg, ticks
 from seqq.toolkit.viz.trails import BREAK, Trails, located
 
 __all__ = [
@@ -407,8 +406,7 @@ def _looks(model: Any, portrayal: Portrayal, options: Mapping[str, bool]) -> lis
 
 
 def _ticks(low: float, high: float, integer: bool) -> list[float]:
-    ticks = MaxNLocator(nbins=6, integer=integer).tick_values(low, high)
-    return [float(f"{t:g}") for t in ticks if low - 1e-9 <= t <= high + 1e-9]
+    return [float(f"{t:g}") for t in ticks(low, high, integer)]
 
 
 def world_frame(
