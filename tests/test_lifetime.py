@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import gc
+import tracemalloc
 import weakref
 
 import mesa
+import pytest
 
 from seqq.lifetime import release_model
 
@@ -45,3 +47,44 @@ def test_sweep_runs_and_environment_episodes_leave_no_model_alive() -> None:
     env.close()
     gc.collect()
     assert sum(isinstance(o, mesa.Model) for o in gc.get_objects()) == before
+
+
+def _short_foraging_run(seed: int) -> None:
+    from models.foraging import ForagingModel
+
+    model = ForagingModel(
+        n_robots=3, width=10, height=10, n_patches=1, sensing_radius=2, n_trials=2,
+        max_trial_steps=15, seed=seed,
+    )  # fmt: skip
+    model.run_model()
+    release_model(model)
+
+
+def test_a_released_grid_model_is_collected() -> None:
+    """Mesa's class-wide cache of Cell.get_neighborhood would keep the grid's cells alive."""
+    from models.foraging import ForagingModel
+
+    model = ForagingModel(n_robots=3, width=10, height=10, n_patches=1, n_trials=1, seed=1)
+    model.run_model()
+    alive = weakref.ref(model)
+    release_model(model)
+    del model
+    gc.collect()
+    assert alive() is None
+
+
+@pytest.mark.slow
+def test_three_hundred_foraging_runs_keep_memory_flat() -> None:
+    for seed in range(20):  # the imports' and caches' first allocations
+        _short_foraging_run(seed)
+    gc.collect()
+    tracemalloc.start()
+    try:
+        start = tracemalloc.get_traced_memory()[0]
+        for seed in range(20, 320):
+            _short_foraging_run(seed)
+        gc.collect()
+        growth = tracemalloc.get_traced_memory()[0] - start
+    finally:
+        tracemalloc.stop()
+    assert growth < 20 * 2**20, f"{growth / 2**20:.1f} MB after 300 runs"

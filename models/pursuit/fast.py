@@ -41,6 +41,13 @@ from models.pursuit.agents import ARENA, LEARNING, Predator, Prey
 from seqq import fpmath
 from seqq.guidance import cell_offsets, distance_floor
 from seqq.knowledge import Target
+from seqq.mesa_compat import (
+    count_steps,
+    file_agent_as,
+    position_array,
+    reporter_columns,
+    unfile_agent,
+)
 from seqq.toolkit.model import LastRowCollector
 
 if TYPE_CHECKING:
@@ -115,7 +122,7 @@ class FastEngine:
         int_params[kernel.I_MAX_RULES] = self.max_rules
         self.int_params = int_params
         self.cnt = np.zeros(kernel.N_CNT, dtype=np.int64)
-        self.pos = model.space._agent_positions
+        self.pos = position_array(model.space)
         self.robot_floats = np.zeros((n, kernel.N_ROBOT_FLOATS))
         self.robot_ints = np.full((n, kernel.N_ROBOT_INTS), -1, dtype=np.int64)
         self.robot_ints[:, kernel.R_SEEN] = 0
@@ -655,29 +662,17 @@ class CompiledSteps:
         them on either engine.
         """
         super().register_agent(agent)
-        own = type(agent)
-        public = getattr(own, "public_type", own)
-        if public is own:
-            return
-        by_type = self._agents_by_type
-        by_type[own].remove(agent)
-        if not by_type[own]:
-            del by_type[own]
-        if public in by_type:
-            by_type[public].add(agent)
-        else:
-            by_type[public] = mesa.agent.AgentSet([agent], random=self.random)
+        public = getattr(type(agent), "public_type", type(agent))
+        if public is not type(agent):
+            file_agent_as(self, agent, public)
 
     def deregister_agent(self, agent: mesa.Agent) -> None:
         """Mesa's, for an agent filed under the class it stands for (:meth:`register_agent`)."""
-        own = type(agent)
-        public = getattr(own, "public_type", own)
-        if public is own:
+        public = getattr(type(agent), "public_type", type(agent))
+        if public is type(agent):
             super().deregister_agent(agent)
-            return
-        del self._agents[agent]
-        self._agents_by_type[public].remove(agent)
-        self._all_agents.remove(agent)
+        else:
+            unfile_agent(self, agent, public)
 
     # -- the objects the fast engine holds as arrays too ---------------------------------------
     knowledge = _synced(
@@ -759,7 +754,7 @@ class CompiledSteps:
         rng.random(done * n)
         ended = status == kernel.ST_ENDED
         rows = fast.out[: done - 1 if ended else done]
-        self.steps += done
+        count_steps(self, done)
         self._fast_counts()
         self._collect_rows(rows)
         if ended:
@@ -787,7 +782,7 @@ class CompiledSteps:
             "W4_a4": kernel.O_W4_A4,
             "W4_a5": kernel.O_W4_A5,
         }
-        model_vars = self.datacollector.model_vars
+        model_vars = reporter_columns(self.datacollector)
         for name, attribute in type(self).MODEL_REPORTERS.items():
             if name in columns:
                 values = rows[:, columns[name]].astype(np.int64).tolist()

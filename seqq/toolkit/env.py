@@ -49,6 +49,7 @@ except ImportError:  # pragma: no cover - depends on the environment
     ) from None
 
 from seqq.lifetime import release_model
+from seqq.mesa_compat import count_steps
 from seqq.params import Param, check_values
 from seqq.toolkit.model import LearningModel
 
@@ -196,7 +197,7 @@ class ModelParallelEnv(ParallelEnv):
                 f"action of {name} must be an integer in [0, {n_actions - 1}], "
                 f"actual value: {actions[name]!r}"
             )
-        model.steps += 1  # first, as Mesa's Model.step counts it
+        count_steps(model, 1)  # first, as Mesa's Model.step counts it
         observations, rewards = self.play(model, given)
         done = bool(model.trial_done())
         truncated = not done and model.trial_step >= model.max_trial_steps

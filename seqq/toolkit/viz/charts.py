@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 import solara
 
+from seqq.mesa_compat import reporter_columns
 from seqq.toolkit.viz.live import live_html
 from seqq.toolkit.viz.session import aligned, reading
 from seqq.toolkit.viz.svg import (
@@ -84,7 +85,7 @@ def collected(model: Any, names: Iterable[str]) -> tuple[np.ndarray, dict[str, l
     One row is collected at the start and one per step; a collector that keeps only the
     latest rows (the pursuit's ``step_data="last"``) has them placed at their steps.
     """
-    columns = aligned({n: model.datacollector.model_vars[n] for n in names})
+    columns = aligned({n: reporter_columns(model.datacollector)[n] for n in names})
     rows = len(next(iter(columns.values()), []))
     first = max(0, model.steps + 1 - rows)
     return np.arange(first, first + rows), columns

@@ -1,0 +1,159 @@
+"""seqq.mesa_compat: each private Mesa name seqq uses, checked on the Mesa this runs on."""
+
+from __future__ import annotations
+
+import gc
+import pickle
+import weakref
+
+import mesa
+import numpy as np
+import pytest
+
+from models.foraging import ForagingModel
+from models.pursuit import PursuitModel
+from models.pursuit.agents import Predator, Prey
+from seqq import mesa_compat
+from seqq.mesa_compat import (
+    MESA_VERSION,
+    MODEL_HAS_TIME,
+    clear_cell_caches,
+    count_steps,
+    drop_cell_pickles,
+    forget_agent_ids,
+    relink_positions,
+    reporter_columns,
+)
+from seqq.toolkit.model import mesa_arguments
+
+
+class _Counted(mesa.Model):
+    def __init__(self) -> None:
+        super().__init__(rng=0)
+        self.bodies = 0
+
+    def step(self) -> None:
+        self.bodies += 1
+
+
+def test_the_version_and_the_clock_agree() -> None:
+    assert MESA_VERSION[:2] >= (3, 3)
+    assert (MESA_VERSION[:2] >= (3, 4)) == MODEL_HAS_TIME
+    assert (MESA_VERSION[:2] >= (3, 4)) == mesa_compat.BATCH_RUN_TAKES_RNG
+
+
+@pytest.mark.parametrize("n", [0, 1, 7, 250])
+def test_counted_steps_keep_the_clock_and_the_next_step_right(n: int) -> None:
+    model = _Counted()
+    model.step()
+    count_steps(model, n)
+    assert model.steps == 1 + n and model.bodies == 1
+    model.step()
+    assert model.steps == 2 + n and model.bodies == 2  # exactly one step, not the skipped ones
+    if MODEL_HAS_TIME:
+        assert model.time == model.steps
+
+
+@pytest.mark.skipif(not MODEL_HAS_TIME, reason="Mesa 3.3 has no event list")
+def test_counted_steps_fire_the_events_scheduled_on_the_way() -> None:
+    model = _Counted()
+    fired: list[float] = []
+
+    class Note:
+        def __call__(self) -> None:
+            fired.append(model.time)
+
+    note = Note()
+    model.schedule_event(note, at=3.5)
+    count_steps(model, 10)
+    assert fired == [3.5]
+    assert model.steps == 10 and model.time == 10 and model.bodies == 0
+    model.step()
+    assert model.bodies == 1 and model.steps == 11
+
+
+def test_the_compiled_engine_files_its_agents_under_the_public_classes() -> None:
+    model = PursuitModel(engine="fast", n_predators=5, n_preys=2, seed=1, n_trials=1)
+    assert len(model.agents_by_type[Predator]) == 5
+    assert len(model.agents_by_type[Prey]) == 2
+    assert set(model.agent_types) == {Predator, Prey}
+    prey = model.preys[0]
+    prey.remove()
+    assert len(model.agents_by_type[Prey]) == 1
+    assert prey not in model.agents and len(model.agents) == 6
+
+
+def test_positions_relink_after_unpickling() -> None:
+    model = PursuitModel(engine="mesa", n_predators=4, n_preys=1, seed=2, n_trials=2)
+    copy = pickle.loads(pickle.dumps(model))
+    view = relink_positions(copy.space)
+    assert np.shares_memory(view, copy.space._agent_positions)
+    assert copy.space.agent_positions is view
+    for _ in range(5):
+        model.step()
+        copy.step()
+    assert (model.space.agent_positions == copy.space.agent_positions).all()
+
+
+def test_the_agent_id_counter_lets_a_model_go() -> None:
+    model = _Counted()
+    mesa.Agent.create_agents(model, 3)
+    alive = weakref.ref(model)
+    forget_agent_ids(model)
+    del model
+    gc.collect()
+    assert alive() is None
+
+
+def test_the_cell_caches_let_a_grid_model_go_and_pickling_survives_them() -> None:
+    model = ForagingModel(n_robots=3, width=10, height=10, n_patches=1, n_trials=2, seed=4)
+    for _ in range(40):
+        model.step()
+    drop_cell_pickles(model.grid)
+    copy = pickle.loads(pickle.dumps(model))
+    for _ in range(10):
+        model.step()
+        copy.step()
+    assert model.trials_frame().equals(copy.trials_frame())
+    alive = weakref.ref(model)
+    forget_agent_ids(model)
+    clear_cell_caches()
+    del model
+    gc.collect()
+    assert alive() is None
+
+
+def test_reporter_columns_are_the_collected_lists() -> None:
+    model = PursuitModel(n_predators=3, n_preys=1, seed=1, n_trials=1, max_trial_steps=4)
+    model.step()
+    columns = reporter_columns(model.datacollector)
+    frame = model.datacollector.get_model_vars_dataframe()
+    assert list(columns) == list(frame.columns)
+    assert columns["Trial"] == frame["Trial"].tolist()
+
+
+def test_mesa_rng_is_the_seed_and_a_scenario_is_read() -> None:
+    a = PursuitModel(seed=5, n_trials=1, max_trial_steps=3)
+    b = PursuitModel(rng=5, n_trials=1, max_trial_steps=3)
+    assert b.params["seed"] == 5
+    a.run_model()
+    b.run_model()
+    assert a.trials_frame().equals(b.trials_frame())
+    assert mesa_arguments({"rng": 3, "n_trials": 2}) == {"seed": 3, "n_trials": 2}
+    with pytest.raises(ValueError, match="give seed or rng, not both; actual values: 1, 2"):
+        PursuitModel(seed=1, rng=2)
+    with pytest.raises(TypeError, match=r"rng must be an integer seed .* actual value: 1\.5"):
+        PursuitModel(rng=1.5)
+
+
+@pytest.mark.skipif(not MODEL_HAS_TIME, reason="Mesa 3.3 has no Scenario")
+def test_a_mesa_scenario_sets_the_parameters_and_the_seed() -> None:
+    from mesa.experimental.scenarios import Scenario
+
+    model = PursuitModel(scenario=Scenario(rng=7, n_predators=6), n_trials=1)
+    assert model.params["seed"] == 7 and model.params["n_predators"] == 6
+    PursuitModel(scenario=Scenario(), n_trials=1)  # what Mesa's Reset passes
+    with pytest.raises(ValueError, match="n_predators is given twice, 5 and the scenario's 6"):
+        PursuitModel(scenario=Scenario(n_predators=6), n_predators=5)
+    with pytest.raises(TypeError, match="unknown parameter 'colour'"):
+        PursuitModel(scenario=Scenario(colour="red"))
