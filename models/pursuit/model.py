@@ -29,10 +29,11 @@ from mesa.experimental.continuous_space import ContinuousSpace
 from models.pursuit.agents import Predator, Prey, Robot
 from models.pursuit.fast import CompiledSteps, FastEngine, FastPredator, FastPrey
 from seqq import persist
-from seqq.arena import Arena
+from seqq.arena import Arena, max_random_packing
 from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS
+from seqq.mesa_compat import count_steps, position_array, relink_positions
 from seqq.params import Param
 from seqq.surround import SURROUND_RULES, inside_hull
 from seqq.toolkit.model import LEARNING_PARAMETERS, LearningModel
@@ -242,6 +243,7 @@ class PursuitModel(CompiledSteps, LearningModel):
         self.egocentric = p["frame"] == "egocentric"
         self.sector_width = 2.0 * math.pi / self.n_sectors
         n = self.n_predators + self.n_preys
+        _check_room(n, p["width"], p["height"], p["min_distance"])
 
         self._fast = None
         loaded = self.build_learning(
@@ -579,7 +581,7 @@ class PursuitModel(CompiledSteps, LearningModel):
         self.trials_done = run.trials_done
         self.trials_completed = run.trials_completed
         self.last_trial_steps = run.last_trial_steps
-        self.steps = run.steps
+        count_steps(self, run.steps - self.steps)
         self._trial_over = True
         self.learner.epsilon = run.epsilon
         for name in _COUNTS:
@@ -592,11 +594,27 @@ class PursuitModel(CompiledSteps, LearningModel):
     def __setstate__(self, state: dict) -> None:
         """Re-link Mesa's position view after unpickling (it would otherwise read stale data)."""
         self.__dict__.update(state)
-        space = self.space
-        space.agent_positions = space._agent_positions[: space._n_agents]
-        self._arena.mirror = space.agent_positions
+        self._arena.mirror = relink_positions(self.space)
         if self._fast is not None:
-            self._fast.pos = space._agent_positions
+            self._fast.pos = position_array(self.space)
+
+
+def _check_room(n: int, width: float, height: float, min_distance: float) -> None:
+    """Refuse a team that random placement could fail to place in some later trial.
+
+    Placement draws every robot at random until it keeps ``min_distance`` from the others
+    (:meth:`seqq.arena.Arena.place_randomly`). At the jamming bound it always fails; at three
+    quarters of it, it failed for 1 to 4% of seeds in small arenas; at half of it, for none in
+    600 tries, as the room left for each new robot is then large. A team above half the bound
+    is refused here, at build time, instead of failing a later trial (and a sweep's run).
+    """
+    reliable = max_random_packing(width, height, min_distance) // 2
+    if n > reliable:
+        raise ValueError(
+            f"cannot place {n} robots at min_distance {min_distance} in a {width:g} x "
+            f"{height:g} arena in every trial: n_predators + n_preys must be at most "
+            f"{reliable} (half of what random placement can ever fit), actual value: {n}"
+        )
 
 
 #: The per-step counters that the first row of a resumed run shows again.

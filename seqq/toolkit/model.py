@@ -37,6 +37,7 @@ compiled engine does) calls the two halves of :meth:`LearningModel.start` itself
 from __future__ import annotations
 
 import math
+import numbers
 import os
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -48,6 +49,7 @@ from seqq import persist
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
 from seqq.learning import action_weights, mean_action_weights
+from seqq.mesa_compat import drop_cell_pickles, reporter_columns
 from seqq.params import Param, check_values, keyword_signature
 from seqq.sharing import EXPERTISE_MEASURES
 
@@ -143,6 +145,44 @@ _SETTINGS = (
 )  # fmt: skip
 
 
+def mesa_arguments(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """A model's keyword arguments with Mesa's names for its settings turned into seqq's.
+
+    - ``rng=`` (Mesa's name, the only one in Mesa 4) is the model's ``seed``; seqq takes an
+      integer, which it records, so that the run can be repeated.
+    - ``scenario=`` (a :class:`mesa.experimental.scenarios.Scenario`, Mesa 3.5; its page's
+      Reset passes an empty one): its parameters are the model's, and its ``rng`` the seed.
+
+    Raises:
+        TypeError: ``rng`` that is not an integer seed.
+        ValueError: The same parameter given twice with two values.
+    """
+    given = dict(kwargs)
+    scenario = given.pop("scenario", None)
+    if scenario is not None:
+        for name, value in vars(scenario).items():
+            if name == "rng" and value is None:
+                continue
+            if name in given and given[name] != value:
+                raise ValueError(
+                    f"{name} is given twice, {given[name]!r} and the scenario's {value!r}"
+                )
+            given[name] = value
+    if "rng" in given:
+        rng = given.pop("rng")
+        if rng is not None:
+            if isinstance(rng, bool) or not isinstance(rng, numbers.Integral):
+                raise TypeError(
+                    "rng must be an integer seed (seqq records it, to repeat the run) or "
+                    f"None, actual value: {rng!r}"
+                )
+            seed = given.get("seed")
+            if seed is not None and seed != rng:
+                raise ValueError(f"give seed or rng, not both; actual values: {seed}, {rng}")
+            given["seed"] = int(rng)
+    return given
+
+
 class LastRowCollector(mesa.DataCollector):
     """A DataCollector that keeps only the latest row of the model reporters.
 
@@ -159,7 +199,7 @@ class LastRowCollector(mesa.DataCollector):
 
     def keep_last(self) -> None:
         """Drop every row of the model reporters but the latest."""
-        for column in self.model_vars.values():
+        for column in reporter_columns(self).values():
             del column[:-1]
 
 
@@ -182,7 +222,9 @@ class LearningModel(mesa.Model):
     Args:
         **kwargs: The parameters of the subclass's ``PARAMETERS`` table; each is checked
             against it (``TypeError`` for a wrong type or an unknown name, ``ValueError`` for
-            a value out of range), and the checked values are in :attr:`params`.
+            a value out of range), and the checked values are in :attr:`params`. Mesa's
+            ``rng=`` (an integer) stands for ``seed``, and a Mesa ``scenario=`` for its
+            parameters (:func:`mesa_arguments`).
 
     Attributes:
         params: Every parameter, checked, defaults filled in.
@@ -214,13 +256,13 @@ class LearningModel(mesa.Model):
         cls.__signature__ = keyword_signature(cls.PARAMETERS)
 
     def __init__(self, **kwargs: Any) -> None:
-        p = check_values(type(self).PARAMETERS, kwargs)
+        p = check_values(type(self).PARAMETERS, mesa_arguments(kwargs))
         if p["epsilon_min"] > p["epsilon"]:
             raise ValueError(
                 f"epsilon_min must be in [0, epsilon={p['epsilon']}], "
                 f"actual value: {p['epsilon_min']}"
             )
-        super().__init__(seed=p["seed"])
+        super().__init__(rng=p["seed"])  # Mesa's name: the same streams on 3.3 and 3.5
         self.params = p
         self.n_trials = p["n_trials"]
         self.max_trial_steps = p["max_trial_steps"]
@@ -509,7 +551,5 @@ class LearningModel(mesa.Model):
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickle without Mesa's cached cell neighbourhoods (deep, and rebuilt on demand)."""
-        grid = getattr(self, "grid", None)
-        for cell in getattr(grid, "all_cells", ()):
-            cell.__dict__.pop("neighborhood", None)
+        drop_cell_pickles(getattr(self, "grid", None))
         return self.__dict__.copy()

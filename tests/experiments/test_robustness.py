@@ -85,10 +85,12 @@ def valid_parameters(draw: st.DrawFn) -> dict:
 
 @FUZZ
 @given(params=valid_parameters())
-def test_any_valid_parameter_set_runs_50_steps_with_the_invariants(params: dict) -> None:
+def test_any_valid_parameter_set_runs_all_its_trials_with_the_invariants(params: dict) -> None:
     assert set(params) == set(PARAMETERS)  # the whole parameter space
     model = PursuitModel(**params)
-    run_checked(model, 50)
+    run_checked(model, params["n_trials"] * params["max_trial_steps"] + 2)
+    assert not model.running
+    assert model.trials_done == params["n_trials"]
     assert len(model.knowledge.rules) <= 2 ** params["n_sectors"]
 
 

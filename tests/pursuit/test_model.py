@@ -290,3 +290,15 @@ def test_parameter_table_matches_the_constructor_docs() -> None:
     for name, param in PARAMETERS.items():
         assert f"{name}:" in doc, name
         assert param.help
+
+
+def test_a_team_that_a_later_trial_could_not_place_is_refused_at_build() -> None:
+    # 63 robots (3/4 of the bound, 84) built for most seeds, and some later trial failed
+    with pytest.raises(
+        ValueError, match=r"cannot place 63 robots .* at most 42 .*actual value: 63"
+    ):
+        PursuitModel(n_predators=55, n_preys=8, min_distance=1.0)
+    model = PursuitModel(n_predators=36, n_preys=6, min_distance=1.0, n_trials=5,
+                         max_trial_steps=2, seed=1)  # fmt: skip
+    model.run_model()
+    assert model.trials_done == 5
