@@ -155,6 +155,30 @@ class ForagingModel(LearningModel):
                 f"nest, the patches and one cell per robot); at most half the grid's {cells} "
                 f"cells may be used, so that a random placement always succeeds"
             )
+        centres = self._free_centres()
+        blocked = (4 * r + 1) ** 2
+        always = 1 + (centres - 1) // blocked
+        if self.n_patches > always:
+            raise ValueError(
+                f"n_patches={self.n_patches} of patch_radius={r} may not fit a {self.width} x "
+                f"{self.height} grid in a later trial: each patch placed rules out up to "
+                f"{blocked} of the {centres} centres clear of the nest, so at most {always} "
+                f"always fit; lower n_patches or patch_radius, or enlarge the grid"
+            )
+
+    def _centre_grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every centre where a patch fits inside the grid, and which of them clear the nest."""
+        r = self.patch_radius
+        xs, ys = np.meshgrid(
+            np.arange(r, self.width - r), np.arange(r, self.height - r), indexing="ij"
+        )
+        nx, ny = self.width // 2, self.height // 2
+        clear_of_nest = np.maximum(abs(xs - nx), abs(ys - ny)) > (r + self.nest_radius)
+        return xs, ys, clear_of_nest
+
+    def _free_centres(self) -> int:
+        """How many centres a patch may take before any other patch is placed."""
+        return int(self._centre_grid()[2].sum())
 
     # -- the task ----------------------------------------------------------------------------
     def in_nest(self, x: int, y: int) -> bool:
@@ -175,8 +199,9 @@ class ForagingModel(LearningModel):
 
         Each patch's centre is drawn uniformly from every centre where it fits (inside the
         grid, clear of the nest and of the patches placed before it), and the robots from
-        every cell that holds no food and is not in the nest, so a placement fails only when
-        no room is left: then a clear ``ValueError``.
+        every cell that holds no food and is not in the nest. The build's room check makes
+        sure that every patch finds a centre however the earlier ones fell, so the error
+        below guards an impossible case.
         """
         rng = self.rng
         r = self.patch_radius
@@ -185,12 +210,7 @@ class ForagingModel(LearningModel):
         self.patch_of[:] = -1
         self.patch_centres = []
         self.patch_food = []
-        xs, ys = np.meshgrid(
-            np.arange(r, self.width - r), np.arange(r, self.height - r), indexing="ij"
-        )
-        clear_of_nest = np.maximum(abs(xs - self.nest[0]), abs(ys - self.nest[1])) > (
-            r + self.nest_radius
-        )
+        xs, ys, clear_of_nest = self._centre_grid()
         for k in range(self.n_patches):
             # cells of earlier patches in each side x side block, by an integral image
             used = np.zeros((self.width + 1, self.height + 1), dtype=np.int64)

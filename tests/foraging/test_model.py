@@ -4,10 +4,10 @@ and that it is built on the public toolkit only."""
 from __future__ import annotations
 
 import ast
+import hashlib
 import pickle
 from pathlib import Path
 
-import mesa
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 from models.foraging import ForagingModel
 from models.foraging.agents import CARRYING
 from seqq.learners import ALGORITHMS
+from seqq.mesa_compat import batch_run
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = dict(n_trials=3, max_trial_steps=120)
@@ -173,15 +174,49 @@ def test_any_valid_parameter_set_runs_with_the_invariants(**params) -> None:
         model = ForagingModel(n_trials=2, max_trial_steps=30, **params)
     except ValueError as exc:
         # a crowded grid is refused with one clear message; nothing else may fail
-        assume(not any(w in str(exc) for w in ("cells", "must fit", "no room")))
+        assume(not any(w in str(exc) for w in ("cells", "must fit", "no room", "may not fit")))
         raise
     while model.running:
         model.step()
         check_invariants(model)
 
 
+def test_patches_that_a_later_trial_could_not_place_are_refused_at_build() -> None:
+    """Found by a sweep: this set built, then failed to place its patches in trial 2."""
+    params = dict(
+        n_robots=1, width=19, height=10, n_patches=3, patch_radius=2, food_per_cell=1,
+        sensing_radius=1, nest_radius=1, algorithm="conventional", seed=1,
+    )  # fmt: skip
+    with pytest.raises(ValueError, match=r"n_patches=3 .* at most 1 always fit"):
+        ForagingModel(n_trials=2, max_trial_steps=30, **params)
+    model = ForagingModel(n_trials=2, max_trial_steps=30, **{**params, "n_patches": 1})
+    model.run_model()
+    assert model.trials_done == 2
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    width=st.integers(5, 24),
+    height=st.integers(5, 24),
+    n_patches=st.integers(1, 6),
+    patch_radius=st.integers(0, 3),
+    nest_radius=st.integers(0, 2),
+    seed=st.integers(0, 2**32),
+)
+def test_an_accepted_grid_places_its_patches_in_every_trial(**params) -> None:
+    """The room check's promise, tried on many placements rather than one run's few."""
+    try:
+        model = ForagingModel(n_robots=1, n_trials=1, **params)
+    except ValueError as exc:
+        assume(not any(w in str(exc) for w in ("cells", "must fit", "no room", "may not fit")))
+        raise
+    for _ in range(60):
+        model.place()
+        assert len(model.patch_centres) == params["n_patches"]
+
+
 def test_mesa_batch_run_keeps_every_trial() -> None:
-    results = mesa.batch_run(
+    results = batch_run(
         ForagingModel,
         parameters={"algorithm": ["improved", "conventional"], "seed": [1], **SMALL},
         max_steps=10_000,
@@ -225,3 +260,16 @@ def test_food_is_counted_once_across_a_trial() -> None:
     assert np.isin(
         model.datacollector.get_model_vars_dataframe()["FoodLeft"], range(total + 1)
     ).all()
+
+
+#: A run on Mesa's grid, whose cells, neighbourhoods and their order come from Mesa: the same
+#: rows and trials on every Mesa version.
+GOLDEN_RUN = "b0c88acdbb0ab0f4"
+
+
+def test_a_grid_run_is_the_same_on_every_mesa_version() -> None:
+    model = ForagingModel(algorithm="improved", n_robots=6, n_trials=3, max_trial_steps=80, seed=9)
+    model.run_model()
+    text = model.trials_frame().to_csv(index=False)
+    text += model.datacollector.get_model_vars_dataframe().to_csv(float_format="%.17g")
+    assert hashlib.sha256(text.encode()).hexdigest()[:16] == GOLDEN_RUN
