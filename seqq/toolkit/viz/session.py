@@ -17,7 +17,8 @@ import mesa
 import pandas as pd
 import solara
 import solara.lab
-from mesa.visualization.solara_viz import ModelController, ShowSteps
+from mesa.visualization.solara_viz import ModelController
+from mesa.visualization.utils import update_counter
 
 from seqq.lifetime import release_model
 from seqq.toolkit.app import from_text, initial_values
@@ -227,6 +228,13 @@ def Pages(pages: Mapping[str, Sequence[Callable]], model: Any) -> None:
                         part(model)
 
 
+@solara.component
+def ShowSteps(model: Any) -> None:
+    """The model's step, as "Step: N" (Mesa 3.3's counter; from 3.4 Mesa's shows its clock)."""
+    update_counter.get()
+    solara.Text(f"Step: {model.steps}")
+
+
 def make_page(
     model_class: type,
     *,
@@ -238,8 +246,8 @@ def make_page(
     """The app's page: Mesa's controller in the sidebar, named pages, a model per session.
 
     Mesa 3.3's ``SolaraViz`` numbers its pages ("Page 0") and its sliders show no value, so the
-    page is built from Solara and Mesa's own ``ModelController`` and ``ShowSteps``: Step,
-    Play, Pause, Reset and the intervals behave as in ``SolaraViz``.
+    page is built from Solara and Mesa's own ``ModelController``: Step, Play, Pause, Reset
+    and the intervals behave as in ``SolaraViz``. The counter is :func:`ShowSteps`.
 
     Args:
         model_class: Built from the inputs' starting values (best an :class:`AppModel`).
