@@ -1,12 +1,20 @@
-"""mesa.batch_run on the pursuit model: it runs, in parallel too, and loses no trial."""
+"""mesa.batch_run on the pursuit model: it runs, in parallel too, and loses no trial.
+
+The runs go through :func:`seqq.mesa_compat.batch_run`, which keeps the seeds swept as a
+parameter on every Mesa 3.x (from 3.4, ``mesa.batch_run`` overwrites them, mesa#2841); the
+digest of the rows is the same on Mesa 3.3 and the newest 3.x.
+"""
 
 from __future__ import annotations
+
+import hashlib
 
 import mesa
 import pandas as pd
 import pytest
 
 from models.pursuit import PursuitModel
+from seqq.mesa_compat import BATCH_RUN_TAKES_RNG, batch_run
 
 PARAMS = {
     "algorithm": ["improved", "conventional"],
@@ -31,7 +39,7 @@ def trial_times_from_rows(rows: pd.DataFrame) -> list[int]:
 
 @pytest.mark.parametrize("processes", [1, pytest.param(2, marks=pytest.mark.slow)])
 def test_batch_run_keeps_every_trial(processes: int) -> None:
-    results = mesa.batch_run(
+    results = batch_run(
         PursuitModel,
         parameters=PARAMS,
         max_steps=10_000,
@@ -48,9 +56,9 @@ def test_batch_run_keeps_every_trial(processes: int) -> None:
         assert trial_times_from_rows(rows) == direct_trials(algorithm, seed)
 
 
-def test_without_closing_step_batch_run_loses_the_last_trial() -> None:
-    """Documents the quirk the closing step exists for."""
-    results = mesa.batch_run(
+def test_without_closing_step_batch_run_loses_the_last_trial_on_mesa_3_3() -> None:
+    """Documents the quirk the closing step exists for (mesa#2514, fixed in Mesa 3.4)."""
+    results = batch_run(
         PursuitModel,
         parameters={**PARAMS, "algorithm": "conventional", "seed": 0, "closing_step": False},
         max_steps=10_000,
@@ -59,11 +67,12 @@ def test_without_closing_step_batch_run_loses_the_last_trial() -> None:
         display_progress=False,
     )
     frame = pd.DataFrame(results)
-    assert frame["TrialsDone"].max() == 2  # the third trial's row was dropped
+    # Mesa 3.3 drops the third trial's row; from 3.4 batch_run keeps the last row
+    assert frame["TrialsDone"].max() == (3 if BATCH_RUN_TAKES_RNG else 2)
 
 
 def test_distinct_seeds_give_distinct_runs() -> None:
-    results = mesa.batch_run(
+    results = batch_run(
         PursuitModel,
         parameters={**PARAMS, "algorithm": "improved"},
         max_steps=10_000,
@@ -76,3 +85,39 @@ def test_distinct_seeds_give_distinct_runs() -> None:
     assert set(runs) == {0, 1}
     assert runs[0] != runs[1]
     assert trial_times_from_rows(frame[frame["seed"] == 1]) == direct_trials("improved", 1)
+
+
+#: The rows of the sweep below, on every Mesa version (the seeds reach the model on both).
+ROWS_DIGEST = "6c890f98d9cda7a84fd43b7a4d4afd2df6699589eef1b5d557d2b66c24bb5975"
+
+
+def test_batch_run_gives_the_same_rows_on_every_mesa_version() -> None:
+    results = batch_run(
+        PursuitModel,
+        parameters=PARAMS,
+        max_steps=10_000,
+        number_processes=1,
+        data_collection_period=1,
+        display_progress=False,
+    )
+    frame = pd.DataFrame(results).drop(columns=["RunId", "iteration"])
+    if BATCH_RUN_TAKES_RNG:  # Mesa 3.4 keeps the final row, which 3.3 drops (mesa#2514)
+        last = frame.groupby(["algorithm", "seed"])["Step"].transform("max")
+        frame = frame[frame["Step"] < last]
+    frame = frame.sort_values(["algorithm", "seed", "Step"]).reset_index(drop=True)
+    text = frame.to_csv(index=False, float_format="%.17g")
+    assert hashlib.sha256(text.encode()).hexdigest() == ROWS_DIGEST
+
+
+@pytest.mark.skipif(not BATCH_RUN_TAKES_RNG, reason="Mesa 3.3's batch_run passes seeds through")
+def test_plain_mesa_batch_run_overwrites_a_swept_seed_from_mesa_3_4() -> None:
+    """Documents the trap that seqq.mesa_compat.batch_run avoids (mesa#2841)."""
+    results = mesa.batch_run(
+        PursuitModel,
+        parameters={**PARAMS, "algorithm": "improved", "seed": 7},
+        max_steps=10_000,
+        number_processes=1,
+        data_collection_period=-1,
+        display_progress=False,
+    )
+    assert {row["seed"] for row in results} == {None}

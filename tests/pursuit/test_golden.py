@@ -11,6 +11,7 @@ the digests below (see docs/guarantees.md).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import subprocess
@@ -224,3 +225,26 @@ def test_reproduction_gives_the_same_tables_on_an_old_cpu(tmp_path: Path) -> Non
         pd.testing.assert_frame_equal(
             pd.read_parquet(path), pd.read_parquet(old / "data" / path.name), check_exact=True
         )
+
+
+#: The knowledge file each golden run saves (fast engine), byte for byte: the same on every
+#: Mesa version and CPU (it holds seqq's version, so a release changes these).
+GOLDEN_FILES = {
+    "conventional": "1265ec1c89467e5f",
+    "improved": "b8fb4f0d922271eb",
+    "shared_kb": "ce681516a2e96161",
+    "shared_kb_wss": "8458da07c5a7a9f5",
+    "shared_table": "00ca1554d9a814ae",
+}
+
+
+@pytest.mark.parametrize("algorithm", sorted(GOLDEN_FILES))
+def test_golden_knowledge_file_is_unchanged(algorithm: str, tmp_path: Path) -> None:
+    from models.pursuit import PursuitModel
+    from tests.pursuit.golden import GOLDEN_PARAMS
+
+    model = PursuitModel(algorithm=algorithm, engine="fast", **GOLDEN_PARAMS)
+    model.run_model()
+    model.knowledge.save(tmp_path / "team.json")
+    digest = hashlib.sha256((tmp_path / "team.json").read_bytes()).hexdigest()[:16]
+    assert digest == GOLDEN_FILES[algorithm]
