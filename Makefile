@@ -1,32 +1,65 @@
 # seqq: two commands do everything on a machine with python3, make and npm.
 #   make reproduce   reproduce the paper into results/paper (installs what it needs;
-#                    ARGS=--all adds the hull rule and the ablation)
-#   make test        the whole test suite, slow and browser checks included, plus ruff;
-#                    then the suite again with the Mesa engine as the models' default
-PYTHON ?= python3
-VENV   ?= .venv
-PY      = $(VENV)/bin/python
-STAMP   = $(VENV)/.installed
-ASSETS  = .cache/solara-assets
+#                    ARGS=--all adds the hull rule, the ablation and the team sizes)
+#   make test        the whole test suite, slow and browser checks included, plus ruff, on the
+#                    newest Python here with the newest Mesa 3.x; then the suite again with the
+#                    Mesa engine as the models' default; then on Mesa 3.3.1 (the Mesa of Python
+#                    3.11), when the newest Python is 3.12 or newer
+#
+# The Python: the newest 3.11-3.13 on the machine (scripts/pick-python). Another one:
+#   make PYTHON=python3.11 VENV=.venv-3.11 reproduce
+PYTHON       ?= $(shell scripts/pick-python newest || echo python3)
+VENV         ?= .venv
+PY            = $(VENV)/bin/python
+STAMP         = $(VENV)/.installed
+# the Mesa 3.3.1 leg of `make test`
+PYTHON_MESA33 ?= $(shell scripts/pick-python mesa3.3 || echo python3)
+VENV_MESA33   ?= .venv-mesa3.3
+PY_MESA33     = $(VENV_MESA33)/bin/python
+STAMP_MESA33  = $(VENV_MESA33)/.installed
+ASSETS        = .cache/solara-assets
 
-.PHONY: install reproduce test test-fast lint format app bench clean
+.PHONY: install reproduce test test-newest test-mesa33 test-fast lint format app bench clean
+
+# a venv of another Python (an older checkout's) is built anew
+same_python = [ ! -x $(1)/bin/python ] || [ "$$($(1)/bin/python -c 'import sys; print(sys.version_info[:2])')" = "$$($(2) -c 'import sys; print(sys.version_info[:2])')" ] || rm -rf $(1)
 
 $(STAMP): pyproject.toml
+	@$(call same_python,$(VENV),$(PYTHON))
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet -e ".[dev,dask]"
 	$(PY) -m models.pursuit.warmup
 	touch $(STAMP)
+
+$(STAMP_MESA33): pyproject.toml
+	@$(call same_python,$(VENV_MESA33),$(PYTHON_MESA33))
+	$(PYTHON_MESA33) -m venv $(VENV_MESA33)
+	$(PY_MESA33) -m pip install --quiet -e ".[dev,dask]" "mesa==3.3.1" "ipyvuetify<3" "ipyvue<3"
+	$(PY_MESA33) -m models.pursuit.warmup
+	touch $(STAMP_MESA33)
 
 install: $(STAMP)
 
 reproduce: $(STAMP)
 	$(VENV)/bin/seqq reproduce $(ARGS)
 
-test: $(STAMP)
+test: test-newest test-mesa33
+
+test-newest: $(STAMP)
 	@if [ -x scripts/solara-assets ]; then scripts/solara-assets $(ASSETS); fi
 	$(PY) -m ruff check .
 	$(PY) -m pytest --slow $(ARGS)
 	$(PY) -m pytest -q --engine mesa $(ARGS)
+
+# Mesa 3.3.1 on the oldest Python here: the whole suite but the browser checks, which the
+# newest leg runs (the golden runs, the same digests, and the slow checks run on both)
+test-mesa33:
+	@if [ "$$($(PY) -c 'import sys; print(sys.version_info >= (3, 12))')" != True ]; then \
+	  echo "make test: the suite above ran on Mesa 3.3 already (Python 3.11)"; \
+	else \
+	  $(MAKE) --no-print-directory $(STAMP_MESA33) && \
+	  $(PY_MESA33) -m pytest -q --slow -m "not browser" $(ARGS); \
+	fi
 
 test-fast: $(STAMP)
 	$(PY) -m pytest -q $(ARGS)
@@ -45,4 +78,4 @@ bench: $(STAMP)
 	$(PY) -m benchmarks.bench $(ARGS)
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(VENV_MESA33) .pytest_cache .ruff_cache

@@ -23,6 +23,8 @@ resident set size of a fresh process that builds one model and runs a fixed numb
 from __future__ import annotations
 
 import argparse
+import importlib
+import inspect
 import json
 import math
 import os
@@ -118,7 +120,11 @@ def build(implementation: str, n: int, seed: int = SEED) -> Any:
     side = arena_side(n)
     if implementation == BASELINE:
         cls = boid_flockers_class()
-        return cls(population_size=n, width=side, height=side, vision=1.0, seed=seed)
+        settings = dict(population_size=n, width=side, height=side, vision=1.0)
+        if "scenario" in inspect.signature(cls).parameters:  # Mesa 3.4 and later
+            scenario = importlib.import_module(cls.__module__).BoidsScenario
+            return cls(scenario=scenario(rng=seed, **settings))
+        return cls(**settings, seed=seed)
     from models.pursuit import PursuitModel
 
     n_predators, n_preys = team(n)
