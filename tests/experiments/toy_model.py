@@ -67,7 +67,7 @@ class ToyModel(mesa.Model):
         *,
         seed: int | None = None,
     ) -> None:
-        super().__init__(seed=seed)
+        super().__init__(rng=seed)
         values = check_values(
             self.PARAMETERS,
             {
