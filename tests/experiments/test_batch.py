@@ -14,7 +14,6 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
-import mesa
 import numpy as np
 import pandas as pd
 import pyarrow as pa
@@ -34,6 +33,7 @@ from seqq.experiments.batch import (
     plan_runs,
     run_sweep,
 )
+from seqq.mesa_compat import BATCH_RUN_TAKES_RNG, batch_run
 from tests.experiments.toy_model import CRASH_ENV, ToyModel
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -150,7 +150,7 @@ def test_steps_table_keeps_the_last_collected_row_unlike_batch_run(
     assert run["status"] == "ok" and not run["running"]
     assert results.steps["step"].tolist() == list(range(run["steps_run"] + 1))
 
-    rows = mesa.batch_run(
+    rows = batch_run(
         ToyModel,
         {"rate": 0.3, "seed": 11},
         max_steps=100,
@@ -159,7 +159,9 @@ def test_steps_table_keeps_the_last_collected_row_unlike_batch_run(
         display_progress=False,
     )
     batch_steps = [row["Step"] for row in rows]
-    assert max(batch_steps) == run["steps_run"] - 1  # mesa#2514 drops the final row
+    # Mesa 3.3 drops the final row (mesa#2514); 3.4 and later keep it
+    dropped = 0 if BATCH_RUN_TAKES_RNG else 1
+    assert max(batch_steps) == run["steps_run"] - dropped
     last = results.steps.iloc[-1]
     model = ToyModel(rate=0.3, seed=11)
     while model.running:
