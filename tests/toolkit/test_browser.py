@@ -154,7 +154,14 @@ def test_step_play_and_screenshot(browser, server):
         assert s.steps() == 3
         drawn = s.drawn(3)  # drawn by the browser: 20 predators and 4 preys, with a legend
         assert (drawn["predator"], drawn["prey"], drawn["sensing"]) == (20, 4, 24)
-        assert s.arena(3).bounding_box()["width"] > 400  # the arena uses the room it has
+        arena = s.arena(3)
+        box = arena.bounding_box()
+        assert box["width"] > 400  # the arena uses the room it has
+        # and it is what a person sees there: not hidden in, or under, another element
+        # (solara.lab.Tabs put the page inside its tab bar with ipyvuetify 3)
+        centre = [box["x"] + box["width"] / 2, box["y"] + box["height"] / 2]
+        shown = "(el, [x, y]) => el.contains(document.elementFromPoint(x, y))"
+        assert arena.evaluate(shown, centre)
         legend = s.page.locator(".seqq-legend text", has_text="tracking")
         assert legend.count() == 1
         searching = s.page.locator('polyline[data-series="Searching"]').first

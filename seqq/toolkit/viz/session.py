@@ -217,15 +217,25 @@ def Controls(
 
 @solara.component
 def Pages(pages: Mapping[str, Sequence[Callable]], model: Any) -> None:
-    """Named tabs: the first component on the left, the others beside it (the open tab only)."""
-    with solara.lab.Tabs(lazy=True):
-        for title, (lead, *rest) in pages.items():
-            with solara.lab.Tab(title), solara.Row(gap="12px", style={"flex-wrap": "wrap"}):
-                with solara.Div(style=LEAD):
-                    lead(model)
-                with solara.Column(gap="12px", style=REST):
-                    for part in rest:
-                        part(model)
+    """Named tabs: the first component on the left, the others beside it (the open tab only).
+
+    The tab bar is Vuetify's, and the open page is drawn below it by this component, not in a
+    Vuetify tab item: ``solara.lab.Tabs`` puts a page inside its bar with ipyvuetify 3 (Mesa
+    3.4 and later), and Vuetify 2 and 3 name their tab items differently.
+    """
+    titles = list(pages)
+    index, set_index = solara.use_state(0)
+    open_index = min(max(int(index or 0), 0), len(titles) - 1)
+    with solara.v.Tabs(v_model=open_index, on_v_model=set_index):
+        for title in titles:
+            solara.v.Tab(children=[title])
+    lead, *rest = pages[titles[open_index]]
+    with solara.Row(gap="12px", style={"flex-wrap": "wrap", "margin-top": "12px"}):
+        with solara.Div(style=LEAD):
+            lead(model)
+        with solara.Column(gap="12px", style=REST):
+            for part in rest:
+                part(model)
 
 
 @solara.component
