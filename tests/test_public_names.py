@@ -59,14 +59,15 @@ def test_the_package_doc_names_only_modules_that_exist() -> None:
 
 
 def test_the_algorithm_imports_no_mesa() -> None:
-    """seqq's own modules (not the toolkit, the experiments, the re-exports) import no Mesa."""
+    """seqq's own modules (not the toolkit, the experiments, the re-exports, the one Mesa
+    adapter seqq.mesa_compat) import no Mesa."""
     import pkgutil
     import subprocess
     import sys
 
     import seqq
 
-    shims = {"batch", "sweepfile", "__main__"}
+    shims = {"batch", "sweepfile", "__main__", "mesa_compat"}
     names = [
         f"seqq.{m.name}"
         for m in pkgutil.iter_modules(seqq.__path__)

@@ -613,7 +613,8 @@ def _check_room(n: int, width: float, height: float, min_distance: float) -> Non
         raise ValueError(
             f"cannot place {n} robots at min_distance {min_distance} in a {width:g} x "
             f"{height:g} arena in every trial: n_predators + n_preys must be at most "
-            f"{reliable} (half of what random placement can ever fit), actual value: {n}"
+            f"{reliable} (half of what random placement can ever fit), actual value: {n}; "
+            "lower min_distance or the team sizes, or enlarge the arena"
         )
 
 

@@ -200,10 +200,10 @@ def test_changes_between_steps_reach_the_kernel() -> None:
 
 
 def test_batch_run_and_pickle() -> None:
-    import mesa
+    from seqq.mesa_compat import batch_run
 
     params = {"engine": ["mesa", "fast"], "seed": 2, "n_trials": 2, "max_trial_steps": 50}
-    rows = mesa.batch_run(PursuitModel, params, iterations=1, max_steps=200, number_processes=1)
+    rows = batch_run(PursuitModel, params, max_steps=200, number_processes=1)
     frame = pd.DataFrame(rows).drop(columns=["RunId", "iteration", "engine"])
     mesa_rows = frame[[r["engine"] == "mesa" for r in rows]].reset_index(drop=True)
     fast_rows = frame[[r["engine"] == "fast" for r in rows]].reset_index(drop=True)
