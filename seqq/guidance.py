@@ -130,9 +130,10 @@ class TargetPicker:
 
     Args:
         knowledge: The knowledge base K.
-        width: Arena width.
-        height: Arena height.
-        min_cell: Smallest cell side (the model passes its sensing radius).
+        area: ``(width, height, min_cell)``: the extent every target lies in, from ``(0, 0)``,
+            and the smallest cell side of the index (the pursuit model passes its sensing
+            radius). None (a model that does not say where its targets lie): every pick is a
+            scan of K.
         limit: No pick when the least-claimed target has this many claims (None: no limit;
             :func:`pick_target`).
     """
@@ -143,16 +144,14 @@ class TargetPicker:
     def __init__(
         self,
         knowledge: KnowledgeBase,
-        width: float,
-        height: float,
-        min_cell: float,
+        area: tuple[float, float, float] | None = None,
         limit: int | None = None,
     ) -> None:
         self.knowledge = knowledge
         self.limit = limit
-        self.width = float(width)
-        self.height = float(height)
-        self.min_cell = float(min_cell)
+        self.area = area
+        if area is not None:
+            self.width, self.height, self.min_cell = (float(v) for v in area)
         self.reset({})
 
     def reset(self, claims: dict[int, int]) -> None:
@@ -239,7 +238,7 @@ class TargetPicker:
         if self._indexed and len(targets) != len(self._level):
             self._indexed = False  # K changed behind the picker's back: rebuild
         if not self._indexed:
-            if len(targets) <= self.SMALL:
+            if len(targets) <= self.SMALL or self.area is None:
                 return pick_target(targets, self.claims, x, y)
             self._build()
         if not targets:

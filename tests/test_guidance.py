@@ -212,7 +212,7 @@ def test_nearest_action_is_within_half_a_sector_of_the_bearing(heading, bearing,
 
 def _picker(side: float, limit: int | None = None) -> tuple[KnowledgeBase, TargetPicker]:
     kb = KnowledgeBase()
-    return kb, TargetPicker(kb, side, side, 1.0, limit=limit)
+    return kb, TargetPicker(kb, (side, side, 1.0), limit=limit)
 
 
 @pytest.mark.parametrize(("seed", "limit"), [(s, None) for s in range(6)] + [(0, 1), (1, 3)])

@@ -39,38 +39,42 @@ class Forager(LearningRobot, CellAgent):
         self.event = ""
         self._before: int | None = None
         self._after: int | None = None
+        self._patches: list[int] = []
         self.reset()
 
     # -- what it senses ----------------------------------------------------------------------
     def observe(self) -> int:
-        """The 9-bit state; empty-handed, it also records the patches it sees in K."""
+        """The 9-bit state; empty-handed, it also keeps the patches it sees (:meth:`sight`)."""
         model = self.model
         if self.carrying:
+            self._patches = []
             x, y = self.cell.coordinate
             nx, ny = model.nest
             return CARRYING | (1 << moore_direction(nx - x, ny - y))
         food = model.food
-        record = model.learner.settings.knowledge_base
         patch_of = model.patch_of
+        self._patches = patches = []
 
         def has_food(cell) -> bool:
             cx, cy = cell.coordinate
             if food[cx, cy] <= 0:
                 return False
-            if record:
-                patch = patch_of[cx, cy]
-                px, py = model.patch_centres[patch]
-                model.knowledge.targets.observe(patch, float(px), float(py), model.steps)
+            patches.append(int(patch_of[cx, cy]))
             return True
 
         return moore_bits(self.cell, model.sensing_radius, has_food)
+
+    def sight(self) -> list[tuple[int, float, float]]:
+        """The patches of the food it sensed last, at their centres (one per cell of food)."""
+        centres = self.model.patch_centres
+        return [(p, float(centres[p][0]), float(centres[p][1])) for p in self._patches]
 
     def where(self) -> tuple[float, float]:
         """Its cell's coordinates."""
         x, y = self.cell.coordinate
         return float(x), float(y)
 
-    def head_for(self, target: Target, u: float) -> int:
+    def head_for(self, target: Target) -> int:
         """The Moore direction of the patch's centre."""
         x, y = self.cell.coordinate
         return moore_direction(target.x - x, target.y - y)

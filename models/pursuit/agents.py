@@ -1,14 +1,9 @@
 """Predators and preys of the pursuit model, as Mesa continuous-space agents.
 
-A predator's activation is the paper's section 4.3, steps (3.1) to (3.5):
-
-- :meth:`Predator.sense` is (3.1)-(3.3): observe the state, find its rule or append it;
-- :meth:`Predator.act` is (3.4): choose an action from the rule (or, with nothing sensed, from
-  the knowledge base K or at random) and perform it;
-- :meth:`Predator.learn` is (3.5): observe the new state and the reward, and update Q.
-
-Under a sequential algorithm each predator runs the three in turn before the next one starts;
-otherwise the model runs every ``sense``, then every ``act``, then every ``learn``.
+A predator is a :class:`seqq.toolkit.LearningRobot`: the toolkit runs the paper's section
+4.3, steps (3.1) to (3.5), and the predator says what it senses, what a move does and what it
+earns. Under a sequential algorithm each predator senses, acts and learns in turn before the
+next one starts; otherwise the model runs every sense, then every act, then every learn.
 
 Positions live in the model's :class:`seqq.arena.Arena` (with a cell list) and are mirrored
 into Mesa's :class:`~mesa.experimental.continuous_space.ContinuousSpace`, so ``agent.position``,
@@ -25,8 +20,10 @@ from mesa.experimental.continuous_space import ContinuousSpaceAgent
 
 from seqq import fpmath
 from seqq.guidance import approach_point, nearest_action
+from seqq.knowledge import Target
 from seqq.sensing import nth_free_sector, sector_of
 from seqq.surround import blocked_mask
+from seqq.toolkit.robot import LearningRobot
 
 if TYPE_CHECKING:
     from models.pursuit.model import PursuitModel
@@ -85,8 +82,13 @@ class Robot(ContinuousSpaceAgent):
             self.heading = angle % TWO_PI
 
 
-class Predator(Robot):
-    """A learning predator.
+class Predator(LearningRobot, Robot):
+    """A learning predator: the toolkit's :class:`~seqq.toolkit.LearningRobot` on the arena.
+
+    It writes the task's part of section 4.3 (the toolkit runs the steps): it senses the free
+    preys in its sectors (:meth:`observe`), sees them for K (:meth:`sight`), follows the
+    nearest (:meth:`tracked`), heads for a target of K at a free approach point
+    (:meth:`head_for`, :mod:`seqq.guidance`) and earns the approach reward (:meth:`reward`).
 
     Attributes:
         state: The state key sensed last (:func:`seqq.sensing.bits_to_key`); 0 is ``S_0``.
@@ -94,33 +96,28 @@ class Predator(Robot):
         action: The action taken in this step, or -1.
         mode: ``"tracking"`` (a prey is sensed; the rule chooses), ``"guided"`` (heading for a
             target of K) or ``"searching"`` (random search).
-        prey: The nearest sensed prey (its robot index), or -1.
+        prey: The nearest prey it sensed before acting (its robot index), or -1.
         goal: The prey of K it heads for when guided, or -1.
         seen: The preys it sensed before acting in this step.
-        reward: The reward of its last learning step.
+        last_reward: The reward of its last step.
     """
 
     def __init__(self, model: PursuitModel, index: int) -> None:
         super().__init__(model, index)
-        self.state = 0
-        self.rule = 0
-        self.action = -1
-        self.mode = "searching"
         self.prey = -1
-        self.goal = -1
-        self.reward = 0.0
         self.seen: list[int] = []
         self._dist = 0.0
+        #: ``(seen, nearest, distance)`` of the last :meth:`observe`.
+        self._scan: tuple[list[int], int, float] = ([], -1, 0.0)
+        #: The approach point :meth:`head_for` aims at in this step, or None.
+        self._aim: tuple[float, float] | None = None
+        self.reset()
 
-    def reset(self) -> None:
-        """At the start of every trial: no target of K to head for."""
-        self.goal = -1
-
-    def _observe(self, first: bool) -> int:
+    def observe(self) -> int:
         """Sense the free preys within the radius; return the state key (algorithm.md gap 2).
 
-        With ``first`` (before acting) it also remembers the preys seen and the nearest one,
-        and, when the algorithm uses K, records every sighting there.
+        It also keeps the preys seen and the nearest one, for :meth:`sight`, :meth:`tracked`
+        and the reward of the move that follows.
         """
         model = self.model
         arena = model.arena
@@ -133,7 +130,6 @@ class Predator(Robot):
         heading = self.heading
         free = model.free_prey
         first_prey = model.n_predators
-        record = first and model.learner.settings.knowledge_base
         key = 0
         nearest = -1
         best = math.inf
@@ -156,87 +152,64 @@ class Predator(Robot):
                             seen.append(j)
                             if d2 < best or (d2 == best and j < nearest):
                                 best, nearest = d2, j
-                            if record:
-                                model.picker.observe(j, xs[j], ys[j], model.steps)
-        if first:
-            self.prey = nearest
-            self.seen = seen
-            self._dist = math.sqrt(best) if nearest >= 0 else 0.0
+        self._scan = (seen, nearest, math.sqrt(best) if nearest >= 0 else 0.0)
         return key
 
-    def sense(self) -> None:
-        """Steps (3.1)-(3.3): observe the state; look up its rule, appending it if new."""
+    def sight(self) -> list[tuple[int, float, float]]:
+        """The preys of the last :meth:`observe`, at their positions, in the order sensed."""
+        arena = self.model.arena
+        return [(j, arena.x[j], arena.y[j]) for j in self._scan[0]]
+
+    def tracked(self) -> int:
+        """The nearest prey it senses: it claims it."""
+        return self._scan[1]
+
+    def arrived(self, target: Target) -> bool:
+        """Within sensing range of the position K holds for ``target``."""
         model = self.model
-        self.state = self._observe(first=True)
-        self.rule = model.knowledge.rules.lookup(self.state)
-        targets = model.knowledge.targets
-        use_k = model.learner.settings.knowledge_base
-        if use_k and self.goal >= 0 and self.goal not in self.seen and self.goal in targets:
-            t = targets.targets[self.goal]
+        arena = model.arena
+        dx = target.x - arena.x[self.index]
+        dy = target.y - arena.y[self.index]
+        return dx * dx + dy * dy <= model.sensing_radius * model.sensing_radius
+
+    def where(self) -> tuple[float, float]:
+        """Its position in the arena."""
+        arena = self.model.arena
+        return arena.x[self.index], arena.y[self.index]
+
+    def head_for(self, target: Target) -> int:
+        """The action towards the free approach point round ``target`` nearest to it."""
+        model = self.model
+        arena = model.arena
+        ax, ay = approach_point(arena, self.index, target, model.taken, model.n_sectors)
+        x, y = arena.x[self.index], arena.y[self.index]
+        self._aim = (ax, ay)
+        return nearest_action(self.heading, fpmath.atan2(ay - y, ax - x), model.n_sectors)
+
+    def perform(self, action: int) -> None:
+        """Move along ``action``: ``max_step``, or up to the approach point it heads for."""
+        self._keep_scan()
+        model = self.model
+        length = model.max_step
+        aim, self._aim = self._aim, None
+        if aim is not None:
             arena = model.arena
-            dx = t.x - arena.x[self.index]
-            dy = t.y - arena.y[self.index]
-            if dx * dx + dy * dy <= model.sensing_radius * model.sensing_radius:
-                # it reached the stored position and the prey is gone (forgetting rule 2)
-                model.picker.forget(self.goal)
-        if self.state == 0:
-            model.count_s0 += 1
-            if not (use_k and len(targets)):
-                model.count_searching += 1
-        else:
-            if self.state & 1:
-                model.count_sector1 += 1
-            if self.state & 8:
-                model.count_sector4 += 1
-            model.picker.claim(self.prey)
+            x, y = arena.x[self.index], arena.y[self.index]
+            length = min(length, math.hypot(aim[0] - x, aim[1] - y))
+        self._go(action, length)
 
-    def act(self, u: float) -> None:
-        """Step (3.4): choose an action and perform it, using one uniform number ``u``."""
-        model = self.model
-        if self.state != 0:
-            self.mode = "tracking"
-            self.goal = -1
-            self.action = model.learner.choose(self.index, self.rule, u)
-            self._go(self.action, model.max_step)
-            return
-        target = None
-        if model.learner.settings.knowledge_base:
-            target = model.picker.pick(model.arena.x[self.index], model.arena.y[self.index])
-        if target is None:
-            self.mode = "searching"
-            self.goal = -1
-            self.action = min(int(u * model.n_sectors), model.n_sectors - 1)
-            self._go(self.action, model.max_step)
-            return
-        self.mode = "guided"
-        self.goal = target.prey
-        model.picker.claim(target.prey)
-        ax, ay = approach_point(model.arena, self.index, target, model.taken, model.n_sectors)
-        x, y = model.arena.x[self.index], model.arena.y[self.index]
-        self.action = nearest_action(self.heading, fpmath.atan2(ay - y, ax - x), model.n_sectors)
-        self._go(self.action, min(model.max_step, math.hypot(ax - x, ay - y)))
+    def _keep_scan(self) -> None:
+        """What it sensed before acting: the preys seen, the nearest and its distance."""
+        self.seen, self.prey, self._dist = self._scan
 
-    def learn(self) -> None:
-        """Step (3.5): sense the new state, get the reward and update Q (eq. 11).
-
-        The reward is ``reward_approach`` when the move brought the predator nearer to the prey
-        it sensed nearest before acting, ``reward_away`` when farther, and 0 otherwise (section
-        5.1). With nothing sensed there is no rule to learn (``R_0`` stays uniform).
-        """
-        if self.state == 0:
-            self.reward = 0.0
-            return
-        model = self.model
-        next_rule = model.knowledge.rules.lookup(self._observe(first=False))
-        self.reward = reward = self.move_reward()
-        model.learner.learn(self.index, self.rule, self.action, reward, next_rule)
-
-    def move_reward(self) -> float:
-        """The reward of the move just made, from a state other than ``S_0`` (section 5.1).
+    def reward(self) -> float:
+        """The reward of the move just made (section 5.1); 0 from ``S_0``.
 
         ``reward_approach`` when it brought the predator nearer to the prey it sensed nearest
         before acting, ``reward_away`` when farther, and 0 otherwise.
         """
+        if self.state == 0:
+            return 0.0
         model = self.model
         arena = model.arena
         i, j = self.index, self.prey

@@ -133,7 +133,7 @@ def act_given(predator: Predator, action: int) -> None:
         predator.goal = -1
     else:
         predator.mode = "guided" if predator.goal >= 0 else "searching"
-    predator._go(action, predator.model.max_step)
+    predator.perform(action)  # no approach point: it moves max_step
 
 
 def play_python(
@@ -149,13 +149,14 @@ def play_python(
     model.claims = {}
     model.count_s0 = 0
     model.count_searching = 0
+    model.picker.reset(model.claims)
     model.before_robots()
     for predator, action in zip(model.predators, actions.tolist(), strict=True):
-        predator.sense()
+        predator._sense()
         act_given(predator, action)
-        predator.reward = predator.move_reward() if predator.state != 0 else 0.0
-        rewards[predator.index] = predator.reward
+        predator.last_reward = rewards[predator.index] = predator.reward()
     before = model.n_surrounded
+    model.picker.reset(model.claims)
     model.after_robots()
     model.trial_step += 1
     caught = model.n_surrounded - before
@@ -179,8 +180,13 @@ def observe_python(model: PursuitModel, obs: np.ndarray, with_target: bool) -> N
     model.claims = {}
     picker.reset(model.claims)
     keys = []
+    step = model.steps
     for predator in model.predators:
-        key = predator._observe(first=True)
+        key = predator.observe()
+        predator._keep_scan()
+        if use_k:
+            for j, x, y in predator.sight():
+                picker.observe(j, x, y, step)
         keys.append(key)
         if not with_target:
             continue

@@ -568,7 +568,7 @@ class FastPredator(Predator):
     public_type = Predator
     heading = _field("robot_floats", kernel.R_HEADING, float, "Heading, radians.")
     _dist = _field("robot_floats", kernel.R_DIST, float, "Distance to the nearest prey sensed.")
-    reward = _field("robot_floats", kernel.R_REWARD, float, "Reward of the last learning step.")
+    last_reward = _field("robot_floats", kernel.R_REWARD, float, "Reward of its last step.")
     state = _field("robot_ints", kernel.R_STATE, int, "State key sensed last.")
     rule = _field("robot_ints", kernel.R_RULE, int, "Its rule number.")
     action = _field("robot_ints", kernel.R_ACTION, int, "Action of this step, or -1.")

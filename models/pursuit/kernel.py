@@ -1007,7 +1007,7 @@ def rule_weights(
 # -- the predators (models.pursuit.agents.Predator) --------------------------------------------
 @_jit
 def observe(world, i, record, goal, keep):
-    """``Predator._observe``: returns ``(key, nearest, best_d2, goal_seen)``.
+    """``Predator.observe``: returns ``(key, nearest, best_d2, goal_seen)``.
 
     With ``keep`` (before acting) the preys sensed go into row i of ``seen``, in the order
     ``Predator.seen`` lists them, and their number into ``robot_ints[i, R_SEEN]`` (a row that
@@ -1300,7 +1300,7 @@ def act(world, i, u):
 
 @_inline
 def move_reward(pos, robot_floats, robot_ints, float_params, i):
-    """``Predator.move_reward``: nearer the prey sensed before acting, farther, or neither."""
+    """``Predator.reward``: nearer the prey sensed before acting, farther, or neither."""
     j = robot_ints[i, R_PREY]
     now = _hypot(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1])
     dist = robot_floats[i, R_DIST]

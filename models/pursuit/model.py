@@ -26,11 +26,10 @@ from typing import Any
 import numpy as np
 from mesa.experimental.continuous_space import ContinuousSpace
 
-from models.pursuit.agents import Predator, Prey, Robot
+from models.pursuit.agents import Predator, Prey
 from models.pursuit.fast import CompiledSteps, FastEngine, FastPredator, FastPrey
 from seqq import persist
 from seqq.arena import Arena, max_random_packing
-from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS
 from seqq.mesa_compat import count_steps, position_array, relink_positions
@@ -262,13 +261,6 @@ class PursuitModel(CompiledSteps, LearningModel):
             cell_size=self.sensing_radius,
             layer_from=self.n_predators,
         )
-        self.picker = TargetPicker(
-            self.knowledge.targets,
-            p["width"],
-            p["height"],
-            self.sensing_radius,
-            limit=p["guide_limit"],
-        )
         predator, prey = Predator, Prey
         self._engine = _choose_engine(type(self), p["engine"])
         if self._engine == "fast":
@@ -357,7 +349,7 @@ class PursuitModel(CompiledSteps, LearningModel):
         row shows the searching predators that Figure 4 starts from.
         """
         for p in self.predators:
-            key = p._observe(first=False)
+            key = p.observe()
             self.count_s0 += key == 0
             self.count_searching += key == 0
             self.count_sector1 += bool(key & 1)
@@ -368,16 +360,23 @@ class PursuitModel(CompiledSteps, LearningModel):
         """One uniform number per robot each step: the predators', then the preys'."""
         return self.n_predators + self.n_preys
 
+    def target_area(self) -> tuple[float, float, float]:
+        """K's targets lie in the arena; the index's cells are at least the sensing radius."""
+        p = self.params
+        return (p["width"], p["height"], p["sensing_radius"])
+
     def before_robots(self) -> None:
-        """Reset the step's sector counts, the approach points taken and K's claims."""
-        self.count_sector1 = 0
-        self.count_sector4 = 0
+        """No approach point round a target of K is taken yet in this step."""
         self.taken: set[tuple[int, int]] = set()
-        self.picker.reset(self.claims)
 
     def after_robots(self) -> None:
-        """The preys flee; a prey counts as surrounded before and after (section 5.1)."""
-        self.picker.reset(self.claims)  # K changes directly from here on
+        """Count the sectors sensed; the preys flee, the surround rule before and after.
+
+        A prey counts as surrounded before and after the preys' flight (section 5.1).
+        """
+        states = [p.state for p in self.predators]
+        self.count_sector1 = sum(state & 1 for state in states)
+        self.count_sector4 = sum(state >> 3 & 1 for state in states)
         self._update_surrounded()
         u = self.uniforms
         for prey in self.preys:
@@ -631,11 +630,13 @@ STEP_METHODS: dict[type, tuple[str, ...]] = {
         "_update_surrounded",
         "_inside_predator_hull",
     ),
-    Robot: ("_go",),
-    Predator: ("_observe", "sense", "act", "learn"),
-    Prey: ("sense", "act"),
-}
-_ORIGINAL_STEP = {(cls, name): cls.__dict__[name] for cls, names in STEP_METHODS.items()
+    Predator: (
+        "_sense", "_act", "_learn", "_go", "observe", "sight", "tracked", "arrived", "where",
+        "head_for", "perform", "_keep_scan", "reward",
+    ),
+    Prey: ("sense", "act", "_go"),
+}  # fmt: skip
+_ORIGINAL_STEP = {(cls, name): getattr(cls, name) for cls, names in STEP_METHODS.items()
                   for name in names}  # fmt: skip
 
 

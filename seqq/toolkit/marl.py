@@ -16,7 +16,7 @@ order:
    from this step's observations (only agents in ``S_0`` read K);
 2. an agent whose state is not ``S_0`` chooses by its rule (eq. 3, epsilon-greedy, from one
    uniform number of the :class:`numpy.random.Generator` you pass); one in ``S_0`` heads for
-   the least-claimed target of K, the nearest on ties (:func:`seqq.guidance.pick_target`),
+   the least-claimed target of K, the nearest on ties (:func:`seqq.toolkit.robot.choose`),
    when the algorithm uses K and K has one; otherwise it picks an action at random;
 3. ``env.step`` moves everyone at once; each agent's reward and next state feed eq. (11)
    through :meth:`seqq.learners.TeamLearner.learn` (an agent that terminates, or leaves
@@ -50,11 +50,12 @@ except ImportError:  # pragma: no cover - depends on the environment
         'seqq.toolkit.marl needs PettingZoo 1.28 or later: pip install "seqq[marl]"'
     ) from None
 
-from seqq.guidance import pick_target
+from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge, Target
 from seqq.learners import TeamLearner, settings_for
 from seqq.params import check_values
 from seqq.toolkit.model import LEARNING_PARAMETERS
+from seqq.toolkit.robot import choose
 
 __all__ = ["EnvLearners", "Episode", "Sighting", "heading_action"]
 
@@ -185,6 +186,7 @@ class EnvLearners:
             p["algorithm"], **{k: v for k, v in p.items() if k != "algorithm"}
         )
         self.learner = TeamLearner(learner_settings, len(self.agents), self.knowledge.rules)
+        self._picker = TargetPicker(self.knowledge.targets)
         self.episodes = 0
 
     def key(self, agent: str, observation: Any) -> int:
@@ -221,12 +223,12 @@ class EnvLearners:
             where: dict[str, tuple[float, float]] = {}
             if any(states[a] == 0 for a in alive):  # only agents in S_0 read K
                 where = self._fill_knowledge(alive, observations, steps)
-            claims: dict[int, int] = {}
+            self._picker.reset({})
             chosen: dict[str, tuple[int, int]] = {}
             for agent in alive:
                 i = self.index[agent]
                 rule = rules.lookup(states[agent])
-                action, mode = self._choose(i, rule, states[agent], u[i], where.get(agent), claims)
+                action, mode = self._choose(i, rule, states[agent], u[i], where.get(agent))
                 modes[mode] += 1
                 chosen[agent] = (rule, action)
             observations, rewards, terms, _, _ = env.step(
@@ -267,25 +269,18 @@ class EnvLearners:
         return where
 
     def _choose(
-        self,
-        i: int,
-        rule: int,
-        state: int,
-        u: float,
-        position: tuple[float, float] | None,
-        claims: dict[int, int],
+        self, i: int, rule: int, state: int, u: float, position: tuple[float, float] | None
     ) -> tuple[int, str]:
-        """Step (3.4) for agent ``i``: the rule's choice, K's guidance or a random action."""
-        if state != 0:
-            return self.learner.choose(i, rule, u), "tracking"
-        targets = self.knowledge.targets.targets
-        if position is not None and targets:
+        """Step (3.4) for agent ``i`` (:func:`seqq.toolkit.robot.choose`)."""
+
+        def head_for(target: Target) -> int:
             x, y = position
-            target: Target | None = pick_target(targets, claims, x, y)
-            if target is not None:
-                claims[target.prey] = claims.get(target.prey, 0) + 1
-                return heading_action(self.moves, target.x - x, target.y - y, u), "guided"
-        return min(int(u * self.n_actions), self.n_actions - 1), "searching"
+            return heading_action(self.moves, target.x - x, target.y - y, u)
+
+        action, mode, _ = choose(
+            self.learner, self._picker, i, rule, state, u, lambda: position, head_for
+        )
+        return action, mode
 
 
 def _discrete_actions(env: Any, agents: list[str]) -> tuple[int, int]:

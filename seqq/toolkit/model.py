@@ -46,6 +46,7 @@ import mesa
 import pandas as pd
 
 from seqq import persist
+from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
 from seqq.learning import action_weights, mean_action_weights
@@ -360,7 +361,17 @@ class LearningModel(mesa.Model):
             persist.transfer(loaded, self.knowledge, self.learner)
         saved = {k: v for k, v in p.items() if k not in type(self).UNSAVED}
         self.knowledge.attach(self.learner, saved, self.run_state)
+        #: K with this step's claims: how robots record sightings, forget and pick targets.
+        self.picker = TargetPicker(self.knowledge.targets, self.target_area(), p["guide_limit"])
         return loaded
+
+    def target_area(self) -> tuple[float, float, float] | None:
+        """Where K's targets lie, ``(width, height, cell side)`` from ``(0, 0)``, or None.
+
+        With an area, picking a target among thousands in K searches a grid instead of
+        scanning K (:class:`seqq.guidance.TargetPicker`); the choice is the same.
+        """
+        return None
 
     def read_knowledge(self, n_state_bits: int, n_actions: int) -> SharedKnowledge | None:
         """Read ``knowledge=`` and check that its state bits and actions are the model's."""
@@ -435,23 +446,26 @@ class LearningModel(mesa.Model):
         others), and :meth:`after_robots`.
         """
         u = self.uniforms = self.rng.random(self.n_uniforms).tolist()
-        self.claims = {}
+        self.claims = claims = {}
         self.count_s0 = 0
         self.count_searching = 0
+        picker = self.picker
+        picker.reset(claims)
         self.before_robots()
         robots = self.robots
         if self.learner.settings.sequential:
             for robot in robots:
-                robot.sense()
-                robot.act(u[robot.learner_index])
-                robot.learn()
+                robot._sense()
+                robot._act(u[robot.learner_index])
+                robot._learn()
         else:
             for robot in robots:
-                robot.sense()
+                robot._sense()
             for robot in robots:
-                robot.act(u[robot.learner_index])
+                robot._act(u[robot.learner_index])
             for robot in robots:
-                robot.learn()
+                robot._learn()
+        picker.reset(claims)  # the task may change K directly from here on
         self.after_robots()
         self.trial_step += 1
 

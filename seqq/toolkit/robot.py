@@ -1,41 +1,102 @@
-"""A learning robot: the paper's steps (3.1)-(3.5) as three calls, :class:`LearningRobot`.
+"""A learning robot: section 4.3 of the paper, written once, :class:`LearningRobot`.
 
 A robot of a :class:`~seqq.toolkit.model.LearningModel` is a Mesa agent that also derives from
-:class:`LearningRobot` and writes four methods of its task:
+:class:`LearningRobot` and writes its task in five methods:
 
 - :meth:`~LearningRobot.observe`: the state it senses, as bits (an int key; 0 is ``S_0``,
   nothing sensed). :mod:`seqq.toolkit.states` has two providers: sectors on a continuous
-  space and the 8 Moore directions of a grid. It may also record what it finds in K;
+  space and the 8 Moore directions of a grid;
 - :meth:`~LearningRobot.perform`: carry out action ``a``;
 - :meth:`~LearningRobot.reward`: the reward of the action just performed;
-- :meth:`~LearningRobot.head_for`: the action that takes it towards a target of K, and
-  :meth:`~LearningRobot.where`, its position, to pick the nearest one.
+- :meth:`~LearningRobot.where`, its position, and :meth:`~LearningRobot.head_for`, the
+  action that takes it towards a target of K;
 
-The model calls :meth:`~LearningRobot.sense`, :meth:`~LearningRobot.act` and
-:meth:`~LearningRobot.learn` in the order the algorithm asks (see
-:class:`~seqq.toolkit.model.LearningModel`). What they do:
+and, when the task has targets for the knowledge base K, in up to three more:
 
-1. ``sense``: the state and its rule in R (appended if new).
-2. ``act``: in a state other than ``S_0`` the rule chooses the action (eq. 3, with the one
-   uniform number the model drew for the robot). In ``S_0``, with the knowledge base switched
-   on and a target in K, the robot heads for the least-claimed target, the nearest on ties
-   (``mode="guided"``); otherwise the action is uniform at random (``"searching"``).
-3. ``learn``: after acting from a state other than ``S_0``, eq. (11) on ``(s, a, r, s')``;
-   the reward also counts towards the robot's expertise (eq. 12). ``R_0`` is never learned,
-   and a reward earned from ``S_0`` is not credited.
+- :meth:`~LearningRobot.sight`: the targets it sees, which the toolkit records in K when the
+  algorithm uses K;
+- :meth:`~LearningRobot.tracked`: the target it follows while it senses something (a claim
+  on it, so that the robots heading for K spread over the others);
+- :meth:`~LearningRobot.arrived`: whether it stands where K says a target is (then, not
+  seeing it there, K forgets it: forgetting rule 2 of :mod:`seqq.knowledge`).
+
+The model runs the three steps of every robot in the order the algorithm asks (see
+:class:`~seqq.toolkit.model.LearningModel`):
+
+1. sense, steps (3.1)-(3.3): the state (``observe``) and its rule in R (appended if new); with
+   K on, the sightings go into K, a target the robot was heading for and finds gone is
+   forgotten, and a robot that senses something claims the target it tracks;
+2. act, step (3.4): in a state other than ``S_0`` the rule chooses the action (eq. 3, with the
+   robot's uniform number of the step). In ``S_0``, with K on and a target in it, the robot
+   heads for the least-claimed target, the nearest on ties (``mode="guided"``); otherwise the
+   action is uniform at random (``"searching"``). Then ``perform``;
+3. learn, step (3.5): the reward, then, after acting from a state other than ``S_0``, the new
+   state (``observe`` again) and eq. (11) on ``(s, a, r, s')``; the reward also counts towards
+   the robot's expertise (eq. 12). ``R_0`` is never learned, and a reward earned from ``S_0``
+   is not credited.
+
+:func:`choose` is step (3.4) on its own; :class:`seqq.toolkit.marl.EnvLearners` uses it too.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import inspect
+import warnings
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
-from seqq.guidance import pick_target
 from seqq.knowledge import Target
 
 if TYPE_CHECKING:
+    from seqq.guidance import TargetPicker
+    from seqq.learners import TeamLearner
     from seqq.toolkit.model import LearningModel
 
-__all__ = ["LearningRobot"]
+__all__ = ["GUIDED", "MODES", "SEARCHING", "TRACKING", "LearningRobot", "choose"]
+
+#: A robot's ``mode``: the rule chose its action (it senses something),
+TRACKING = "tracking"
+#: it heads for a target of K (it senses nothing, K has a target),
+GUIDED = "guided"
+#: or it searches at random.
+SEARCHING = "searching"
+#: The values of ``mode``.
+MODES = (TRACKING, GUIDED, SEARCHING)
+
+
+def choose(
+    learner: TeamLearner,
+    picker: TargetPicker,
+    i: int,
+    rule: int,
+    state: int,
+    u: float,
+    where: Callable[[], tuple[float, float] | None],
+    head_for: Callable[[Target], int],
+) -> tuple[int, str, Target | None]:
+    """Step (3.4) for robot ``i``: ``(action, mode, target of K or None)``.
+
+    Args:
+        learner: The team's learner.
+        picker: K, and the claims of this step (:class:`seqq.guidance.TargetPicker`).
+        i: The robot's table in the learner.
+        rule: The rule of its state.
+        state: Its state key; 0 is ``S_0``.
+        u: Its uniform number of the step, in [0, 1).
+        where: Its position (asked only when it may head for K); None: it cannot.
+        head_for: The action towards a target of K.
+    """
+    if state != 0:
+        return learner.choose(i, rule, u), TRACKING, None
+    if learner.settings.knowledge_base and len(picker.knowledge):
+        position = where()
+        if position is not None:
+            target = picker.pick(*position)
+            if target is not None:
+                picker.claim(target.prey)
+                return head_for(target), GUIDED, target
+    n = learner.n_actions
+    return min(int(u * n), n - 1), SEARCHING, None
 
 
 class LearningRobot:
@@ -46,27 +107,47 @@ class LearningRobot:
         state: The state key sensed last; 0 is ``S_0``.
         rule: Its rule number in R.
         action: The action of this step, or -1.
-        mode: ``"tracking"`` (the rule chose), ``"guided"`` (heading for a target of K) or
-            ``"searching"`` (random).
+        mode: One of :data:`MODES`: ``"tracking"`` (the rule chose), ``"guided"`` (heading
+            for a target of K) or ``"searching"`` (random).
         goal: The key of the target of K it heads for, or -1.
-        last_reward: The reward of its last learning step.
+        last_reward: The reward of its last step.
     """
 
     model: LearningModel
     learner_index: int = -1
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        head_for = cls.__dict__.get("head_for")
+        if head_for is not None and _positional(head_for) == 3:
+            warnings.warn(
+                f"{cls.__name__}.head_for(target, u) is deprecated: define head_for(target); "
+                "a model with a compiled twin reads u as model.uniforms[robot.learner_index]",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+
+            def head_for_target(self: LearningRobot, target: Target) -> int:
+                return head_for(self, target, self.model.uniforms[self.learner_index])
+
+            head_for_target.__doc__ = head_for.__doc__
+            cls.head_for = head_for_target
 
     def reset(self) -> None:
         """Forget the step's fields (at the start of every trial)."""
         self.state = 0
         self.rule = 0
         self.action = -1
-        self.mode = "searching"
+        self.mode = SEARCHING
         self.goal = -1
         self.last_reward = 0.0
 
     # -- the task's part ---------------------------------------------------------------------
     def observe(self) -> int:
-        """The state key this robot senses now (bit k set: feature k sensed)."""
+        """The state key this robot senses now (bit k set: feature k sensed).
+
+        Called twice a step: before acting (its state) and after (the next state of eq. 11).
+        """
         raise NotImplementedError(f"{type(self).__name__} must define observe()")
 
     def perform(self, action: int) -> None:
@@ -74,58 +155,102 @@ class LearningRobot:
         raise NotImplementedError(f"{type(self).__name__} must define perform()")
 
     def reward(self) -> float:
-        """The reward of the action just performed (called once, after it)."""
+        """The reward of the action just performed (called once a step, after it)."""
         raise NotImplementedError(f"{type(self).__name__} must define reward()")
 
     def where(self) -> tuple[float, float]:
         """The robot's position, to pick the nearest target of K."""
         raise NotImplementedError(f"{type(self).__name__} must define where()")
 
-    def head_for(self, target: Target, u: float) -> int:
+    def head_for(self, target: Target) -> int:
         """The action that takes the robot towards ``target`` (its ``x`` and ``y``)."""
         raise NotImplementedError(f"{type(self).__name__} must define head_for()")
 
-    # -- the steps of section 4.3 ------------------------------------------------------------
-    def sense(self) -> None:
-        """Steps (3.1)-(3.3): the state, and its rule in R."""
+    def sight(self) -> Sequence[tuple[int, float, float]]:
+        """The targets this robot sees now, ``(key, x, y)`` each; none by default.
+
+        Called once a step, right after the :meth:`observe` before acting, and only when the
+        algorithm uses K: the toolkit records them there.
+        """
+        return ()
+
+    def tracked(self) -> int | None:
+        """The key of the target it follows while it senses something (None by default).
+
+        Called in the same place as :meth:`sight`, when the state is not ``S_0``: the target
+        counts as claimed, so that robots heading for K prefer the others.
+        """
+        return None
+
+    def arrived(self, target: Target) -> bool:
+        """Whether the robot stands where K says ``target`` is (False by default).
+
+        Asked of a robot heading for ``target`` that does not see it this step: then K
+        forgets it (the target moved on).
+        """
+        return False
+
+    # -- the steps of section 4.3 (the model calls them) ------------------------------------
+    def _sense(self) -> None:
+        """Steps (3.1)-(3.3): the state and its rule in R; sightings, forgetting, claims."""
         model = self.model
-        self.state = self.observe()
-        self.rule = model.knowledge.rules.lookup(self.state)
-        if self.state == 0:
+        self.state = state = self.observe()
+        self.rule = model.knowledge.rules.lookup(state)
+        empty = True
+        if model.learner.settings.knowledge_base:
+            picker = model.picker
+            knowledge = picker.knowledge
+            sighted = self.sight()
+            if sighted:
+                step = model.steps
+                for key, x, y in sighted:
+                    picker.observe(key, x, y, step)
+            goal = self.goal
+            if (
+                goal >= 0
+                and goal in knowledge
+                and all(key != goal for key, _, _ in sighted)
+                and self.arrived(knowledge.targets[goal])
+            ):
+                picker.forget(goal)
+            if state != 0:
+                tracked = self.tracked()
+                if tracked is not None:
+                    picker.claim(tracked)
+            empty = not len(knowledge)
+        if state == 0:
             model.count_s0 += 1
-
-    def act(self, u: float) -> None:
-        """Step (3.4): choose an action, from the one uniform number ``u``, and perform it."""
-        model = self.model
-        learner = model.learner
-        n_actions = learner.n_actions
-        if self.state != 0:
-            self.mode = "tracking"
-            self.goal = -1
-            self.action = learner.choose(self.learner_index, self.rule, u)
-        else:
-            target = None
-            if learner.settings.knowledge_base and len(model.knowledge.targets):
-                x, y = self.where()
-                limit = model.params.get("guide_limit")
-                target = pick_target(model.knowledge.targets.targets, model.claims, x, y, limit)
-            if target is None:
+            if empty:
                 model.count_searching += 1
-                self.mode = "searching"
-                self.goal = -1
-                self.action = min(int(u * n_actions), n_actions - 1)
-            else:
-                self.mode = "guided"
-                self.goal = target.prey
-                model.claims[target.prey] = model.claims.get(target.prey, 0) + 1
-                self.action = self.head_for(target, u)
-        self.perform(self.action)
 
-    def learn(self) -> None:
+    def _act(self, u: float) -> None:
+        """Step (3.4): choose an action (:func:`choose`) from the uniform ``u``; perform it."""
+        model = self.model
+        action, self.mode, target = choose(
+            model.learner,
+            model.picker,
+            self.learner_index,
+            self.rule,
+            self.state,
+            u,
+            self.where,
+            self.head_for,
+        )
+        self.goal = -1 if target is None else target.prey
+        self.action = action
+        self.perform(action)
+
+    def _learn(self) -> None:
         """Step (3.5): the reward and the new state; eq. (11) when the state was not ``S_0``."""
         self.last_reward = reward = self.reward()
-        if self.state == 0:  # nothing to learn, nor to count towards expertise (as pursuit)
+        if self.state == 0:  # nothing to learn, nor to count towards expertise
             return
         model = self.model
         next_rule = model.knowledge.rules.lookup(self.observe())
         model.learner.learn(self.learner_index, self.rule, self.action, reward, next_rule)
+
+
+def _positional(function: Callable) -> int:
+    """How many positional parameters ``function`` has (``self`` included)."""
+    kinds = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    return sum(p.kind in kinds for p in inspect.signature(function).parameters.values())

@@ -263,8 +263,10 @@ def test_food_is_counted_once_across_a_trial() -> None:
 
 
 #: A run on Mesa's grid, whose cells, neighbourhoods and their order come from Mesa: the same
-#: rows and trials on every Mesa version.
-GOLDEN_RUN = "b0c88acdbb0ab0f4"
+#: rows and trials on every Mesa version. (Changed once, deliberately, when the toolkit began
+#: to record a robot's sightings in K only before it acts, as the pursuit model always did;
+#: the foraging robot had recorded them after its move too.)
+GOLDEN_RUN = "96d1251afbb7ac66"
 
 
 def test_a_grid_run_is_the_same_on_every_mesa_version() -> None:

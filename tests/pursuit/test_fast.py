@@ -20,6 +20,7 @@ from seqq.fpmath import ordered_sum
 from seqq.knowledge import RulesRepository
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
 from seqq.sharing import team_weights, wss_mix
+from seqq.toolkit import LearningRobot
 from tests.experiments.test_robustness import FUZZ, valid_parameters
 
 
@@ -27,7 +28,7 @@ def _robots(model: PursuitModel) -> list[tuple]:
     rows = []
     for p in model.predators:
         rows.append(
-            (p.heading, p.state, p.rule, p.action, p.mode, p.prey, p.goal, p.reward, p.seen)
+            (p.heading, p.state, p.rule, p.action, p.mode, p.prey, p.goal, p.last_reward, p.seen)
         )
     for q in model.preys:
         rows.append((q.heading, q.state, q.surrounded))
@@ -284,10 +285,15 @@ def test_auto_engine_is_fast_unless_a_step_method_changed(monkeypatch, pytestcon
     assert Hull(seed=1, engine="auto").engine == "mesa"
     with pytest.raises(ValueError, match=r"Hull\._update_surrounded.*engine='mesa'"):
         Hull(seed=1, engine="fast")
-    act = Predator.act
-    monkeypatch.setattr(Predator, "act", lambda self, u: act(self, u))
+    perform = Predator.perform
+    monkeypatch.setattr(Predator, "perform", lambda self, a: perform(self, a))
     assert PursuitModel(seed=1, engine="auto").engine == "mesa"
-    with pytest.raises(ValueError, match=r"Predator\.act"):
+    with pytest.raises(ValueError, match=r"Predator\.perform"):
+        PursuitModel(seed=1, engine="fast")
+    monkeypatch.undo()
+    act = LearningRobot._act
+    monkeypatch.setattr(LearningRobot, "_act", lambda self, u: act(self, u))
+    with pytest.raises(ValueError, match=r"Predator\._act"):
         PursuitModel(seed=1, engine="fast")
 
 

@@ -235,7 +235,7 @@ def test_improved_shares_knowledge_conventional_does_not() -> None:
 def test_initial_row_counts_what_predators_sense_at_placement() -> None:
     model = PursuitModel(seed=0)
     row = model.datacollector.get_model_vars_dataframe().iloc[0]
-    blind = sum(p._observe(first=False) == 0 for p in model.predators)
+    blind = sum(p.observe() == 0 for p in model.predators)
     assert row["S0"] == row["Searching"] == blind
     assert blind > 10  # at the paper's density most predators see nothing at first
     assert len(model.knowledge.rules) == 1 and len(model.knowledge.targets) == 0

@@ -111,13 +111,13 @@ class _Recorder(LearningRobot):
     def where(self):
         return 0.0, 0.0
 
-    def sense(self) -> None:
+    def _sense(self) -> None:
         self.log.append(("sense", self.learner_index))
-        super().sense()
+        super()._sense()
 
-    def learn(self) -> None:
+    def _learn(self) -> None:
         self.log.append(("learn", self.learner_index))
-        super().learn()
+        super()._learn()
 
 
 class _Toy(LearningModel):
