@@ -39,6 +39,7 @@ def pytest_configure(config: pytest.Config) -> None:
 
         param = model.PARAMETERS["engine"]
         model.PARAMETERS["engine"] = dataclasses.replace(param, default=engine)
+        model.PursuitModel.__init__.__kwdefaults__["engine"] = engine
         model.PursuitModel.__signature__ = keyword_signature(model.PARAMETERS)
 
 

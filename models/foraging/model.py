@@ -19,7 +19,7 @@ import numpy as np
 from mesa.discrete_space import OrthogonalMooreGrid
 
 from models.foraging.agents import Forager
-from seqq.toolkit import LEARNING_PARAMETERS, LearningModel, Param
+from seqq.toolkit import LEARNING_PARAMETERS, LearningModel, Param, arguments
 
 __all__ = ["PARAMETERS", "ForagingModel"]
 
@@ -89,10 +89,11 @@ class ForagingModel(LearningModel):
         reward_away: Reward for a move away from it (default -0.2).
         reward_pickup: Reward for picking up a unit (default 1).
         reward_deliver: Reward for delivering a unit to the nest (default 1).
-        **learning: The toolkit's :data:`~seqq.toolkit.LEARNING_PARAMETERS`: ``algorithm``
-            (default ``"improved"``), ``alpha``, ``gamma``, ``epsilon``, ``epsilon_decay``,
-            ``epsilon_min``, ``share_every``, ``impressibility``, ``expertise``, ``n_trials``
-            (default 20), ``max_trial_steps`` (default 500), ``knowledge`` and ``seed``.
+        **kwargs: The toolkit's learning parameters (:class:`~seqq.toolkit.LearningModel`):
+            ``algorithm``, ``alpha``, ``gamma``, ``epsilon``, ``epsilon_decay``,
+            ``epsilon_min``, ``share_every``, ``impressibility``, ``expertise``,
+            ``guide_limit``, ``n_trials``, ``max_trial_steps``, ``closing_step``,
+            ``knowledge``, ``step_data`` and ``seed``.
 
     Raises:
         TypeError: A parameter of the wrong type or an unknown parameter.
@@ -107,8 +108,24 @@ class ForagingModel(LearningModel):
     }
     TRIAL_COLUMNS: ClassVar[tuple[str, ...]] = ("delivered", "food_total")
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
+    def __init__(
+        self,
+        *,
+        n_robots: int = 10,
+        width: int = 20,
+        height: int = 20,
+        n_patches: int = 3,
+        patch_radius: int = 1,
+        food_per_cell: int = 2,
+        sensing_radius: int = 2,
+        nest_radius: int = 1,
+        reward_approach: float = 0.2,
+        reward_away: float = -0.2,
+        reward_pickup: float = 1.0,
+        reward_deliver: float = 1.0,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(**arguments(locals()), **kwargs)
         p = self.params
         for name in (
             "n_robots", "width", "height", "n_patches", "patch_radius", "food_per_cell",

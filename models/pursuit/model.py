@@ -35,7 +35,7 @@ from seqq.learners import ALGORITHMS
 from seqq.mesa_compat import count_steps, position_array, relink_positions
 from seqq.params import Param
 from seqq.surround import SURROUND_RULES, inside_hull
-from seqq.toolkit.model import LEARNING_PARAMETERS, LearningModel
+from seqq.toolkit.model import LEARNING_PARAMETERS, LearningModel, arguments
 
 __all__ = ["PARAMETERS", "PursuitModel"]
 
@@ -152,7 +152,7 @@ class PursuitModel(CompiledSteps, LearningModel):
     Args:
         algorithm: ``"improved"`` (the paper's sequential Q-learning with knowledge sharing) or
             ``"conventional"`` (independent Q-learners), or an ablation step: see
-            :data:`seqq.learners.ALGORITHMS`. Default ``"improved"``.
+            :data:`seqq.learners.ALGORITHMS` (default ``"improved"``).
         n_predators: Number of predators (default 20).
         n_preys: Number of preys (default 4).
         width: Arena width (default 10).
@@ -169,19 +169,20 @@ class PursuitModel(CompiledSteps, LearningModel):
         epsilon_min: Epsilon never falls below this (default 0.01).
         reward_approach: Reward for a move nearer the prey sensed (default 0.2).
         reward_away: Reward for a move away from it (default -0.2).
-        surround: ``"disc"`` (no free sector, robots as discs, walls block; default) or
-            ``"hull"`` (inside the convex hull of the predators within the sensing radius).
+        surround: ``"disc"`` (no free sector, robots as discs, walls block) or ``"hull"``
+            (inside the convex hull of the predators within the sensing radius) (default
+            ``"disc"``).
         body_radius: Disc radius of a robot for the disc rule and the preys' sensing (default
             None, meaning ``min_distance / 2``).
         frame: ``"egocentric"`` (sectors and actions from the robot's heading, the direction of
-            its last move; default) or ``"world"`` (from the x axis).
+            its last move) or ``"world"`` (from the x axis) (default ``"egocentric"``).
         n_trials: Trials in the run (default 50).
         max_trial_steps: A trial that has not caught every prey ends after this many steps
             (default 500).
         share_every: The WSS sharing step runs after every this many trials (default 1).
         impressibility: Share of its table a robot takes from more expert robots (default 0.5).
-        expertise: Expertise measure, ``"paper"`` (eq. 12; default), ``"normal"``,
-            ``"absolute"``, ``"positive"`` or ``"negative"``.
+        expertise: Expertise measure, ``"paper"`` (eq. 12), ``"normal"``, ``"absolute"``,
+            ``"positive"`` or ``"negative"`` (default ``"paper"``).
         guide_limit: At most this many predators track or head for one target of K; a
             predator that senses nothing while every target has that many searches at random
             instead (default None: no limit, the paper's rule). Not in the paper: it answers
@@ -198,24 +199,25 @@ class PursuitModel(CompiledSteps, LearningModel):
             warm-start the team: the shared rules and each robot's table and expertise carry
             over (docs/knowledge-format.md has the team-size rule). It needs the same
             ``n_sectors``, ``frame`` and kind of table (set by ``algorithm``). A path keeps the
-            model picklable for sweeps. Default None: a cold start.
+            model picklable for sweeps (default None: a cold start).
         resume: With ``knowledge`` saved at a trial boundary, continue that run exactly: the
             trial counter, random generator and trials table are restored too, and every
             parameter but ``n_trials``, ``closing_step``, ``step_data``, ``engine`` and
-            ``seed`` must equal the saved one (see :meth:`from_checkpoint`). Default False.
+            ``seed`` must equal the saved one (see :meth:`from_checkpoint`) (default False).
         engine: ``"fast"`` runs the inner loop of each step compiled
             (:mod:`models.pursuit.fast`); ``"mesa"`` runs it through the agents' Python
             methods, tens of times slower (docs/performance.md). Both give the same run to the
             last bit, and the agents, their attributes, the reporters and the DataCollector are
             the same under both. Under ``"fast"``, :meth:`advance` and :meth:`run_model` run
-            whole trials in one call. ``"auto"`` (default) is ``"fast"``, unless a subclass
-            or a patch changed one of the Python methods the compiled step stands in for
+            whole trials in one call. ``"auto"`` is ``"fast"``, unless a subclass or a patch
+            changed one of the Python methods the compiled step stands in for
             (:data:`STEP_METHODS`): then it is ``"mesa"``, so that the change takes effect.
-            :attr:`engine` tells which one runs.
-        step_data: ``"all"`` (default) keeps one row of the model reporters per step, which
+            :attr:`engine` tells which one runs (default ``"auto"``).
+        step_data: ``"all"`` keeps one row of the model reporters per step, which
             ``mesa.batch_run`` and :mod:`seqq.experiments.batch` need; ``"last"`` keeps only the
-            latest row, so a long run's memory stays bounded (the trials table is always complete).
-        seed: Integer seed, or None for a random one.
+            latest row, so a long run's memory stays bounded (the trials table is always
+            complete) (default ``"all"``).
+        seed: Integer seed, or None for a random one (default None).
 
     Raises:
         TypeError: A parameter of the wrong type or an unknown parameter.
@@ -227,8 +229,45 @@ class PursuitModel(CompiledSteps, LearningModel):
     TRIAL_COLUMNS = TRIAL_COLUMNS
     UNSAVED = ("seed", "knowledge", "resume", "engine")
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
+    def __init__(
+        self,
+        *,
+        algorithm: str = "improved",
+        n_predators: int = 20,
+        n_preys: int = 4,
+        width: float = 10.0,
+        height: float = 10.0,
+        sensing_radius: float = 1.0,
+        max_step: float = 1.0,
+        prey_step: float = 1.0,
+        min_distance: float = 0.6,
+        n_sectors: int = 8,
+        alpha: float = 0.3,
+        gamma: float = 0.95,
+        epsilon: float = 0.5,
+        epsilon_decay: float = 0.95,
+        epsilon_min: float = 0.01,
+        reward_approach: float = 0.2,
+        reward_away: float = -0.2,
+        surround: str = "disc",
+        body_radius: float | None = None,
+        frame: str = "egocentric",
+        n_trials: int = 50,
+        max_trial_steps: int = 500,
+        share_every: int = 1,
+        impressibility: float = 0.5,
+        expertise: str = "paper",
+        guide_limit: int | None = None,
+        target_ttl: int | None = None,
+        closing_step: bool = True,
+        knowledge: str | os.PathLike[str] | SharedKnowledge | None = None,
+        resume: bool = False,
+        step_data: str = "all",
+        engine: str = "auto",
+        seed: int | None = None,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(**arguments(locals()), **kwargs)
         p = self.params
         for name in (
             "n_predators", "n_preys", "sensing_radius", "max_step", "prey_step",

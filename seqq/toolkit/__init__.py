@@ -19,7 +19,13 @@ docs/toolkit.md builds a model with them step by step; ``models/foraging`` is a 
 from seqq.knowledge import SharedKnowledge, Target
 from seqq.params import Param
 from seqq.toolkit.app import model_params
-from seqq.toolkit.model import LEARNING_PARAMETERS, REPORTERS, TRIAL_COLUMNS, LearningModel
+from seqq.toolkit.model import (
+    LEARNING_PARAMETERS,
+    REPORTERS,
+    TRIAL_COLUMNS,
+    LearningModel,
+    arguments,
+)
 from seqq.toolkit.robot import LearningRobot
 from seqq.toolkit.states import MOORE_OFFSETS, moore_bits, moore_direction, sector_key
 
@@ -33,6 +39,7 @@ __all__ = [
     "Param",
     "SharedKnowledge",
     "Target",
+    "arguments",
     "model_params",
     "moore_bits",
     "moore_direction",

@@ -36,6 +36,8 @@ compiled engine does) calls the two halves of :meth:`LearningModel.start` itself
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 import math
 import numbers
 import os
@@ -51,7 +53,7 @@ from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
 from seqq.learning import action_weights, mean_action_weights
 from seqq.mesa_compat import drop_cell_pickles, reporter_columns
-from seqq.params import Param, check_values, keyword_signature
+from seqq.params import Param, check_value, check_values, keyword_signature
 from seqq.sharing import EXPERTISE_MEASURES
 
 if TYPE_CHECKING:
@@ -64,6 +66,7 @@ __all__ = [
     "TRIAL_COLUMNS",
     "LastRowCollector",
     "LearningModel",
+    "arguments",
 ]
 
 _P = Param
@@ -220,12 +223,39 @@ class LearningModel(mesa.Model):
     may implement :meth:`before_robots`, :meth:`after_robots`, :meth:`trial_row` and
     :meth:`start_counts`.
 
+    Every parameter is checked against the model's ``PARAMETERS`` table (``TypeError`` for a
+    wrong type or an unknown name, ``ValueError`` for a value out of range), and the checked
+    values are in :attr:`params`. The learning parameters every model has
+    (:data:`LEARNING_PARAMETERS`):
+
     Args:
-        **kwargs: The parameters of the subclass's ``PARAMETERS`` table; each is checked
-            against it (``TypeError`` for a wrong type or an unknown name, ``ValueError`` for
-            a value out of range), and the checked values are in :attr:`params`. Mesa's
-            ``rng=`` (an integer) stands for ``seed``, and a Mesa ``scenario=`` for its
-            parameters (:func:`mesa_arguments`).
+        algorithm: A key of :data:`seqq.learners.ALGORITHMS`: ``"improved"``,
+            ``"conventional"`` or an ablation step (default ``"improved"``).
+        alpha: Learning rate of eq. (11) (default 0.3).
+        gamma: Discount factor of eq. (11) (default 0.95).
+        epsilon: Exploration probability in trial 1 (default 0.5).
+        epsilon_decay: Factor applied to epsilon after every trial (default 0.95).
+        epsilon_min: Epsilon never decays below this (default 0.01).
+        share_every: The WSS sharing step runs after every this many trials (default 1).
+        impressibility: Share of its table a robot takes from more expert robots (default
+            0.5).
+        expertise: Expertise measure of eq. (12): ``"paper"``, ``"normal"``, ``"absolute"``,
+            ``"positive"`` or ``"negative"`` (default ``"paper"``).
+        guide_limit: At most this many robots track or head for one target of K; the rest
+            search (default None: no limit, the paper's rule).
+        n_trials: Trials in a run (default 20).
+        max_trial_steps: A trial ends after this many steps at the latest (default 500).
+        closing_step: After the last trial, one more step that moves nothing and collects the
+            final row again, for ``mesa.batch_run`` (mesa#2514) (default True).
+        knowledge: A knowledge file, or a loaded :class:`~seqq.knowledge.SharedKnowledge`, to
+            warm-start the team from; it needs the same state bits and actions (default
+            None: a cold start).
+        step_data: ``"all"`` keeps one row of the reporters per step, ``"last"`` only the
+            latest (default ``"all"``).
+        seed: Integer seed, or None for a random one (default None).
+        **kwargs: The model's own parameters (its ``PARAMETERS`` table). Mesa's ``rng=``
+            (an integer) stands for ``seed``, and a Mesa ``scenario=`` for its parameters
+            (:func:`mesa_arguments`).
 
     Attributes:
         params: Every parameter, checked, defaults filled in.
@@ -254,31 +284,58 @@ class LearningModel(mesa.Model):
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
-        cls.__signature__ = keyword_signature(cls.PARAMETERS)
+        cls.PARAMETERS = _honoured(cls)
+        cls.__signature__ = _signature(cls)
 
-    def __init__(self, **kwargs: Any) -> None:
-        p = check_values(type(self).PARAMETERS, mesa_arguments(kwargs))
-        if p["epsilon_min"] > p["epsilon"]:
-            raise ValueError(
-                f"epsilon_min must be in [0, epsilon={p['epsilon']}], "
-                f"actual value: {p['epsilon_min']}"
-            )
-        super().__init__(rng=p["seed"])  # Mesa's name: the same streams on 3.3 and 3.5
-        self.params = p
-        self.n_trials = p["n_trials"]
-        self.max_trial_steps = p["max_trial_steps"]
-        self.robots: list[LearningRobot] = []
-        self.trial = 0
-        self.trial_step = 0
-        self.trials_done = 0
-        self.trials_completed = 0
-        self.last_trial_steps = 0
-        self.claims: dict[int, int] = {}
-        self.uniforms: list[float] = []
-        self.count_s0 = 0
-        self.count_searching = 0
-        self._trial_over = False
-        self._closing = False
+    if TYPE_CHECKING:  # what editors read; at run time the class's table (__signature__)
+
+        def __init__(
+            self,
+            *,
+            algorithm: str = "improved",
+            alpha: float = 0.3,
+            gamma: float = 0.95,
+            epsilon: float = 0.5,
+            epsilon_decay: float = 0.95,
+            epsilon_min: float = 0.01,
+            share_every: int = 1,
+            impressibility: float = 0.5,
+            expertise: str = "paper",
+            guide_limit: int | None = None,
+            n_trials: int = 20,
+            max_trial_steps: int = 500,
+            closing_step: bool = True,
+            knowledge: str | os.PathLike[str] | SharedKnowledge | None = None,
+            step_data: str = "all",
+            seed: int | None = None,
+            **kwargs: Any,
+        ) -> None: ...
+
+    else:
+
+        def __init__(self, **kwargs: Any) -> None:
+            p = check_values(type(self).PARAMETERS, mesa_arguments(kwargs))
+            if p["epsilon_min"] > p["epsilon"]:
+                raise ValueError(
+                    f"epsilon_min must be in [0, epsilon={p['epsilon']}], "
+                    f"actual value: {p['epsilon_min']}"
+                )
+            super().__init__(rng=p["seed"])  # Mesa's name: the same streams on 3.3 and 3.5
+            self.params = p
+            self.n_trials = p["n_trials"]
+            self.max_trial_steps = p["max_trial_steps"]
+            self.robots: list[LearningRobot] = []
+            self.trial = 0
+            self.trial_step = 0
+            self.trials_done = 0
+            self.trials_completed = 0
+            self.last_trial_steps = 0
+            self.claims: dict[int, int] = {}
+            self.uniforms: list[float] = []
+            self.count_s0 = 0
+            self.count_searching = 0
+            self._trial_over = False
+            self._closing = False
 
     # -- what a model writes ---------------------------------------------------------------
     def place(self) -> None:
@@ -567,3 +624,89 @@ class LearningModel(mesa.Model):
         """Pickle without Mesa's cached cell neighbourhoods (deep, and rebuilt on demand)."""
         drop_cell_pickles(getattr(self, "grid", None))
         return self.__dict__.copy()
+
+
+def arguments(values: dict[str, Any]) -> dict[str, Any]:
+    """A model's own parameters, from ``locals()``, to pass on to ``LearningModel.__init__``.
+
+    Called first thing in an ``__init__`` with keyword parameters and ``**kwargs``:
+    ``super().__init__(**arguments(locals()), **kwargs)`` passes every parameter but ``self``
+    (editors follow ``**kwargs`` to the toolkit's learning parameters).
+    """
+    return {k: v for k, v in values.items() if k not in ("self", "__class__", "kwargs")}
+
+
+def _own_inits(cls: type[LearningModel]) -> list[tuple[type, Any]]:
+    """The ``__init__`` methods the classes between ``cls`` and LearningModel define."""
+    inits = []
+    for klass in cls.__mro__:
+        if klass is LearningModel:
+            break
+        init = klass.__dict__.get("__init__")
+        if init is not None:
+            inits.append((klass, init))
+    return inits
+
+
+_VARIADIC = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
+
+
+def _declared(cls: type[LearningModel]) -> dict[str, Any]:
+    """The defaults the subclasses' own ``__init__`` give, the most derived first."""
+    declared: dict[str, Any] = {}
+    for _, init in _own_inits(cls):
+        for param in list(inspect.signature(init).parameters.values())[1:]:
+            if param.kind not in _VARIADIC and param.default is not param.empty:
+                declared.setdefault(param.name, param.default)
+    return declared
+
+
+def _honoured(cls: type[LearningModel]) -> dict[str, Param]:
+    """``cls.PARAMETERS`` with the defaults its ``__init__`` declares; checked once.
+
+    Raises:
+        TypeError: The table lacks the learning parameters, or changes a learning default
+            that no ``__init__`` of the model declares (editors would show the toolkit's).
+        ValueError: A default an ``__init__`` declares is out of the table's range.
+    """
+    table = cls.PARAMETERS
+    missing = [name for name in LEARNING_PARAMETERS if name not in table]
+    if missing:
+        raise TypeError(
+            f"{cls.__name__}.PARAMETERS lacks the learning parameters ({', '.join(missing)}): "
+            "add **LEARNING_PARAMETERS to the table"
+        )
+    declared = _declared(cls)
+    changed = {}
+    for name, default in declared.items():
+        param = table.get(name)
+        if param is None or default == param.default:
+            continue
+        try:
+            check_value(param, default)
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"{cls.__name__}.__init__'s default: {exc}") from None
+        changed[name] = dataclasses.replace(param, default=default)
+    for name, param in LEARNING_PARAMETERS.items():
+        own = changed.get(name, table[name])
+        if own.default != param.default and name not in declared:
+            raise TypeError(
+                f"{cls.__name__}.PARAMETERS gives {name} the default {own.default!r}, the "
+                f"toolkit's is {param.default!r}: declare {name}={own.default!r} in "
+                f"{cls.__name__}.__init__, so that editors show it"
+            )
+    if not changed:
+        return table
+    return {name: changed.get(name, param) for name, param in table.items()}
+
+
+def _signature(cls: type[LearningModel]) -> inspect.Signature:
+    """The model's keyword signature: its table, after any other parameter its __init__ takes."""
+    table = cls.PARAMETERS
+    extra = []
+    inits = _own_inits(cls)
+    if inits:
+        params = list(inspect.signature(inits[0][1]).parameters.values())[1:]
+        extra = [p for p in params if p.kind not in _VARIADIC and p.name not in table]
+    keywords = list(keyword_signature(table).parameters.values())
+    return inspect.Signature([*extra, *keywords])
