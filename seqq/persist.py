@@ -185,11 +185,15 @@ def read_knowledge(given: Any, algorithm: str, table: str) -> SharedKnowledge:
         loaded = SharedKnowledge.load(given)
     saved = loaded.saved
     if saved.table is not None and saved.table != table:
+        from seqq.learners import ALGORITHMS
+
+        same = [name for name, switches in ALGORITHMS.items() if switches["table"] == saved.table]
         raise ValueError(
             f"knowledge {saved.source!r}: algorithm {saved.params.get('algorithm')!r} "
             f"(table={saved.table!r}) was saved, this model has algorithm "
             f"{algorithm!r} (table={table!r}); robot tables and shared rules mean "
-            "different things under them, so the knowledge cannot transfer"
+            "different things under them, so the knowledge cannot transfer: warm-start "
+            f"algorithm={' or '.join(map(repr, same))} from it, or start cold (knowledge=None)"
         )
     return loaded
 

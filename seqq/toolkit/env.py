@@ -9,8 +9,7 @@ By default (the hooks below, as ``models/foraging/env.py`` uses them):
 
 - **Agents**: ``robot_0 .. robot_{n-1}``, the model's robots in the order they act.
 - **Observation**: the robot's state bits (:meth:`~seqq.toolkit.robot.LearningRobot.observe`),
-  ``MultiBinary(n_state_bits)``, bit k at index k. Observing may record targets in K, as it
-  does in the model.
+  ``MultiBinary(n_state_bits)``, bit k at index k (a key with more bits is an error).
 - **Action**: ``Discrete(n_actions)``.
 - **Reward**: the robot's own :meth:`~seqq.toolkit.robot.LearningRobot.reward`.
 - **Termination**: when the model's :meth:`~seqq.toolkit.model.LearningModel.trial_done` says
@@ -136,7 +135,14 @@ class ModelParallelEnv(ParallelEnv):
         keys = np.fromiter(
             (robot.observe() for robot in model.robots), np.int64, len(model.robots)
         )
-        bits = np.arange(self._observation_space.n)
+        n = self._observation_space.n
+        if keys.size and (keys.min() < 0 or keys.max() >> n):
+            bad = int(keys[(keys < 0) | (keys >> n > 0)][0])
+            raise ValueError(
+                f"observe() must return a state key in [0, {(1 << n) - 1}] (n_state_bits={n}), "
+                f"actual value: {bad}"
+            )
+        bits = np.arange(n)
         return ((keys[:, None] >> bits) & 1).astype(np.int8)
 
     def play(self, model: LearningModel, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

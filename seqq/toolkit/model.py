@@ -214,7 +214,20 @@ def _in_order(base: Sequence[str], own: Sequence[str]) -> list[str]:
     return [*base, *(name for name in own if name not in base)]
 
 
-class LearningModel(mesa.Model):
+class _Started(type):
+    """The type of the toolkit's models: a model whose ``__init__`` forgot ``start`` says so."""
+
+    def __call__(cls, *args: Any, **kwargs: Any) -> Any:
+        model = super().__call__(*args, **kwargs)
+        if not hasattr(model, "datacollector"):
+            raise TypeError(
+                f"{cls.__name__}.__init__ must end with self.start(robots, n_state_bits=..., "
+                "n_actions=...), which builds the learner and starts trial 1"
+            )
+        return model
+
+
+class LearningModel(mesa.Model, metaclass=_Started):
     """A Mesa model whose robots learn together by the paper's algorithms, trial after trial.
 
     Subclasses declare ``PARAMETERS`` (:data:`LEARNING_PARAMETERS` and their own), build their
@@ -410,6 +423,14 @@ class LearningModel(mesa.Model):
             The knowledge file read (``knowledge=``), or None for a cold start.
         """
         p = self.params
+        bounds = (("n_state_bits", n_state_bits, 30), ("n_actions", n_actions, 2**20))
+        for name, value, high in bounds:
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                raise TypeError(f"{name} must be an integer, actual value: {value!r}")
+            if not 1 <= value <= high:
+                raise ValueError(f"{name} must be in [1, {high}], actual value: {value}")
+        #: The largest state key a robot may sense.
+        self._max_key = (1 << n_state_bits) - 1
         loaded = self.read_knowledge(n_state_bits, n_actions)
         self.knowledge = SharedKnowledge(n_state_bits, target_ttl, n_actions)
         settings = settings_for(p["algorithm"], **{k: p[k] for k in _SETTINGS})

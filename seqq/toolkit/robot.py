@@ -41,6 +41,7 @@ The model runs the three steps of every robot in the order the algorithm asks (s
 from __future__ import annotations
 
 import inspect
+import numbers
 import warnings
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
@@ -94,9 +95,44 @@ def choose(
             target = picker.pick(*position)
             if target is not None:
                 picker.claim(target.prey)
-                return head_for(target), GUIDED, target
+                action = head_for(target)
+                if action.__class__ is not int or not 0 <= action < learner.n_actions:
+                    _bad_action(head_for, action, learner.n_actions)
+                return action, GUIDED, target
     n = learner.n_actions
     return min(int(u * n), n - 1), SEARCHING, None
+
+
+def _bad_state(robot: LearningRobot, state: Any, max_key: int) -> None:
+    """Raise the error of an ``observe`` that returned no key of ``0 .. max_key``."""
+    name = f"{type(robot).__name__}.observe"
+    if isinstance(state, numbers.Integral) and not isinstance(state, bool):
+        if 0 <= state <= max_key:
+            return  # an integer of another type (numpy's), in range
+        bits = max_key.bit_length()
+        raise ValueError(
+            f"{name} must return a state key in [0, {max_key}] (n_state_bits={bits}), actual "
+            f"value: {state}; give start() n_state_bits={max(1, int(state).bit_length())} "
+            "or more"
+        )
+    raise TypeError(
+        f"{name} must return an int state key in [0, {max_key}], actual value: {state!r}"
+    )
+
+
+def _bad_action(head_for: Callable, action: Any, n_actions: int) -> None:
+    """Raise the error of a ``head_for`` that returned no action of ``0 .. n_actions - 1``."""
+    owner = getattr(head_for, "__self__", None)
+    name = "head_for" if owner is None else f"{type(owner).__name__}.head_for"
+    if isinstance(action, bool) or not isinstance(action, numbers.Integral):
+        raise TypeError(
+            f"{name} must return an int in [0, {n_actions - 1}], actual value: {action!r}"
+        )
+    if not 0 <= action < n_actions:
+        raise ValueError(
+            f"{name} must return an action in [0, {n_actions - 1}] (n_actions={n_actions}), "
+            f"actual value: {action}"
+        )
 
 
 class LearningRobot:
@@ -195,6 +231,8 @@ class LearningRobot:
         """Steps (3.1)-(3.3): the state and its rule in R; sightings, forgetting, claims."""
         model = self.model
         self.state = state = self.observe()
+        if state.__class__ is not int or not 0 <= state <= model._max_key:
+            _bad_state(self, state, model._max_key)
         self.rule = model.knowledge.rules.lookup(state)
         empty = True
         if model.learner.settings.knowledge_base:
@@ -246,7 +284,10 @@ class LearningRobot:
         if self.state == 0:  # nothing to learn, nor to count towards expertise
             return
         model = self.model
-        next_rule = model.knowledge.rules.lookup(self.observe())
+        state = self.observe()
+        if state.__class__ is not int or not 0 <= state <= model._max_key:
+            _bad_state(self, state, model._max_key)
+        next_rule = model.knowledge.rules.lookup(state)
         model.learner.learn(self.learner_index, self.rule, self.action, reward, next_rule)
 
 

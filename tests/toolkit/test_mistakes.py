@@ -1,0 +1,112 @@
+"""A user's mistakes in a toolkit model give one line that says what to do."""
+
+from __future__ import annotations
+
+import pytest
+
+from models.foraging import ForagingModel
+from models.foraging.agents import Forager
+from models.pursuit import PursuitModel
+from seqq.toolkit import LEARNING_PARAMETERS, LearningModel, LearningRobot
+
+
+class _Blind(LearningRobot):
+    """A robot whose state key is whatever the test sets."""
+
+    def __init__(self, model: LearningModel, key: int) -> None:
+        self.model = model
+        self.key = key
+        self.reset()
+
+    def observe(self) -> int:
+        return self.key
+
+    def perform(self, action: int) -> None:
+        pass
+
+    def reward(self) -> float:
+        return 0.0
+
+    def where(self) -> tuple[float, float]:
+        return 0.0, 0.0
+
+
+class _Keys(LearningModel):
+    PARAMETERS = LEARNING_PARAMETERS
+
+    def __init__(self, key: int = 1, bits: int = 8, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.start([_Blind(self, key)], n_state_bits=bits, n_actions=9)
+
+    def place(self) -> None:
+        pass
+
+    def trial_done(self) -> bool:
+        return False
+
+
+def test_forgetting_start_is_one_line() -> None:
+    class NoStart(LearningModel):
+        PARAMETERS = LEARNING_PARAMETERS
+
+        def __init__(self, **kwargs) -> None:
+            super().__init__(**kwargs)
+
+    with pytest.raises(TypeError, match=r"^NoStart.__init__ must end with self\.start\("):
+        NoStart()
+
+
+def test_a_subclass_of_a_started_model_is_not_refused() -> None:
+    class Sub(ForagingModel):
+        pass
+
+    assert len(Sub(seed=1).robots) == 10
+
+
+def test_a_state_key_beyond_n_state_bits_is_one_line() -> None:
+    model = _Keys(key=1 << 8, bits=8, seed=1)
+    with pytest.raises(ValueError, match=r"in \[0, 255\] \(n_state_bits=8\), actual value: 256;"):
+        model.step()
+    with pytest.raises(TypeError, match=r"_Blind.observe must return an int state key"):
+        _Keys(key=1.5, seed=1).step()
+    _Keys(key=255, bits=8, seed=1).step()  # the largest key is fine
+
+
+@pytest.mark.parametrize(("bits", "error"), [(0, ValueError), (31, ValueError), (2.0, TypeError)])
+def test_n_state_bits_out_of_range_is_refused(bits, error) -> None:
+    with pytest.raises(error, match="n_state_bits must be"):
+        _Keys(bits=bits, seed=1)
+
+
+def test_head_for_out_of_the_actions_is_one_line(monkeypatch) -> None:
+    monkeypatch.setattr(Forager, "head_for", lambda self, target: 12)
+    model = ForagingModel(seed=1, max_trial_steps=200)
+    with pytest.raises(
+        ValueError, match=r"^Forager.head_for must return an action in \[0, 7\].*: 12$"
+    ):
+        while model.running:
+            model.step()
+
+
+def test_warm_starting_another_kind_of_table_says_which_algorithms_can(tmp_path) -> None:
+    model = ForagingModel(seed=1, n_trials=1, max_trial_steps=20)
+    model.run_model()
+    path = model.knowledge.save(tmp_path / "improved.json")
+    with pytest.raises(ValueError, match=r"warm-start algorithm='improved' or 'shared_kb_wss'"):
+        ForagingModel(algorithm="conventional", knowledge=path)
+
+
+def test_the_pursuit_model_still_starts_in_two_halves() -> None:
+    assert PursuitModel(seed=1, engine="mesa").trial == 1
+
+
+def test_the_environment_drops_no_bit_silently() -> None:
+    from seqq.toolkit.env import ModelParallelEnv
+
+    class Wide(_Keys):
+        def __init__(self, **kwargs) -> None:
+            super().__init__(key=1 << 8, bits=8, **kwargs)
+
+    env = ModelParallelEnv(Wide)
+    with pytest.raises(ValueError, match=r"in \[0, 255\] \(n_state_bits=8\), actual value: 256$"):
+        env.reset(seed=1)
