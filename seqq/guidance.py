@@ -87,7 +87,7 @@ def approach_point(
     d = arena.min_distance
     x, y = arena.x[i], arena.y[i]
     w, h = arena.width, arena.height
-    prey, tx, ty = target.prey, target.x, target.y
+    prey, tx, ty = target.key, target.x, target.y
     directions = _DIRECTIONS.get(n_points)
     if directions is None:
         directions = [
@@ -229,7 +229,7 @@ class TargetPicker:
         """The target :func:`pick_target` would choose for a predator at ``(x, y)``."""
         target = self._least(x, y)
         limit = self.limit
-        if target is not None and limit is not None and self.claims.get(target.prey, 0) >= limit:
+        if target is not None and limit is not None and self.claims.get(target.key, 0) >= limit:
             return None
         return target
 

@@ -23,6 +23,7 @@ sighting and dropped when it can no longer be right:
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,18 +43,27 @@ class Target:
     """One entry ``T_i(x_i, y_i), m_i`` of the knowledge base (eq. 1).
 
     Attributes:
-        prey: Which prey it is (robots recognise the target they see).
+        key: Which target it is, in the task's own numbering (the pursuit model's prey, the
+            foraging model's patch): robots recognise the target they see.
         x: Last seen x.
         y: Last seen y.
         moving: ``m_i``: 1 if the prey had moved between its last two sightings, else 0.
         seen_at: Model step of the last sighting.
     """
 
-    prey: int
+    key: int
     x: float
     y: float
     moving: int
     seen_at: int
+
+    @property
+    def prey(self) -> int:
+        """Deprecated name of :attr:`key`."""
+        warnings.warn(
+            "Target.prey is deprecated: use Target.key", DeprecationWarning, stacklevel=2
+        )
+        return self.key
 
 
 class KnowledgeBase:
@@ -102,7 +112,7 @@ class KnowledgeBase:
         self.targets.clear()
 
     def records(self) -> list[dict]:
-        """The targets as rows ``{prey, x, y, moving, seen_at}``, ordered by prey."""
+        """The targets as rows ``{key, x, y, moving, seen_at}``, ordered by key."""
         return [vars(self.targets[p]).copy() for p in sorted(self.targets)]
 
 
@@ -223,6 +233,9 @@ class SharedKnowledge:
         rules.index = {key: rule for rule, key in enumerate(rules.keys)}
         rules.q = [list(row) for row in contents.q]
         rules.uses = list(contents.uses)
-        knowledge.targets.targets = {t["prey"]: Target(**t) for t in contents.targets}
+        knowledge.targets.targets = {
+            t["prey"]: Target(t["prey"], t["x"], t["y"], t["moving"], t["seen_at"])
+            for t in contents.targets
+        }
         knowledge.saved = contents.saved
         return knowledge

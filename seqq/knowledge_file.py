@@ -223,7 +223,7 @@ def document(knowledge: SharedKnowledge) -> dict[str, Any]:
         },
         "targets": [
             {
-                "prey": int(t.prey),
+                "prey": int(t.key),
                 "x": float(t.x),
                 "y": float(t.y),
                 "moving": int(t.moving),

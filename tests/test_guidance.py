@@ -23,7 +23,7 @@ def arena_with(points, *, width=10.0, height=10.0, min_distance=0.6) -> Arena:
 
 
 def target(prey: int, x: float, y: float) -> Target:
-    return Target(prey=prey, x=x, y=y, moving=0, seen_at=0)
+    return Target(key=prey, x=x, y=y, moving=0, seen_at=0)
 
 
 def point(t: Target, k: int, d: float = 0.6, n: int = 8) -> tuple[float, float]:
@@ -40,24 +40,24 @@ def test_pick_target_of_an_empty_k_is_none():
 
 def test_pick_target_prefers_the_nearest_when_claims_are_equal():
     targets = {0: target(0, 9.0, 9.0), 1: target(1, 2.0, 1.0), 2: target(2, 5.0, 5.0)}
-    assert pick_target(targets, {}, 1.0, 1.0).prey == 1
-    assert pick_target(targets, {0: 1, 1: 1, 2: 1}, 1.0, 1.0).prey == 1
-    assert pick_target(targets, {}, 8.0, 8.0).prey == 0
+    assert pick_target(targets, {}, 1.0, 1.0).key == 1
+    assert pick_target(targets, {0: 1, 1: 1, 2: 1}, 1.0, 1.0).key == 1
+    assert pick_target(targets, {}, 8.0, 8.0).key == 0
 
 
 def test_pick_target_prefers_the_least_claimed_over_the_nearest():
     targets = {0: target(0, 9.0, 9.0), 1: target(1, 2.0, 1.0), 2: target(2, 5.0, 5.0)}
     # the nearest (1) has 2 claims, the middle one (2) 1, the farthest (0) none
-    assert pick_target(targets, {1: 2, 2: 1}, 1.0, 1.0).prey == 0
+    assert pick_target(targets, {1: 2, 2: 1}, 1.0, 1.0).key == 0
     # claims {1: 1, 2: 1, 0: 3}: among the least claimed (1 and 2) the nearer
-    assert pick_target(targets, {0: 3, 1: 1, 2: 1}, 1.0, 1.0).prey == 1
-    assert pick_target(targets, {0: 3, 1: 2, 2: 1}, 1.0, 1.0).prey == 2
+    assert pick_target(targets, {0: 3, 1: 1, 2: 1}, 1.0, 1.0).key == 1
+    assert pick_target(targets, {0: 3, 1: 2, 2: 1}, 1.0, 1.0).key == 2
 
 
 def test_pick_target_breaks_exact_ties_by_k_order():
     # two targets equally claimed and equally far: the first entry of K
     targets = {4: target(4, 0.0, 2.0), 3: target(3, 2.0, 0.0)}
-    assert pick_target(targets, {}, 0.0, 0.0).prey == 4
+    assert pick_target(targets, {}, 0.0, 0.0).key == 4
 
 
 # --- approach_point ------------------------------------------------------------------------
@@ -243,8 +243,8 @@ def test_target_picker_matches_pick_target_through_a_step(seed, limit):
                 got = picker.pick(x, y)
                 assert (got is None) == (expected is None)
                 if got is not None:
-                    assert got.prey == expected.prey
-                    picker.claim(got.prey)
+                    assert got.key == expected.key
+                    picker.claim(got.key)
 
 
 def test_target_picker_follows_changes_made_behind_its_back():
@@ -253,9 +253,9 @@ def test_target_picker_follows_changes_made_behind_its_back():
     picker.reset(claims)
     for k in range(50):
         picker.observe(k, float(k), float(k), 0)
-    assert picker.pick(0.0, 0.0).prey == 0
+    assert picker.pick(0.0, 0.0).key == 0
     kb.forget(0)  # not through the picker: K's size changed, so the index is rebuilt
-    assert picker.pick(0.0, 0.0).prey == 1
+    assert picker.pick(0.0, 0.0).key == 1
 
 
 @pytest.mark.parametrize("seed", range(2))
@@ -276,14 +276,14 @@ def test_target_picker_matches_pick_target_as_claims_thin_a_large_group(seed):
         x, y = rng.uniform(0, side / 10), rng.uniform(0, side / 10)
         expected = pick_target(kb.targets, claims, x, y)
         got = picker.pick(x, y)
-        assert got.prey == expected.prey
-        picker.claim(got.prey)
+        assert got.key == expected.key
+        picker.claim(got.key)
 
 
 def test_a_guide_limit_turns_a_full_target_into_search() -> None:
     """guide_limit: no pick once the least-claimed target has that many claims."""
     targets = {30: Target(30, 1.0, 1.0, 0, 0), 31: Target(31, 5.0, 5.0, 0, 0)}
-    assert pick_target(targets, {30: 2, 31: 3}, 0.0, 0.0).prey == 30
-    assert pick_target(targets, {30: 2, 31: 3}, 0.0, 0.0, limit=3).prey == 30
+    assert pick_target(targets, {30: 2, 31: 3}, 0.0, 0.0).key == 30
+    assert pick_target(targets, {30: 2, 31: 3}, 0.0, 0.0, limit=3).key == 30
     assert pick_target(targets, {30: 3, 31: 3}, 0.0, 0.0, limit=3) is None
-    assert pick_target(targets, {30: 3, 31: 3}, 0.0, 0.0, limit=4).prey == 30
+    assert pick_target(targets, {30: 3, 31: 3}, 0.0, 0.0, limit=4).key == 30

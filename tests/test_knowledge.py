@@ -23,7 +23,7 @@ def test_first_sighting_is_stored_as_stationary():
     assert len(k) == 1
     assert 2 in k
     assert 1 not in k
-    assert k.targets[2] == Target(prey=2, x=3.0, y=4.0, moving=0, seen_at=7)
+    assert k.targets[2] == Target(key=2, x=3.0, y=4.0, moving=0, seen_at=7)
 
 
 def test_moving_flag_follows_the_last_two_sightings():
@@ -93,15 +93,15 @@ def test_clear_forgets_everything():
     assert k.records() == []
 
 
-def test_records_are_ordered_by_prey_and_are_copies():
+def test_records_are_ordered_by_key_and_are_copies():
     k = KnowledgeBase()
     k.observe(3, 0.5, 0.5, 1)
     k.observe(1, 2.0, 3.0, 1)
     k.observe(1, 2.5, 3.0, 2)
     rows = k.records()
     assert rows == [
-        {"prey": 1, "x": 2.5, "y": 3.0, "moving": 1, "seen_at": 2},
-        {"prey": 3, "x": 0.5, "y": 0.5, "moving": 0, "seen_at": 1},
+        {"key": 1, "x": 2.5, "y": 3.0, "moving": 1, "seen_at": 2},
+        {"key": 3, "x": 0.5, "y": 0.5, "moving": 0, "seen_at": 1},
     ]
     rows[0]["x"] = -1.0
     assert k.targets[1].x == 2.5
@@ -228,7 +228,7 @@ def test_a_version_1_file_loads_into_r_and_k_and_saves_back(tmp_path):
     assert (sk.rules.n_sectors, sk.rules.n_actions, sk.targets.ttl) == (4, 4, 5)
     assert sk.rules.keys == [0, 5] and sk.rules.index == {0: 0, 5: 1}
     assert sk.rules.q == [[0.0] * 4, [0.5, 0.0, 0.0, -1.0]] and sk.rules.uses == [3, 2]
-    assert sk.targets.targets == {1: Target(prey=1, x=2.5, y=3.0, moving=1, seen_at=7)}
+    assert sk.targets.targets == {1: Target(key=1, x=2.5, y=3.0, moving=1, seen_at=7)}
     assert sk.saved.source == str(path) and sk.saved.params == A_VERSION_1_FILE["params"]
     assert sk.saved.robots == [] and sk.saved.run is None and sk.saved.table is None
     again = json.loads(sk.save(tmp_path / "again.json").read_text())

@@ -198,8 +198,8 @@ def observe_python(model: PursuitModel, obs: np.ndarray, with_target: bool) -> N
             x, y = arena.x[predator.index], arena.y[predator.index]
             target = picker.pick(x, y)
             if target is not None:
-                picker.claim(target.prey)
-                goal = target.prey
+                picker.claim(target.key)
+                goal = target.key
                 sector = sector_of(target.x - x, target.y - y, predator.heading, n)
         predator.goal = goal
         obs[predator.index, n:] = 0

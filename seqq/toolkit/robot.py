@@ -94,13 +94,22 @@ def choose(
         if position is not None:
             target = picker.pick(*position)
             if target is not None:
-                picker.claim(target.prey)
+                picker.claim(target.key)
                 action = head_for(target)
                 if action.__class__ is not int or not 0 <= action < learner.n_actions:
                     _bad_action(head_for, action, learner.n_actions)
                 return action, GUIDED, target
     n = learner.n_actions
     return min(int(u * n), n - 1), SEARCHING, None
+
+
+def _renamed(old: str, new: str) -> None:
+    warnings.warn(
+        f"LearningRobot.{old}() is deprecated: the model calls LearningRobot.{new}() in the "
+        "order the algorithm asks; a task writes observe, perform and reward",
+        DeprecationWarning,
+        stacklevel=3,
+    )
 
 
 def _bad_state(robot: LearningRobot, state: Any, max_key: int) -> None:
@@ -226,6 +235,22 @@ class LearningRobot:
         """
         return False
 
+    # -- old names of the steps (one release) ------------------------------------------------
+    def sense(self) -> None:
+        """Deprecated: the model runs the step itself (``_sense``)."""
+        _renamed("sense", "_sense")
+        self._sense()
+
+    def act(self, u: float) -> None:
+        """Deprecated: the model runs the step itself (``_act``)."""
+        _renamed("act", "_act")
+        self._act(u)
+
+    def learn(self) -> None:
+        """Deprecated: the model runs the step itself (``_learn``)."""
+        _renamed("learn", "_learn")
+        self._learn()
+
     # -- the steps of section 4.3 (the model calls them) ------------------------------------
     def _sense(self) -> None:
         """Steps (3.1)-(3.3): the state and its rule in R; sightings, forgetting, claims."""
@@ -274,7 +299,7 @@ class LearningRobot:
             self.where,
             self.head_for,
         )
-        self.goal = -1 if target is None else target.prey
+        self.goal = -1 if target is None else target.key
         self.action = action
         self.perform(action)
 

@@ -110,3 +110,25 @@ def test_the_environment_drops_no_bit_silently() -> None:
     env = ModelParallelEnv(Wide)
     with pytest.raises(ValueError, match=r"in \[0, 255\] \(n_state_bits=8\), actual value: 256$"):
         env.reset(seed=1)
+
+
+def test_old_names_still_work_and_name_the_new_ones() -> None:
+    from seqq.knowledge import Target
+
+    with pytest.warns(DeprecationWarning, match=r"Target.prey is deprecated: use Target.key"):
+        assert Target(3, 0.0, 0.0, 0, 0).prey == 3
+    model = _Keys(key=1, seed=1)
+    (robot,) = model.robots
+    model.picker.reset({})
+    with pytest.warns(DeprecationWarning, match=r"LearningRobot.sense\(\) is deprecated"):
+        robot.sense()
+    with pytest.warns(DeprecationWarning, match=r"LearningRobot.act\(\) is deprecated"):
+        robot.act(0.5)
+    with pytest.warns(DeprecationWarning, match=r"LearningRobot.learn\(\) is deprecated"):
+        robot.learn()
+    assert robot.state == 1 and 0 <= robot.action < 9
+    with pytest.warns(DeprecationWarning, match=r"Old.head_for\(target, u\) is deprecated"):
+
+        class Old(_Blind):
+            def head_for(self, target, u):
+                return 0

@@ -95,7 +95,7 @@ def targets_frame(model: Any, number: Callable[[Any, int], Any] = target_number)
     """
     rows = [
         {
-            "target": number(model, t["prey"]),
+            "target": number(model, t["key"]),
             "x": round(t["x"], 3),
             "y": round(t["y"], 3),
             "moving m": t["moving"],
