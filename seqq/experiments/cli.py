@@ -19,7 +19,7 @@ from typing import Any
 
 from seqq import __version__
 from seqq.atomic import atomic_write
-from seqq.experiments.usage import EXIT_BAD_INPUT, Parser, UsageError
+from seqq.experiments.usage import EXIT_BAD_INPUT, Parser, UsageError, import_module_here
 from seqq.params import Param, describe_range
 
 __all__ = ["load_model_class", "main"]
@@ -57,7 +57,7 @@ def load_model_class(spec: str) -> type:
     if not sep or not module_name or not class_name:
         raise UsageError(f"--model must look like 'module:Class', actual value: {spec!r}")
     try:
-        module = importlib.import_module(module_name)
+        module = import_module_here(module_name)
     except ImportError as exc:
         raise UsageError(f"--model: cannot import module {module_name!r}: {exc}") from None
     cls = getattr(module, class_name, None)

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib
 import os
 import re
 import sys
@@ -48,6 +47,7 @@ from seqq.experiments.batch import (
     dask_executor,
     run_sweep,
 )
+from seqq.experiments.usage import import_module_here
 from seqq.params import Param, check_value
 
 __all__ = [
@@ -301,7 +301,7 @@ def _import_model(path: Path, text: Any) -> type:
         )
     module_name, _, qualname = text.partition(":")
     try:
-        module = _import(module_name)
+        module = import_module_here(module_name)
     except Exception as exc:  # any import failure is the file's problem
         raise SweepFileError(
             f"{path}: key 'model': cannot import module {module_name!r} "
@@ -320,20 +320,6 @@ def _import_model(path: Path, text: Any) -> type:
             f"{type(obj).__name__}"
         )
     return obj
-
-
-def _import(module_name: str) -> Any:
-    try:
-        return importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        cwd = os.getcwd()
-        top = module_name.partition(".")[0]
-        if exc.name != top or cwd in sys.path or "" in sys.path:
-            raise
-        # A console script does not put the current folder on sys.path; spawned
-        # workers inherit sys.path, so they find the module too.
-        sys.path.insert(0, cwd)
-        return importlib.import_module(module_name)
 
 
 # --------------------------------------------------------------------------------------

@@ -7,6 +7,10 @@ The leaf that every command's module imports (:mod:`seqq.experiments.cli`,
 from __future__ import annotations
 
 import argparse
+import importlib
+import os
+import sys
+from types import ModuleType
 
 __all__ = ["EXIT_BAD_INPUT", "Parser", "UsageError"]
 
@@ -23,3 +27,20 @@ class Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:
         """Raise :class:`UsageError` instead of printing the usage and exiting."""
         raise UsageError(message)
+
+
+def import_module_here(module_name: str) -> ModuleType:
+    """Import ``module_name``, finding it in the current folder too (``--model``, sweep files).
+
+    A console script does not put the current folder on ``sys.path``; spawned workers
+    inherit ``sys.path``, so they find the module too.
+    """
+    try:
+        return importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        cwd = os.getcwd()
+        top = module_name.partition(".")[0]
+        if exc.name != top or cwd in sys.path or "" in sys.path:
+            raise
+        sys.path.insert(0, cwd)
+        return importlib.import_module(module_name)

@@ -115,3 +115,15 @@ def test_the_dask_extra_is_named_when_missing(monkeypatch, capsys, tmp_path) -> 
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and 'pip install "seqq[dask]"' in err
     assert not out.exists()
+
+
+def test_run_finds_a_model_module_in_the_current_folder(tmp_path, monkeypatch, capsys) -> None:
+    from tests.toolkit.test_model import tutorial_blocks
+
+    (tmp_path / "line_model.py").write_text(tutorial_blocks()[0])
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", str(tmp_path))])
+    monkeypatch.delitem(sys.modules, "line_model", raising=False)
+    assert main(["run", "--model", "line_model:LineModel", "--trials", "2", "--seed", "1"]) == 0
+    assert "trial" in capsys.readouterr().out
+    sys.modules.pop("line_model", None)

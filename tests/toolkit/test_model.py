@@ -44,6 +44,42 @@ def test_the_tutorial_runs_as_written(capsys: pytest.CaptureFixture) -> None:
     assert "improved" in out and "conventional" in out
     model_cls = space["BeaconModel"]
     assert list(inspect.signature(model_cls).parameters)[:3] == ["n_robots", "size", "n_beacons"]
+    # the error cases print their one line
+    assert "Greedy.head_for must return an action in [0, 7] (n_actions=8)" in out
+    assert "Forgetful.__init__ must end with self.start(robots" in out
+    assert "NoTable.PARAMETERS lacks the learning parameters" in out
+
+
+def test_the_tutorial_uses_no_deprecated_name() -> None:
+    import warnings
+
+    space: dict = {"__name__": "toolkit_tutorial"}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        for block in tutorial_blocks()[:4]:
+            exec(compile(block, "docs/toolkit.md", "exec"), space)
+
+
+def test_the_smallest_model_needs_eight_concepts_in_sixty_lines() -> None:
+    smallest = tutorial_blocks()[0]
+    assert len(smallest.splitlines()) <= 60
+    hooks = set(re.findall(r"^    def (\w+)\(", smallest, flags=re.M)) - {"__init__"}
+    assert hooks == {"observe", "perform", "reward", "place", "trial_done"}
+    names = set(re.findall(r"\b(LearningModel|LearningRobot|start)\b", smallest))
+    assert names == {"LearningModel", "LearningRobot", "start"}  # 5 hooks + 3 = 8 concepts
+    text = (ROOT / "docs" / "toolkit.md").read_text()
+    table = text.split("## The concepts")[1].split("## The smallest model")[0]
+    for concept in [*hooks, *names]:
+        assert f"`{concept}" in table, concept
+
+
+def test_editors_see_every_parameter_of_the_tutorials_model(tmp_path: Path) -> None:
+    import jedi
+
+    code = "\n".join(tutorial_blocks()[1:4]) + "\nBeaconModel("
+    (signature,) = jedi.Script(code, path=tmp_path / "beacons.py").get_signatures()
+    shown = {p.name for p in signature.params}
+    assert {"n_robots", "size", "n_beacons", *LEARNING_PARAMETERS} <= shown
 
 
 def test_moore_directions_match_the_offsets() -> None:
