@@ -23,9 +23,8 @@ from typing import Any
 import numpy as np
 from mesa.visualization.components import AgentPortrayalStyle
 
-from models.pursuit import kernel
 from models.pursuit.agents import Predator
-from models.pursuit.fast import LEARNING, MODES
+from models.pursuit.fast import MODES
 from models.pursuit.model import PARAMETERS, PursuitModel
 from seqq.toolkit import model_params, viz
 
@@ -56,8 +55,7 @@ def agent_portrayal(agent: Any, options: Mapping[str, bool]) -> AgentPortrayalSt
 def looks(model: PursuitModel, options: Mapping[str, bool]) -> list[tuple[Any, np.ndarray]]:
     """:func:`agent_portrayal` for every robot at once (2,400 calls took 6 ms a frame).
 
-    The modes are read from the compiled engine's arrays when it runs, as ``Predator.mode``
-    reads them.
+    The modes come from :meth:`PursuitModel.mode_codes` (on either engine).
     """
     agents, _, names = viz.located(model)
     kinds = np.asarray(names)
@@ -65,12 +63,8 @@ def looks(model: PursuitModel, options: Mapping[str, bool]) -> list[tuple[Any, n
     preys = (PREY, np.flatnonzero(kinds == "prey"))
     if not options.get("modes", True):
         return [(predator_style(None), predators), preys]
-    fast = model._fast
-    if fast is None:
-        codes = np.array([MODES.index(agents[i].mode) for i in predators], dtype=int)
-    else:
-        rows = np.fromiter((agents[i].index for i in predators), dtype=int, count=len(predators))
-        codes = fast.robot_ints[rows, kernel.R_MODE]
+    rows = np.fromiter((agents[i].index for i in predators), dtype=int, count=len(predators))
+    codes = model.mode_codes(rows)
     groups = [(predator_style(mode), predators[codes == c]) for c, mode in enumerate(MODES)]
     return [group for group in groups if len(group[1])] + [preys]
 
@@ -92,15 +86,8 @@ def layers(model: PursuitModel, options: Mapping[str, bool]) -> list[viz.Layer]:
 
 
 def targets(model: PursuitModel) -> np.ndarray:
-    """The targets of K, read from the compiled engine's arrays while they hold the newest.
-
-    ``model.knowledge`` would first bring the whole learning state over from the engine
-    (130 ms at 2,000 predators) and the next step would copy it back.
-    """
-    fast = model._fast
-    if fast is None or LEARNING not in fast.ahead:
-        return viz.known_targets(model)
-    return fast.target_xy[fast.target_fields[:, kernel.K_IN] != 0]
+    """The targets of K (:meth:`PursuitModel.target_positions`: no copy of the learning state)."""
+    return model.target_positions()
 
 
 def title(model: PursuitModel) -> str:

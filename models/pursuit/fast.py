@@ -49,6 +49,7 @@ from seqq.mesa_compat import (
     unfile_agent,
 )
 from seqq.toolkit.model import LastRowCollector
+from seqq.toolkit.robot import MODES as ROBOT_MODES
 
 if TYPE_CHECKING:
     from models.pursuit.model import PursuitModel
@@ -57,8 +58,8 @@ __all__ = ["MODES", "ArrayTables", "CompiledSteps", "FastEngine", "FastPredator"
 
 _log = logging.getLogger("seqq")
 
-#: Predator modes by their code in the engine's arrays.
-MODES = ("tracking", "guided", "searching")
+#: Predator modes by their code in the engine's arrays (the toolkit's, in its order).
+MODES = ROBOT_MODES
 _TABLES = {"private": kernel.PRIVATE, "shared": kernel.SHARED, "team": kernel.TEAM}
 #: The actions and uniform numbers of an environment call that only observes.
 _NO_ACTIONS = np.zeros(0, dtype=np.int64)
@@ -431,6 +432,14 @@ class FastEngine:
             actions, u, rewards, obs, team_reward, with_target, play, *self.world()
         )  # fmt: skip
         model.trial_step = int(self.cnt[kernel.C_TRIAL_STEP])
+
+    def modes(self, rows: np.ndarray) -> np.ndarray:
+        """The mode of the robots in ``rows``, as indices into :data:`MODES`."""
+        return self.robot_ints[rows, kernel.R_MODE]
+
+    def target_positions(self) -> np.ndarray:
+        """``(x, y)`` of every target of K, in prey order, from the arrays (``(n, 2)``)."""
+        return self.target_xy[self.target_fields[:, kernel.K_IN] != 0]
 
     def weights(self, key: int) -> list[float]:
         """``PursuitModel.rule_weights(key)`` from the arrays."""

@@ -27,7 +27,7 @@ import numpy as np
 from mesa.experimental.continuous_space import ContinuousSpace
 
 from models.pursuit.agents import Predator, Prey
-from models.pursuit.fast import CompiledSteps, FastEngine, FastPredator, FastPrey
+from models.pursuit.fast import MODES, CompiledSteps, FastEngine, FastPredator, FastPrey
 from seqq import persist
 from seqq.arena import Arena, max_random_packing
 from seqq.knowledge import SharedKnowledge
@@ -422,6 +422,30 @@ class PursuitModel(CompiledSteps, LearningModel):
             prey.act(u[prey.index])
         self._update_surrounded()
         self.knowledge.targets.expire(self.steps)
+
+    # -- what the app and the reports read ---------------------------------------------------
+    def mode_codes(self, predators: np.ndarray) -> np.ndarray:
+        """The mode of each predator of ``predators`` (indices), as an index into ``MODES``.
+
+        On either engine; the compiled one answers from its arrays, without a copy.
+        """
+        if self._fast is not None:
+            return self._fast.modes(predators)
+        robots = self.predators
+        return np.array([MODES.index(robots[i].mode) for i in predators.tolist()], dtype=int)
+
+    def target_positions(self) -> np.ndarray:
+        """``(x, y)`` of every target of K, ``(n, 2)``, in prey order.
+
+        The compiled engine answers from its arrays while they hold the newest:
+        ``model.knowledge`` would first bring the whole learning state over (130 ms at 2,000
+        predators), and the next step would copy it back.
+        """
+        if self._learning_in_arrays():
+            return self._fast.target_positions()
+        targets = self.knowledge.targets.targets
+        rows = [(targets[key].x, targets[key].y) for key in sorted(targets)]
+        return np.array(rows, dtype=float).reshape(len(rows), 2)
 
     # -- reporters ---------------------------------------------------------------------------
     @property

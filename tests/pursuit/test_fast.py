@@ -366,3 +366,19 @@ def test_batched_sharing_equals_rule_by_rule(rules_per_block, monkeypatch) -> No
             else:  # only a robot that had no row and gets none: the team's most expert
                 assert not expected[k][i].any()
         assert rules.q[rule] == ordered_sum(omega[:, None] * expected[k]).tolist()
+
+
+@pytest.mark.parametrize("algorithm", ["improved", "shared_kb"])
+def test_the_engine_answers_the_apps_questions_as_the_agents(algorithm: str) -> None:
+    a, b = _pair(algorithm=algorithm, seed=5, n_trials=2, max_trial_steps=40)
+    rows = np.arange(a.n_predators)
+    seen_targets = 0
+    for _ in range(40):
+        a.step()
+        b.step()
+        assert b._learning_in_arrays()  # the engine answers without a copy
+        assert a.mode_codes(rows).tolist() == b.mode_codes(rows).tolist()
+        assert a.mode_codes(rows).tolist() == [fast.MODES.index(p.mode) for p in a.predators]
+        assert np.array_equal(a.target_positions(), b.target_positions())
+        seen_targets += len(a.target_positions())
+    assert seen_targets > 0
