@@ -89,3 +89,15 @@ def test_growth_is_the_ratio_of_the_two_sizes_per_part_and_figure():
     assert bench.growth(results, part="trial") == {"a": 1.5, "b": 2.0}
     assert bench.growth(results, part="trial", key="early_us") == {"a": 0.5}
     assert bench.growth({"sizes": {"240": {}}}) == {}
+
+
+def test_the_toolkit_cost_benchmark_times_every_row():
+    from benchmarks import toolkit_cost
+
+    res = toolkit_cost.measure(repeats=2, steps=3, warmup=1)
+    assert set(res) == set(toolkit_cost.IMPLEMENTATIONS)
+    assert all(len(f["samples"]) == 2 and f["us"] > 0.0 for f in res.values())
+    assert "boid_flockers / this" in toolkit_cost.report(res)
+    model = toolkit_cost.build("improved")
+    model.step()
+    assert model.n_rules > 1 and toolkit_cost.build("improved-empty").n_rules == 1

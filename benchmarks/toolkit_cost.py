@@ -1,0 +1,141 @@
+"""What the toolkit itself costs per agent-step, against Mesa's boid_flockers in the same run.
+
+Run from the repository root::
+
+    python -m benchmarks.toolkit_cost            # 7 repeats
+    python -m benchmarks.toolkit_cost --quick    # a smoke run
+
+The task does almost nothing: 24 robots on a 10 x 10 grid (Mesa's ``OrthogonalMooreGrid``)
+whose ``observe`` returns a random 8-bit state (from the model's own ``random``), or always 0
+(``-empty``: every robot in ``S_0``, searching), and whose ``perform`` does nothing. What a
+step costs is then what the toolkit adds: the step's uniform numbers, sense (the rule's
+lookup, K), choose (eq. 3), learn (eq. 11, the expertise sums), the trial loop and the
+DataCollector's reporters. Mesa's ``BoidFlockers`` runs at the same 24 agents, in a 10 x 10
+space (``benchmarks.bench``), in the same process, blocks rotated from repeat to repeat; the
+figure is the median of the repeats, and the ratio says how many of the toolkit's agent-steps
+fit in one of boid_flockers'.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from collections.abc import Sequence
+from typing import Any
+
+from mesa.discrete_space import CellAgent, OrthogonalMooreGrid
+
+from benchmarks.bench import BASELINE, SEED, boid_flockers_class
+from seqq.toolkit import LEARNING_PARAMETERS, LearningModel, LearningRobot
+
+__all__ = ["IMPLEMENTATIONS", "build", "main", "measure"]
+
+#: The rows: the task under two algorithms, with random states or always ``S_0``; and
+#: Mesa's boid_flockers.
+IMPLEMENTATIONS = ("improved", "conventional", "improved-empty", BASELINE)
+N_AGENTS = 24
+
+
+class IdleRobot(LearningRobot, CellAgent):
+    """A robot that senses a random 8-bit state (or nothing) and whose actions do nothing."""
+
+    def __init__(self, model: IdleModel) -> None:
+        super().__init__(model)
+        self.bits = model.bits
+        self.reset()
+
+    def observe(self) -> int:
+        return self.model.random.getrandbits(self.bits) if self.bits else 0
+
+    def perform(self, action: int) -> None:
+        pass
+
+    def reward(self) -> float:
+        return 0.0
+
+    def where(self) -> tuple[float, float]:
+        x, y = self.cell.coordinate
+        return float(x), float(y)
+
+    def head_for(self, target: Any) -> int:
+        return 0
+
+
+class IdleModel(LearningModel):
+    """24 idle robots on a 10 x 10 grid; a trial never ends before ``max_trial_steps``."""
+
+    PARAMETERS = LEARNING_PARAMETERS
+
+    def __init__(self, bits: int = 8, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.bits = bits
+        self.grid = OrthogonalMooreGrid((10, 10), torus=False, random=self.random)
+        robots = [IdleRobot(self) for _ in range(N_AGENTS)]
+        self.start(robots, n_state_bits=8, n_actions=8)
+
+    def place(self) -> None:
+        cells = list(self.grid.all_cells)
+        for robot, k in zip(self.robots, self.rng.permutation(len(cells)).tolist(), strict=False):
+            robot.cell = cells[k]
+
+    def trial_done(self) -> bool:
+        return False
+
+
+def build(implementation: str, seed: int = SEED) -> Any:
+    """One model of :data:`IMPLEMENTATIONS`."""
+    if implementation == BASELINE:
+        cls = boid_flockers_class()
+        return cls(population_size=N_AGENTS, width=10.0, height=10.0, vision=1.0, seed=seed)
+    algorithm, _, empty = implementation.partition("-")
+    return IdleModel(
+        algorithm=algorithm, bits=0 if empty else 8, n_trials=10**6, max_trial_steps=500, seed=seed
+    )
+
+
+def measure(
+    implementations: Sequence[str] = IMPLEMENTATIONS,
+    *,
+    repeats: int = 7,
+    steps: int = 1_000,
+    warmup: int = 200,
+) -> dict[str, dict[str, Any]]:
+    """Microseconds per agent-step of each implementation: ``{name: {"us", "samples"}}``."""
+    models = {name: build(name) for name in implementations}
+    for model in models.values():
+        for _ in range(warmup):
+            model.step()
+    samples: dict[str, list[float]] = {name: [] for name in implementations}
+    order = list(implementations)
+    for r in range(repeats):
+        for name in order[r % len(order) :] + order[: r % len(order)]:
+            model = models[name]
+            start = time.perf_counter()
+            for _ in range(steps):
+                model.step()
+            samples[name].append((time.perf_counter() - start) / (steps * N_AGENTS) * 1e6)
+    return {name: {"us": statistics.median(s), "samples": s} for name, s in samples.items()}
+
+
+def report(results: dict[str, dict[str, Any]]) -> str:
+    """A Markdown table: us per agent-step, and the ratio to boid_flockers."""
+    base = results[BASELINE]["us"]
+    rows = ["| task | us per agent-step | boid_flockers / this |", "|---|---|---|"]
+    for name, figures in results.items():
+        rows.append(f"| {name} | {figures['us']:.2f} | {base / figures['us']:.1f} |")
+    return "\n".join(rows)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the benchmark and print its table."""
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.toolkit_cost")
+    parser.add_argument("--quick", action="store_true", help="a smoke run (few steps)")
+    args = parser.parse_args(argv)
+    results = measure(repeats=2, steps=20, warmup=5) if args.quick else measure()
+    print(report(results))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
