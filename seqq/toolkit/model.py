@@ -36,8 +36,6 @@ compiled engine does) calls the two halves of :meth:`LearningModel.start` itself
 
 from __future__ import annotations
 
-import dataclasses
-import inspect
 import math
 import numbers
 import os
@@ -53,8 +51,9 @@ from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
 from seqq.learning import action_weights, mean_action_weights
 from seqq.mesa_compat import drop_cell_pickles, reporter_columns
-from seqq.params import Param, check_value, check_values, keyword_signature
+from seqq.params import Param, check_values
 from seqq.sharing import EXPERTISE_MEASURES
+from seqq.toolkit.signature import arguments, honoured, signature
 
 if TYPE_CHECKING:
     from seqq.toolkit.robot import LearningRobot
@@ -297,8 +296,8 @@ class LearningModel(mesa.Model, metaclass=_Started):
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
-        cls.PARAMETERS = _honoured(cls)
-        cls.__signature__ = _signature(cls)
+        cls.PARAMETERS = honoured(cls, LearningModel, LEARNING_PARAMETERS)
+        cls.__signature__ = signature(cls, LearningModel)
 
     if TYPE_CHECKING:  # what editors read; at run time the class's table (__signature__)
 
@@ -645,89 +644,3 @@ class LearningModel(mesa.Model, metaclass=_Started):
         """Pickle without Mesa's cached cell neighbourhoods (deep, and rebuilt on demand)."""
         drop_cell_pickles(getattr(self, "grid", None))
         return self.__dict__.copy()
-
-
-def arguments(values: dict[str, Any]) -> dict[str, Any]:
-    """A model's own parameters, from ``locals()``, to pass on to ``LearningModel.__init__``.
-
-    Called first thing in an ``__init__`` with keyword parameters and ``**kwargs``:
-    ``super().__init__(**arguments(locals()), **kwargs)`` passes every parameter but ``self``
-    (editors follow ``**kwargs`` to the toolkit's learning parameters).
-    """
-    return {k: v for k, v in values.items() if k not in ("self", "__class__", "kwargs")}
-
-
-def _own_inits(cls: type[LearningModel]) -> list[tuple[type, Any]]:
-    """The ``__init__`` methods the classes between ``cls`` and LearningModel define."""
-    inits = []
-    for klass in cls.__mro__:
-        if klass is LearningModel:
-            break
-        init = klass.__dict__.get("__init__")
-        if init is not None:
-            inits.append((klass, init))
-    return inits
-
-
-_VARIADIC = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
-
-
-def _declared(cls: type[LearningModel]) -> dict[str, Any]:
-    """The defaults the subclasses' own ``__init__`` give, the most derived first."""
-    declared: dict[str, Any] = {}
-    for _, init in _own_inits(cls):
-        for param in list(inspect.signature(init).parameters.values())[1:]:
-            if param.kind not in _VARIADIC and param.default is not param.empty:
-                declared.setdefault(param.name, param.default)
-    return declared
-
-
-def _honoured(cls: type[LearningModel]) -> dict[str, Param]:
-    """``cls.PARAMETERS`` with the defaults its ``__init__`` declares; checked once.
-
-    Raises:
-        TypeError: The table lacks the learning parameters, or changes a learning default
-            that no ``__init__`` of the model declares (editors would show the toolkit's).
-        ValueError: A default an ``__init__`` declares is out of the table's range.
-    """
-    table = cls.PARAMETERS
-    missing = [name for name in LEARNING_PARAMETERS if name not in table]
-    if missing:
-        raise TypeError(
-            f"{cls.__name__}.PARAMETERS lacks the learning parameters ({', '.join(missing)}): "
-            "add **LEARNING_PARAMETERS to the table"
-        )
-    declared = _declared(cls)
-    changed = {}
-    for name, default in declared.items():
-        param = table.get(name)
-        if param is None or default == param.default:
-            continue
-        try:
-            check_value(param, default)
-        except (TypeError, ValueError) as exc:
-            raise type(exc)(f"{cls.__name__}.__init__'s default: {exc}") from None
-        changed[name] = dataclasses.replace(param, default=default)
-    for name, param in LEARNING_PARAMETERS.items():
-        own = changed.get(name, table[name])
-        if own.default != param.default and name not in declared:
-            raise TypeError(
-                f"{cls.__name__}.PARAMETERS gives {name} the default {own.default!r}, the "
-                f"toolkit's is {param.default!r}: declare {name}={own.default!r} in "
-                f"{cls.__name__}.__init__, so that editors show it"
-            )
-    if not changed:
-        return table
-    return {name: changed.get(name, param) for name, param in table.items()}
-
-
-def _signature(cls: type[LearningModel]) -> inspect.Signature:
-    """The model's keyword signature: its table, after any other parameter its __init__ takes."""
-    table = cls.PARAMETERS
-    extra = []
-    inits = _own_inits(cls)
-    if inits:
-        params = list(inspect.signature(inits[0][1]).parameters.values())[1:]
-        extra = [p for p in params if p.kind not in _VARIADIC and p.name not in table]
-    keywords = list(keyword_signature(table).parameters.values())
-    return inspect.Signature([*extra, *keywords])
