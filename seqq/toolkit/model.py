@@ -46,12 +46,14 @@ import mesa
 import pandas as pd
 
 from seqq import persist
+from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS, TeamLearner, settings_for
 from seqq.learning import action_weights, mean_action_weights
 from seqq.mesa_compat import drop_cell_pickles, reporter_columns
-from seqq.params import Param, check_values, keyword_signature
+from seqq.params import Param, check_values
 from seqq.sharing import EXPERTISE_MEASURES
+from seqq.toolkit.signature import arguments, honoured, signature
 
 if TYPE_CHECKING:
     from seqq.toolkit.robot import LearningRobot
@@ -63,6 +65,7 @@ __all__ = [
     "TRIAL_COLUMNS",
     "LastRowCollector",
     "LearningModel",
+    "arguments",
 ]
 
 _P = Param
@@ -210,7 +213,20 @@ def _in_order(base: Sequence[str], own: Sequence[str]) -> list[str]:
     return [*base, *(name for name in own if name not in base)]
 
 
-class LearningModel(mesa.Model):
+class _Started(type):
+    """The type of the toolkit's models: a model whose ``__init__`` forgot ``start`` says so."""
+
+    def __call__(cls, *args: Any, **kwargs: Any) -> Any:
+        model = super().__call__(*args, **kwargs)
+        if not hasattr(model, "datacollector"):
+            raise TypeError(
+                f"{cls.__name__}.__init__ must end with self.start(robots, n_state_bits=..., "
+                "n_actions=...), which builds the learner and starts trial 1"
+            )
+        return model
+
+
+class LearningModel(mesa.Model, metaclass=_Started):
     """A Mesa model whose robots learn together by the paper's algorithms, trial after trial.
 
     Subclasses declare ``PARAMETERS`` (:data:`LEARNING_PARAMETERS` and their own), build their
@@ -219,12 +235,39 @@ class LearningModel(mesa.Model):
     may implement :meth:`before_robots`, :meth:`after_robots`, :meth:`trial_row` and
     :meth:`start_counts`.
 
+    Every parameter is checked against the model's ``PARAMETERS`` table (``TypeError`` for a
+    wrong type or an unknown name, ``ValueError`` for a value out of range), and the checked
+    values are in :attr:`params`. The learning parameters every model has
+    (:data:`LEARNING_PARAMETERS`):
+
     Args:
-        **kwargs: The parameters of the subclass's ``PARAMETERS`` table; each is checked
-            against it (``TypeError`` for a wrong type or an unknown name, ``ValueError`` for
-            a value out of range), and the checked values are in :attr:`params`. Mesa's
-            ``rng=`` (an integer) stands for ``seed``, and a Mesa ``scenario=`` for its
-            parameters (:func:`mesa_arguments`).
+        algorithm: A key of :data:`seqq.learners.ALGORITHMS`: ``"improved"``,
+            ``"conventional"`` or an ablation step (default ``"improved"``).
+        alpha: Learning rate of eq. (11) (default 0.3).
+        gamma: Discount factor of eq. (11) (default 0.95).
+        epsilon: Exploration probability in trial 1 (default 0.5).
+        epsilon_decay: Factor applied to epsilon after every trial (default 0.95).
+        epsilon_min: Epsilon never decays below this (default 0.01).
+        share_every: The WSS sharing step runs after every this many trials (default 1).
+        impressibility: Share of its table a robot takes from more expert robots (default
+            0.5).
+        expertise: Expertise measure of eq. (12): ``"paper"``, ``"normal"``, ``"absolute"``,
+            ``"positive"`` or ``"negative"`` (default ``"paper"``).
+        guide_limit: At most this many robots track or head for one target of K; the rest
+            search (default None: no limit, the paper's rule).
+        n_trials: Trials in a run (default 20).
+        max_trial_steps: A trial ends after this many steps at the latest (default 500).
+        closing_step: After the last trial, one more step that moves nothing and collects the
+            final row again, for ``mesa.batch_run`` (mesa#2514) (default True).
+        knowledge: A knowledge file, or a loaded :class:`~seqq.knowledge.SharedKnowledge`, to
+            warm-start the team from; it needs the same state bits and actions (default
+            None: a cold start).
+        step_data: ``"all"`` keeps one row of the reporters per step, ``"last"`` only the
+            latest (default ``"all"``).
+        seed: Integer seed, or None for a random one (default None).
+        **kwargs: The model's own parameters (its ``PARAMETERS`` table). Mesa's ``rng=``
+            (an integer) stands for ``seed``, and a Mesa ``scenario=`` for its parameters
+            (:func:`mesa_arguments`).
 
     Attributes:
         params: Every parameter, checked, defaults filled in.
@@ -253,31 +296,58 @@ class LearningModel(mesa.Model):
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
-        cls.__signature__ = keyword_signature(cls.PARAMETERS)
+        cls.PARAMETERS = honoured(cls, LearningModel, LEARNING_PARAMETERS)
+        cls.__signature__ = signature(cls, LearningModel)
 
-    def __init__(self, **kwargs: Any) -> None:
-        p = check_values(type(self).PARAMETERS, mesa_arguments(kwargs))
-        if p["epsilon_min"] > p["epsilon"]:
-            raise ValueError(
-                f"epsilon_min must be in [0, epsilon={p['epsilon']}], "
-                f"actual value: {p['epsilon_min']}"
-            )
-        super().__init__(rng=p["seed"])  # Mesa's name: the same streams on 3.3 and 3.5
-        self.params = p
-        self.n_trials = p["n_trials"]
-        self.max_trial_steps = p["max_trial_steps"]
-        self.robots: list[LearningRobot] = []
-        self.trial = 0
-        self.trial_step = 0
-        self.trials_done = 0
-        self.trials_completed = 0
-        self.last_trial_steps = 0
-        self.claims: dict[int, int] = {}
-        self.uniforms: list[float] = []
-        self.count_s0 = 0
-        self.count_searching = 0
-        self._trial_over = False
-        self._closing = False
+    if TYPE_CHECKING:  # what editors read; at run time the class's table (__signature__)
+
+        def __init__(
+            self,
+            *,
+            algorithm: str = "improved",
+            alpha: float = 0.3,
+            gamma: float = 0.95,
+            epsilon: float = 0.5,
+            epsilon_decay: float = 0.95,
+            epsilon_min: float = 0.01,
+            share_every: int = 1,
+            impressibility: float = 0.5,
+            expertise: str = "paper",
+            guide_limit: int | None = None,
+            n_trials: int = 20,
+            max_trial_steps: int = 500,
+            closing_step: bool = True,
+            knowledge: str | os.PathLike[str] | SharedKnowledge | None = None,
+            step_data: str = "all",
+            seed: int | None = None,
+            **kwargs: Any,
+        ) -> None: ...
+
+    else:
+
+        def __init__(self, **kwargs: Any) -> None:
+            p = check_values(type(self).PARAMETERS, mesa_arguments(kwargs))
+            if p["epsilon_min"] > p["epsilon"]:
+                raise ValueError(
+                    f"epsilon_min must be in [0, epsilon={p['epsilon']}], "
+                    f"actual value: {p['epsilon_min']}"
+                )
+            super().__init__(rng=p["seed"])  # Mesa's name: the same streams on 3.3 and 3.5
+            self.params = p
+            self.n_trials = p["n_trials"]
+            self.max_trial_steps = p["max_trial_steps"]
+            self.robots: list[LearningRobot] = []
+            self.trial = 0
+            self.trial_step = 0
+            self.trials_done = 0
+            self.trials_completed = 0
+            self.last_trial_steps = 0
+            self.claims: dict[int, int] = {}
+            self.uniforms: list[float] = []
+            self.count_s0 = 0
+            self.count_searching = 0
+            self._trial_over = False
+            self._closing = False
 
     # -- what a model writes ---------------------------------------------------------------
     def place(self) -> None:
@@ -352,6 +422,14 @@ class LearningModel(mesa.Model):
             The knowledge file read (``knowledge=``), or None for a cold start.
         """
         p = self.params
+        bounds = (("n_state_bits", n_state_bits, 30), ("n_actions", n_actions, 2**20))
+        for name, value, high in bounds:
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                raise TypeError(f"{name} must be an integer, actual value: {value!r}")
+            if not 1 <= value <= high:
+                raise ValueError(f"{name} must be in [1, {high}], actual value: {value}")
+        #: The largest state key a robot may sense.
+        self._max_key = (1 << n_state_bits) - 1
         loaded = self.read_knowledge(n_state_bits, n_actions)
         self.knowledge = SharedKnowledge(n_state_bits, target_ttl, n_actions)
         settings = settings_for(p["algorithm"], **{k: p[k] for k in _SETTINGS})
@@ -360,7 +438,17 @@ class LearningModel(mesa.Model):
             persist.transfer(loaded, self.knowledge, self.learner)
         saved = {k: v for k, v in p.items() if k not in type(self).UNSAVED}
         self.knowledge.attach(self.learner, saved, self.run_state)
+        #: K with this step's claims: how robots record sightings, forget and pick targets.
+        self.picker = TargetPicker(self.knowledge.targets, self.target_area(), p["guide_limit"])
         return loaded
+
+    def target_area(self) -> tuple[float, float, float] | None:
+        """Where K's targets lie, ``(width, height, cell side)`` from ``(0, 0)``, or None.
+
+        With an area, picking a target among thousands in K searches a grid instead of
+        scanning K (:class:`seqq.guidance.TargetPicker`); the choice is the same.
+        """
+        return None
 
     def read_knowledge(self, n_state_bits: int, n_actions: int) -> SharedKnowledge | None:
         """Read ``knowledge=`` and check that its state bits and actions are the model's."""
@@ -435,23 +523,26 @@ class LearningModel(mesa.Model):
         others), and :meth:`after_robots`.
         """
         u = self.uniforms = self.rng.random(self.n_uniforms).tolist()
-        self.claims = {}
+        self.claims = claims = {}
         self.count_s0 = 0
         self.count_searching = 0
+        picker = self.picker
+        picker.reset(claims)
         self.before_robots()
         robots = self.robots
         if self.learner.settings.sequential:
             for robot in robots:
-                robot.sense()
-                robot.act(u[robot.learner_index])
-                robot.learn()
+                robot._sense()
+                robot._act(u[robot.learner_index])
+                robot._learn()
         else:
             for robot in robots:
-                robot.sense()
+                robot._sense()
             for robot in robots:
-                robot.act(u[robot.learner_index])
+                robot._act(u[robot.learner_index])
             for robot in robots:
-                robot.learn()
+                robot._learn()
+        picker.reset(claims)  # the task may change K directly from here on
         self.after_robots()
         self.trial_step += 1
 
