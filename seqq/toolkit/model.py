@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 import numbers
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import mesa
@@ -148,13 +148,17 @@ _SETTINGS = (
 )  # fmt: skip
 
 
-def mesa_arguments(kwargs: dict[str, Any]) -> dict[str, Any]:
+def mesa_arguments(
+    kwargs: dict[str, Any], table: Mapping[str, Param] | None = None
+) -> dict[str, Any]:
     """A model's keyword arguments with Mesa's names for its settings turned into seqq's.
 
     - ``rng=`` (Mesa's name, the only one in Mesa 4) is the model's ``seed``; seqq takes an
       integer, which it records, so that the run can be repeated.
     - ``scenario=`` (a :class:`mesa.experimental.scenarios.Scenario`, Mesa 3.5; its page's
       Reset passes an empty one): its parameters are the model's, and its ``rng`` the seed.
+      A parameter also given at its default in ``table`` (as an explicit signature passes
+      every one) takes the scenario's value; given with another value, it is refused.
 
     Raises:
         TypeError: ``rng`` that is not an integer seed.
@@ -166,7 +170,10 @@ def mesa_arguments(kwargs: dict[str, Any]) -> dict[str, Any]:
         for name, value in vars(scenario).items():
             if name == "rng" and value is None:
                 continue
-            if name in given and given[name] != value:
+            at_default = table is not None and name in table and given.get(name) == (
+                table[name].default
+            )
+            if name in given and given[name] != value and not at_default:
                 raise ValueError(
                     f"{name} is given twice, {given[name]!r} and the scenario's {value!r}"
                 )
@@ -326,7 +333,8 @@ class LearningModel(mesa.Model, metaclass=_Started):
     else:
 
         def __init__(self, **kwargs: Any) -> None:
-            p = check_values(type(self).PARAMETERS, mesa_arguments(kwargs))
+            table = type(self).PARAMETERS
+            p = check_values(table, mesa_arguments(kwargs, table))
             if p["epsilon_min"] > p["epsilon"]:
                 raise ValueError(
                     f"epsilon_min must be in [0, epsilon={p['epsilon']}], "
