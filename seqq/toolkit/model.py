@@ -170,8 +170,8 @@ def mesa_arguments(
         for name, value in vars(scenario).items():
             if name == "rng" and value is None:
                 continue
-            at_default = table is not None and name in table and given.get(name) == (
-                table[name].default
+            at_default = (
+                table is not None and name in table and given.get(name) == (table[name].default)
             )
             if name in given and given[name] != value and not at_default:
                 raise ValueError(
