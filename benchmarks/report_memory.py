@@ -11,8 +11,8 @@ folder, in a fresh process each:
 
 - ``seqq report DIR``: the report, read part by part (peak RSS of the process and its Figure 3
   process, which ``os.wait4`` gives for the child);
-- the baseline, ``load_results(DIR)``: the whole per-step table in memory, which the report
-  held (with copies) before it streamed.
+- the baseline, every table of ``load_results(DIR)`` read: the whole per-step table in
+  memory, which the report held (with copies) before it streamed.
 
 It prints the megabytes and seconds of each, and their ratio. Paired seeds make replicates
 0-49 of the large sweep the paper's own runs.
@@ -30,8 +30,11 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The baseline: the whole-frame read.
-WHOLE = "from seqq.experiments.batch import load_results; import sys; load_results(sys.argv[1])"
+#: The baseline: the whole-frame read (load_results reads a table when it is first asked for).
+WHOLE = (
+    "from seqq.experiments.batch import load_results; import sys; "
+    "dict(load_results(sys.argv[1]).tables)"
+)
 
 
 def generate(folder: Path, replicates: int) -> float:

@@ -34,7 +34,8 @@ def test_release_is_harmless_for_anything_else() -> None:
 
 def test_sweep_runs_and_environment_episodes_leave_no_model_alive() -> None:
     from models.pursuit.env import parallel_env
-    from seqq.experiments.batch import _run_task, _Task, plan_runs
+    from seqq.experiments.batch import plan_runs
+    from seqq.experiments.batch.run import _run_task, _Task
     from tests.experiments.toy_model import ToyModel
 
     gc.collect()

@@ -21,6 +21,7 @@ import json
 import math
 import multiprocessing
 import re
+import warnings
 from collections.abc import Callable, Hashable, Mapping
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 from contextlib import ExitStack
@@ -31,13 +32,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from seqq.experiments.batch import (
-    STEPS,
-    ResultsScan,
-    Where,
-    scan_results,
-    system_allocator,
-)
+from seqq.experiments.batch import STEPS, Results, Where, load_results, system_allocator
 from seqq.experiments.experiment import DEFAULT_EXPERIMENT, Experiment, load_experiment
 from seqq.experiments.stats import bootstrap_median_ratio, mann_whitney, summarize
 
@@ -71,7 +66,7 @@ class Sweep:
     """
 
     name: str
-    scan: ResultsScan
+    results: Results
     trials: pd.DataFrame
     runs: pd.DataFrame
     definition: dict[str, Any]
@@ -115,14 +110,22 @@ class Sweep:
     @property
     def step_columns(self) -> list[str]:
         """The columns of the per-step table."""
-        return self.scan.columns(STEPS)
+        return self.results.columns(STEPS)
+
+    @property
+    def scan(self) -> Results:
+        """Deprecated: :attr:`results`."""
+        warnings.warn(
+            "Sweep.scan is deprecated and will be removed in the next release; use Sweep.results",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.results
 
     @property
     def steps(self) -> pd.DataFrame:
         """The whole per-step table, read on first use and then kept (it can be large)."""
-        if "steps" not in self._reduced:
-            self._reduced["steps"] = self.scan.read(STEPS)
-        return self._reduced["steps"]
+        return self.results.steps
 
     def steps_of(self, algorithm: str) -> pd.DataFrame:
         """The per-step rows of ``algorithm`` (from :attr:`steps`)."""
@@ -145,7 +148,7 @@ class Sweep:
         ``step``; one run at a time is in memory. The result is kept under ``key``.
 
         With ``batched``, ``function`` gets the rows of a few consecutive runs at once (up to
-        :data:`BATCH_ROWS` rows, see :meth:`ResultsScan.map`) and must keep them apart
+        :data:`BATCH_ROWS` rows, see :meth:`Results.map`) and must keep them apart
         by ``run_id``, as a ``groupby("run_id", ...)`` does: the same result, with much less
         overhead on sweeps of many short runs.
         """
@@ -161,7 +164,7 @@ class Sweep:
 
             wanted = list(dict.fromkeys(["run_id", "algorithm", *columns]))
             rows = BATCH_ROWS if batched else None
-            parts = self.scan.map(one, STEPS, columns=wanted, where=where, batch_rows=rows)
+            parts = self.results.map(one, STEPS, columns=wanted, where=where, batch_rows=rows)
             self._reduced[key] = (
                 pd.concat(parts, ignore_index=True)
                 if parts
@@ -250,8 +253,8 @@ def read_sweep(
             (``<name>_trial1``, ``<name>_run``, the name in lower case).
         trial_means: Columns of the ``trials`` table whose mean each run gets (``<name>_mean``).
     """
-    scan = scan_results(folder)
-    trials = scan.read("trials")
+    results = load_results(folder)
+    trials = results.trials
     group = trials.groupby("run_id")
     columns = {
         "algorithm": group["algorithm"].first(),
@@ -266,10 +269,9 @@ def read_sweep(
         if name in trials.columns:
             columns[f"{name}_mean"] = group[name].mean()
     per_run = pd.DataFrame(columns).reset_index()
-    definition = scan.sweep.get("definition", {})
-    sweep = Sweep(
-        folder.name, scan, trials, scan.runs, definition, scan.sweep.get("versions", {}), per_run
-    )
+    definition = results.sweep.get("definition", {})
+    versions = results.sweep.get("versions", {})
+    sweep = Sweep(folder.name, results, trials, results.runs, definition, versions, per_run)
     names = [n for n in curves if {"Trial", n} <= set(sweep.step_columns)]
     if names:
 
@@ -491,7 +493,7 @@ def _build_report(
 
 
 def _save_data(out: Path, name: str, sweep: Sweep) -> None:
-    sweep.scan.write(STEPS, out / "data" / f"steps_{name}.parquet")
+    sweep.results.write(STEPS, out / "data" / f"steps_{name}.parquet")
     sweep.trials.to_parquet(out / "data" / f"trials_{name}.parquet", index=False)
     sweep.per_run.to_csv(out / "tables" / f"replicates_{name}.csv", index=False)
 
@@ -602,7 +604,8 @@ def _markdown(
         "- `data/trials_<sweep>.parquet`: one row per trial of every run.",
         f"- `tables/*.csv`: {listed}.",
         *(f"- {line}" for line in (experiment.recording.files if experiment.recording else ())),
-        "- `sweeps/<sweep>/`: the raw sweep folders (`seqq.batch.load_results` reads them).",
+        "- `sweeps/<sweep>/`: the raw sweep folders"
+        " (`seqq.experiments.batch.load_results` reads them).",
         "",
     ]
     return "\n".join(lines)

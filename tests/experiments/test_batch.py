@@ -24,15 +24,13 @@ from seqq.experiments.batch import (
     MAX_SEED,
     Results,
     SweepAbortedError,
-    _parquet_bytes,
-    _run_head,
-    _tables,
-    _Task,
     derive_seed,
     load_results,
     plan_runs,
     run_sweep,
 )
+from seqq.experiments.batch.run import _tables, _Task
+from seqq.experiments.batch.store import _parquet_bytes, _run_head
 from seqq.mesa_compat import BATCH_RUN_TAKES_RNG, batch_run
 from tests.experiments.toy_model import CRASH_ENV, ToyModel
 
@@ -608,10 +606,8 @@ def test_strings_and_scalars_are_single_values(tmp_path: Path) -> None:
 def test_batched_map_gives_the_runs_whole_and_the_same_result(
     tmp_path: Path, batch_rows: int
 ) -> None:
-    from seqq.experiments.batch import scan_results
-
     sweep(tmp_path)
-    scan = scan_results(tmp_path)
+    scan = load_results(tmp_path)
     whole = scan.read("steps", columns=["run_id", "step", "draw"])
 
     def means(rows: pd.DataFrame) -> pd.DataFrame:

@@ -1,7 +1,7 @@
 """The report reads the per-step table one run at a time: the same numbers as the whole frame.
 
-A small pursuit sweep is read both ways: :func:`seqq.experiments.batch.load_results` (the whole
-frame) and :func:`~seqq.experiments.batch.scan_results` (part by part, with columns and run
+A small pursuit sweep is read both ways through :func:`seqq.experiments.batch.load_results`: its
+tables whole (``results.steps``) and part by part (``results.map``, with columns and run
 filters); the report's reductions (:class:`seqq.experiments.report.Sweep`) are checked, number
 for number, against the whole-frame formulas the report used before it streamed.
 """
@@ -12,10 +12,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pytest
 
 from models.pursuit import PursuitModel
-from seqq.experiments.batch import load_results, plan_runs, run_sweep, scan_results
+from seqq.experiments.batch import load_results, plan_runs, run_sweep
 from seqq.experiments.figures import matrix
 from seqq.experiments.report import read_sweep
 from seqq.experiments.sweepfile import SweepFileError, load_sweep
@@ -39,9 +40,9 @@ def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def test_scan_reads_what_load_results_reads(folder: Path, tmp_path: Path) -> None:
+def test_the_methods_read_what_the_tables_hold(folder: Path, tmp_path: Path) -> None:
     whole = load_results(folder)
-    scan = scan_results(folder)
+    scan = load_results(folder)
     pd.testing.assert_frame_equal(scan.read("steps"), whole.steps, check_exact=True)
     pd.testing.assert_frame_equal(scan.runs, whole.runs)
     parts = pd.concat(scan.iter_runs("steps"), ignore_index=True)
@@ -66,6 +67,41 @@ def test_columns_and_where_filter_the_whole_frame(folder: Path) -> None:
     assert len(some.runs) == len(load_results(folder).runs)  # every record stays listed
     with pytest.raises(ValueError, match="where must name columns of the runs frame"):
         load_results(folder, where={"colour": "red"})
+
+
+def test_the_methods_read_only_the_runs_that_load_results_chose(
+    folder: Path, tmp_path: Path
+) -> None:
+    whole = load_results(folder).steps
+    some = load_results(folder, where={"algorithm": "improved"})
+    improved = whole[whole["algorithm"] == "improved"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(some.read("steps"), improved, check_exact=True)
+    pd.testing.assert_frame_equal(
+        pd.concat(some.iter_runs("steps"), ignore_index=True), improved, check_exact=True
+    )
+    some.write("steps", tmp_path / "improved.parquet")
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(tmp_path / "improved.parquet"), improved, check_exact=True
+    )
+    # a method's where narrows the chosen runs further: both must match
+    both = some.read("steps", where={"n_predators": 10})
+    assert set(both["algorithm"]) == {"improved"} and set(both["n_predators"]) == {10}
+    assert some.run_ids({"algorithm": "conventional"}) == []
+
+
+def test_a_table_is_read_when_first_asked_for(folder: Path, tmp_path: Path) -> None:
+    import shutil
+
+    copy = tmp_path / "paper"
+    shutil.copytree(folder, copy)
+    for part in (copy / "steps").iterdir():
+        part.write_bytes(b"not parquet")  # only the steps table is broken
+    results = load_results(copy)
+    pd.testing.assert_frame_equal(results.trials, load_results(folder).trials)
+    assert results.tables["trials"] is results.trials  # read once, then kept
+    assert sorted(results.tables) == ["steps", "trials"]
+    with pytest.raises(pa.ArrowInvalid, match="Parquet magic bytes not found"):
+        results.steps  # noqa: B018 (the read is the point)
 
 
 def test_report_reductions_equal_the_whole_frame_formulas(folder: Path) -> None:
