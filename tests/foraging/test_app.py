@@ -48,9 +48,9 @@ def test_the_page_steps_the_model_and_draws_the_grid() -> None:
         _, rc = solara.render(page, handle_error=False)
     try:
         rc.find(v.Btn, children=["Step"]).widget.click()
-        viz.settle()
+        viz.live.settle()
         rc.find(v.Btn, children=["Step"]).widget.click()
-        viz.settle()
+        viz.live.settle()
         m = model.value
         assert m.steps == 2
         rc.find(children=["Step: 2"]).assert_single()
@@ -58,7 +58,9 @@ def test_the_page_steps_the_model_and_draws_the_grid() -> None:
         assert grid["label"] == "grid at step 2"
         counts = {}
         for mark in grid["agents"] + grid["layers"]:
-            counts[mark["name"]] = counts.get(mark["name"], 0) + len(viz.decode(grid, mark["xy"]))
+            counts[mark["name"]] = counts.get(mark["name"], 0) + len(
+                viz.world.decode(grid, mark["xy"])
+            )
         assert counts["forager"] == m.n_robots
         assert counts["food"] == int((m.food > 0).sum()) > 0
         assert counts["nest"] == 1 and counts["target"] == m.n_targets

@@ -63,7 +63,7 @@ def _initial() -> dict:
 def _click(rc, label: str) -> None:
     """Click a button, then wait for the live world and charts to draw what it did."""
     rc.find(v.Btn, children=[label]).widget.click()
-    viz.settle()
+    viz.live.settle()
 
 
 SVG = "{http://www.w3.org/2000/svg}"
@@ -95,7 +95,7 @@ def _arena(rc) -> dict:
 
 
 def _xy(frame: dict, encoded: str) -> np.ndarray:
-    return viz.decode(frame, encoded)
+    return viz.world.decode(frame, encoded)
 
 
 def _looks(frame: dict, name: str) -> list[dict]:
@@ -169,7 +169,7 @@ def test_the_arena_draws_every_agent_as_agent_portrayal_says(page):
         for x, y in points:
             (agent,) = [a for a in m.agents if np.hypot(*(a.position - (x, y))) < 2 * EXACT]
             style = app.agent_portrayal(agent, {"modes": True})
-            d, filled = viz.marker_path(style.marker, style.size)
+            d, filled = viz.svg.marker_path(style.marker, style.size)
             assert (look["path"], look["filled"]) == (d, filled)
             assert look["fill"] == to_hex(style.color)
             assert look["zorder"] == style.zorder
@@ -197,15 +197,17 @@ def test_the_looks_at_once_are_agent_portrayal_for_each(engine, modes):
     options = {"circles": False, "modes": modes, "targets": False}
     for _ in range(6):
         m.step()
-        at_once = viz.world_frame(m, app.PORTRAYAL, options)["agents"]
-        one_by_one = viz.world_frame(m, each, options)["agents"]
+        at_once = viz.world.world_frame(m, app.PORTRAYAL, options)["agents"]
+        one_by_one = viz.world.world_frame(m, each, options)["agents"]
         assert sorted(at_once, key=str) == sorted(one_by_one, key=str)  # the same looks
 
 
 def test_a_frame_of_2400_robots_is_compact():
     m = app.PursuitAppModel(n_predators=2000, n_preys=400, width=100, height=100, seed=1)
     m.step()
-    frame = viz.world_frame(m, app.PORTRAYAL, {"circles": False, "modes": True, "targets": True})
+    frame = viz.world.world_frame(
+        m, app.PORTRAYAL, {"circles": False, "modes": True, "targets": True}
+    )
     assert sum(len(_xy(frame, look["xy"])) for look in frame["agents"]) == 2400
     assert len(json.dumps(frame)) < 40_000  # the SVG it replaces was 837 kB
 
@@ -230,7 +232,7 @@ def test_a_surrounded_prey_gets_a_ring_and_a_target_of_k_a_square(page):
     prey.surrounded = True
     m.knowledge.targets.observe(prey.index, 2.5, 7.5, m.steps)
     m.changed()  # edited outside a step: the live arena redraws
-    viz.settle()
+    viz.live.settle()
     arena = _arena(rc)
     np.testing.assert_allclose(_xy(arena, _layer(arena, "surrounded")["xy"]), [prey.position],
                                atol=EXACT)  # fmt: skip
@@ -290,7 +292,7 @@ def test_play_draws_in_its_own_thread_and_a_step_waits_for_a_reader(page):
     assert rc.find(v.Checkbox, label="Use Threads").widget.v_model is True
     m = model.value
     stepped = threading.Event()
-    with viz.reading(m):  # as a component drawing the page
+    with viz.session.reading(m):  # as a component drawing the page
         worker = threading.Thread(target=lambda: (m.step(), stepped.set()))
         worker.start()
         assert not stepped.wait(0.5)
@@ -308,10 +310,10 @@ def test_the_app_model_pickles_and_steps_on_like_the_original():
         model.step()
         copy.step()
     np.testing.assert_array_equal(copy.space.agent_positions, model.space.agent_positions)
-    with viz.reading(copy):  # a lock of its own
+    with viz.session.reading(copy):  # a lock of its own
         options = app.PORTRAYAL.options()
-        frame = viz.world_frame(copy, app.PORTRAYAL, options)
-        assert frame == viz.world_frame(model, app.PORTRAYAL, options)
+        frame = viz.world.world_frame(copy, app.PORTRAYAL, options)
+        assert frame == viz.world.world_frame(model, app.PORTRAYAL, options)
 
 
 def test_with_only_the_last_row_kept_figure_4_shows_it_at_its_step():
@@ -449,12 +451,12 @@ def _saved(**params) -> bytes:
     model = PursuitModel(seed=3, n_trials=2, max_trial_steps=30, **params)
     for _ in range(40):
         model.step()
-    return viz.knowledge_bytes(model)
+    return viz.inspector.knowledge_bytes(model)
 
 
 def test_a_warm_start_from_an_uploaded_file_builds_the_model_from_it():
     data = _saved()
-    values, built = viz.warm_start(app.PursuitAppModel, initial_values(app.MODEL_PARAMS),
+    values, built = viz.controls.warm_start(app.PursuitAppModel, initial_values(app.MODEL_PARAMS),
                                    "knowledge-improved.json", data)  # fmt: skip
     source = PursuitModel(seed=3, n_trials=2, max_trial_steps=30)
     for _ in range(40):
@@ -463,7 +465,7 @@ def test_a_warm_start_from_an_uploaded_file_builds_the_model_from_it():
     assert built.steps == 0 and values["knowledge"].saved.source == "knowledge-improved.json"
     again = app.PursuitAppModel(**values)  # Reset starts from it again
     assert again.knowledge.rules.q == source.knowledge.rules.q
-    shown = viz.settings_frame(built).set_index("parameter").loc["knowledge", "value"]
+    shown = viz.inspector.settings_frame(built).set_index("parameter").loc["knowledge", "value"]
     assert shown == "knowledge from knowledge-improved.json"
 
 
@@ -477,27 +479,29 @@ def test_a_warm_start_from_an_uploaded_file_builds_the_model_from_it():
 )
 def test_a_bad_upload_raises_the_knowledge_file_error_naming_the_file(data, message):
     with pytest.raises(KnowledgeFileError) as caught:
-        viz.warm_start(app.PursuitAppModel, initial_values(app.MODEL_PARAMS), "k.json", data)
+        viz.controls.warm_start(
+            app.PursuitAppModel, initial_values(app.MODEL_PARAMS), "k.json", data
+        )
     assert str(caught.value).startswith(message)
 
 
 def test_an_incompatible_upload_gets_the_models_message():
     values = {**initial_values(app.MODEL_PARAMS), "n_sectors": 6}
     with pytest.raises(ValueError, match=r"knowledge 'k.json': n_sectors was 8 when it was "):
-        viz.warm_start(app.PursuitAppModel, values, "k.json", _saved())
+        viz.controls.warm_start(app.PursuitAppModel, values, "k.json", _saved())
 
 
 def test_knowledge_table_fills_as_rules_are_added(page):
     model, rc = page
     rc.find(v.Tabs).widget.v_model = 1
     assert _table_lengths(rc)[0] == 1  # R_0 only
-    start = len(viz.rules_frame(model.value))
+    start = len(viz.inspector.rules_frame(model.value))
     assert start == 1  # R_0 only
     for _ in range(60):
         model.value.step()
     update_counter.value += 1  # the tables follow Mesa's redraw, the rules chart the steps
-    viz.settle()
-    frame = viz.rules_frame(model.value)
+    viz.live.settle()
+    frame = viz.inspector.rules_frame(model.value)
     assert len(frame) > start
     assert _table_lengths(rc)[0] == len(frame)
     figures = _figures(rc)
@@ -520,7 +524,7 @@ def test_sharing_weights_are_eq_13_for_the_algorithms_that_share(page):
     m = model.value
     while m.trial < 3 and m.steps < 3000:  # two trials ended: the robots' expertise differs
         m.step()
-    viz.settle()  # the heat map follows the model by itself
+    viz.live.settle()  # the heat map follows the model by itself
     figure = _figures(rc)["Sharing weights W (eq. 13)"]
     cells = _marks(figure, "share")
     n = m.n_predators
@@ -534,7 +538,7 @@ def test_sharing_weights_are_eq_13_for_the_algorithms_that_share(page):
     assert (w.diagonal() < 1.0).any()  # someone takes in a more expert robot's table
     opacity = {(c.get("data-i"), c.get("data-j")): float(c.get("fill-opacity")) for c in cells}
     assert opacity[("1", "1")] == pytest.approx(np.sqrt(w[0, 0]), abs=1e-3)
-    assert viz.sharing_svg(PursuitModel(algorithm="conventional", seed=1)) is None
+    assert viz.inspector.sharing_svg(PursuitModel(algorithm="conventional", seed=1)) is None
 
 
 def test_rules_frame_names_the_most_likely_action_from_one():
@@ -542,7 +546,7 @@ def test_rules_frame_names_the_most_likely_action_from_one():
     rules = model.knowledge.rules
     rule = rules.lookup(0b1)  # a prey in sector 1 only
     rules.q[rule][7] = 5.0  # action 8 is best
-    frame = viz.rules_frame(model)
+    frame = viz.inspector.rules_frame(model)
     row = frame[frame["rule"] == f"R{rule}"].iloc[0]
     assert row["state S"] == "10000000"
     assert row["best action"] == "8"
@@ -551,7 +555,7 @@ def test_rules_frame_names_the_most_likely_action_from_one():
 def test_targets_frame_lists_the_knowledge_base():
     model = PursuitModel(seed=5)
     model.knowledge.targets.observe(model.n_predators + 1, 2.5, 3.0, 4)
-    frame = viz.targets_frame(model, app.prey_number)
+    frame = viz.inspector.targets_frame(model, app.prey_number)
     assert frame.to_dict("records") == [
         {"target": 2, "x": 2.5, "y": 3.0, "moving m": 0, "seen at step": 4}
     ]
@@ -631,7 +635,7 @@ COMPARED_SERIES = [
 
 def test_knowledge_download_is_a_loadable_knowledge_file(tmp_path) -> None:
     from seqq.knowledge import SharedKnowledge
-    from seqq.toolkit.viz import knowledge_bytes
+    from seqq.toolkit.viz.inspector import knowledge_bytes
 
     model = PursuitModel(seed=3, n_trials=2, max_trial_steps=30)
     for _ in range(40):

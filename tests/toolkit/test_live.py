@@ -50,10 +50,10 @@ class Box:
 
 
 @contextmanager
-def _following(model, box, make=None, **kwargs) -> Iterator[viz.Follower]:
+def _following(model, box, make=None, **kwargs) -> Iterator[viz.live.Follower]:
     """A follower of ``model`` setting ``box`` (by default to the model's step), then stopped."""
     make = make or (lambda: {"steps": model.steps})
-    follower = viz.Follower(model, lambda: box, make, **kwargs).start()
+    follower = viz.live.Follower(model, lambda: box, make, **kwargs).start()
     try:
         yield follower
     finally:
@@ -70,11 +70,11 @@ def _wait_for(condition, timeout: float = 10.0) -> None:
 def test_a_follower_shows_each_step_of_an_app_model_in_one_message():
     model, box = _model(), Box()
     with _following(model, box) as follower:
-        viz.settle()
+        viz.live.settle()
         assert box.steps == 0 and follower.drawn == 1  # a first redraw when it starts
         for n in range(1, 4):
             model.step()
-            viz.settle()
+            viz.live.settle()
             assert box.steps == n == model.steps
         assert box.messages == follower.drawn == 4  # one message a redraw
 
@@ -82,9 +82,9 @@ def test_a_follower_shows_each_step_of_an_app_model_in_one_message():
 def test_a_follower_redraws_on_changed_outside_a_step():
     model, box = _model(), Box()
     with _following(model, box) as follower:
-        viz.settle()
+        viz.live.settle()
         model.changed()
-        viz.settle()
+        viz.live.settle()
         assert follower.drawn == 2 and box.steps == 0
 
 
@@ -92,20 +92,20 @@ def test_a_follower_polls_a_model_that_does_not_announce_its_steps():
     model, box = SimpleNamespace(steps=0), Box()
     with _following(model, box):
         model.steps = 5
-        viz.settle()
+        viz.live.settle()
         assert box.steps == 5
 
 
 def test_a_key_redraws_only_when_it_changes():
     model, box = _model(), Box()
     with _following(model, box, key=lambda m: m.steps // 3) as follower:
-        viz.settle()
+        viz.live.settle()
         for _ in range(2):
             model.step()
-        viz.settle()
+        viz.live.settle()
         assert follower.drawn == 1 and box.steps == 0
         model.step()
-        viz.settle()
+        viz.live.settle()
         assert follower.drawn == 2 and box.steps == 3
 
 
@@ -115,7 +115,7 @@ def test_a_period_spaces_the_redraws_and_the_newest_step_is_shown():
     with _following(model, box, period=0.3) as follower:
         for _ in range(5):  # within one period of the first redraw: one more, of the last
             model.step()
-        viz.settle()
+        viz.live.settle()
         assert time.monotonic() - began >= 0.3
         assert box.steps == 5 and follower.drawn == 2
 
@@ -131,7 +131,7 @@ def test_the_newest_step_is_drawn_when_steps_come_faster_than_redraws():
     with _following(model, box, make) as follower:
         for _ in range(20):
             model.step()
-        viz.settle()
+        viz.live.settle()
         assert box.steps == 20 and follower.drawn < 20
 
 
@@ -145,14 +145,14 @@ def test_a_failed_redraw_is_logged_once_and_the_following_goes_on(caplog):
         return {"steps": model.steps}
 
     with _following(model, box, make) as follower:
-        viz.settle()
+        viz.live.settle()
         model.step()
-        viz.settle()
+        viz.live.settle()
         assert isinstance(follower.error, ValueError) and box.steps is None
         assert caplog.text.count("failed to redraw") == 1
         failing[0] = False
         model.step()
-        viz.settle()
+        viz.live.settle()
         assert box.steps == 2
 
 
@@ -170,7 +170,7 @@ def test_a_refresh_during_a_redraw_gets_a_redraw_of_its_own():
             assert began.wait(5)  # the first redraw is under way, its values not yet made
             follower.refresh()
             release.set()
-            viz.settle()
+            viz.live.settle()
             assert follower.drawn == 2
         finally:
             release.set()
@@ -178,7 +178,7 @@ def test_a_refresh_during_a_redraw_gets_a_redraw_of_its_own():
 
 def test_stop_ends_the_thread():
     model = _model()
-    follower = viz.Follower(model, lambda: None, lambda: {}).start()
+    follower = viz.live.Follower(model, lambda: None, lambda: {}).start()
     follower.stop()
     follower._thread.join(2)
     assert not follower._thread.is_alive()
@@ -188,12 +188,12 @@ def test_stop_ends_the_thread():
 def test_a_redraw_waits_for_a_step_under_way():
     model, box = _model(), Box()
     with _following(model, box) as follower:
-        viz.settle()
-        with viz.reading(model):  # a step under way holds the lock
+        viz.live.settle()
+        with viz.session.reading(model):  # a step under way holds the lock
             model.changed()
             time.sleep(0.1)
             assert follower.drawn == 1
-        viz.settle()
+        viz.live.settle()
         assert follower.drawn == 2
 
 
@@ -203,7 +203,7 @@ def test_settle_names_a_part_that_does_not_catch_up():
     with _following(model, box, lambda: (stuck.wait(5), {})[1]):
         try:
             with pytest.raises(TimeoutError, match=r"did not catch up within 0\.2 s"):
-                viz.settle(0.2)
+                viz.live.settle(0.2)
         finally:
             stuck.set()
 
@@ -215,7 +215,7 @@ def test_use_live_follows_the_model_and_a_new_model_gets_a_new_follower():
     def Steps() -> None:  # noqa: N802 - a component, named as Solara's are
         m = model.value
         element = solara.HTML(tag="div", unsafe_innerHTML=str(m.steps))
-        viz.use_live(m, element, lambda: {"unsafe_innerHTML": str(m.steps)})
+        viz.live.use_live(m, element, lambda: {"unsafe_innerHTML": str(m.steps)})
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -225,17 +225,17 @@ def test_use_live_follows_the_model_and_a_new_model_gets_a_new_follower():
         first = model.value
         for _ in range(2):
             first.step()
-        viz.settle()
+        viz.live.settle()
         assert widget.unsafe_innerHTML == "2"
         followers = {f.model for f in live._FOLLOWERS}
         assert first in followers
         model.value = _model()  # as Reset does: the same seed, so the same first element
-        viz.settle()
+        viz.live.settle()
         assert widget.unsafe_innerHTML == "0"  # which reacton alone would not send again
         _wait_for(lambda: first not in {f.model for f in live._FOLLOWERS})
         first.step()  # the old model is no longer followed
         model.value.step()
-        viz.settle()
+        viz.live.settle()
         assert widget.unsafe_innerHTML == "1"
     finally:
         rc.close()

@@ -108,12 +108,12 @@ def test_a_chart_places_its_points_in_its_frame():
 
 # -- the world -------------------------------------------------------------------------------
 def _world(model, portrayal=PORTRAYAL, options=None, **kwargs) -> dict:
-    return viz.world_frame(model, portrayal, options, **kwargs)
+    return viz.world.world_frame(model, portrayal, options, **kwargs)
 
 
 def _points(frame: dict, name: str) -> np.ndarray:
     marks = [m for m in frame["agents"] + frame["layers"] if m["name"] == name]
-    return np.concatenate([viz.decode(frame, m["xy"]) for m in marks]) if marks else None
+    return np.concatenate([viz.world.decode(frame, m["xy"]) for m in marks]) if marks else None
 
 
 def test_every_agent_is_drawn_at_its_cell_as_the_portrayal_says():
@@ -121,11 +121,11 @@ def test_every_agent_is_drawn_at_its_cell_as_the_portrayal_says():
     model.robots[1].carrying = True
     frame = _world(model)
     assert frame["label"] == "world at step 0"
-    assert viz.world_limits(model) == ((-0.5, 9.5), (-0.5, 9.5))
+    assert viz.world.world_limits(model) == ((-0.5, 9.5), (-0.5, 9.5))
     assert (frame["xlim"], frame["ylim"]) == ([-0.5, 9.5], [-0.5, 9.5])
     looks = {
         fill: np.concatenate(
-            [viz.decode(frame, k["xy"]) for k in frame["agents"] if k["fill"] == fill]
+            [viz.world.decode(frame, k["xy"]) for k in frame["agents"] if k["fill"] == fill]
         )
         for fill in ("#ff0000", "#0000ff")
     }
@@ -134,10 +134,10 @@ def test_every_agent_is_drawn_at_its_cell_as_the_portrayal_says():
         assert np.abs(points - robot.cell.coordinate).max(axis=1).min() < 1e-3
     assert sum(len(p) for p in looks.values()) == model.n_robots
     assert {look["name"] for look in frame["agents"]} == {"forager"}
-    d, filled = viz.marker_path("s", 30)
+    d, filled = viz.svg.marker_path("s", 30)
     assert {(look["path"], look["filled"]) for look in frame["agents"]} == {(d, filled)}
     assert frame["xticks"] == [0, 2, 4, 6, 8]  # whole numbers on a grid
-    texts = {t.text for t in ET.fromstring(viz.legend_svg(PORTRAYAL, ())).iter(f"{SVG}text")}
+    texts = {t.text for t in ET.fromstring(viz.world.legend_svg(PORTRAYAL, ())).iter(f"{SVG}text")}
     assert {"robot", "target in K"} <= texts
 
 
@@ -147,7 +147,7 @@ def test_targets_of_k_follow_their_switch_and_a_style_may_place_an_agent():
     np.testing.assert_allclose(_points(_world(model, options={"targets": True}), "target"),
                                [(2.0, 3.0)], atol=1e-3)  # fmt: skip
     assert _points(_world(model, options={"targets": False}), "target") is None
-    hidden = viz.legend_svg(PORTRAYAL, (("targets", False),))
+    hidden = viz.world.legend_svg(PORTRAYAL, (("targets", False),))
     assert "target in K" not in {t.text for t in ET.fromstring(hidden).iter(f"{SVG}text")}
     placed = viz.Portrayal(
         lambda a, o: AgentPortrayalStyle(x=1.0, y=1.0, zorder=-a.unique_id), legend=lambda o: []
@@ -168,7 +168,7 @@ def test_the_world_limits_of_a_continuous_space_are_its_walls():
     from models.pursuit import PursuitModel
 
     model = PursuitModel(seed=1, width=8.0, height=5.0)
-    assert viz.world_limits(model) == ((0.0, 8.0), (0.0, 5.0))
+    assert viz.world.world_limits(model) == ((0.0, 8.0), (0.0, 5.0))
     assert viz.position(model.preys[0]) == tuple(map(float, model.preys[0].position))
     agents, points, names = viz.located(model)
     assert [a.unique_id for a in agents] == [a.unique_id for a in model.agents]
@@ -185,7 +185,7 @@ def test_the_world_component_has_the_portrayals_switches():
     model = ForagingModel(**_small())
     model.knowledge.targets.observe(0, 2.0, 3.0, 0)
     PORTRAYAL.switches["targets"][1].value = True
-    world = viz.make_world_component(PORTRAYAL)
+    world = viz.world.make_world_component(PORTRAYAL)
     _, rc = solara.render(world(model), handle_error=False)
     try:
         assert len(_points(_canvas(rc), "target")) == 1
@@ -226,13 +226,13 @@ def test_a_chart_has_a_point_per_collected_row_of_each_reporter():
 
 def test_collected_places_a_kept_last_row_at_its_step():
     model = SimpleNamespace(steps=7, datacollector=SimpleNamespace(model_vars={"A": [3]}))
-    steps, columns = viz.collected(model, ["A"])
+    steps, columns = viz.charts.collected(model, ["A"])
     assert steps.tolist() == [7] and columns == {"A": [3]}
 
 
 def test_the_trials_chart_fills_a_completed_trial_and_rings_one_that_hit_the_limit():
     frame = pd.DataFrame({"trial": [1, 2], "steps": [30, 50], "completed": [True, False]})
-    figure = ET.fromstring(viz.trials_svg({"improved": frame}, 50))
+    figure = ET.fromstring(viz.charts.trials_svg({"improved": frame}, 50))
     fills = [p.get("fill") for p in _marks(figure, "point")]
     assert fills[0] != "white" and fills[1] == "white"
 
@@ -245,16 +245,16 @@ def test_rule_weights_average_private_tables_and_are_uniform_for_a_state_not_met
     rules, learner = model.knowledge.rules, model.learner
     rule = next(r for r in range(1, len(rules)) if any(r in t for t in learner.tables))
     rows = [t[rule] for t in learner.tables if rule in t]
-    weights = viz.rule_weights(model, rules.keys[rule])
+    weights = viz.inspector.rule_weights(model, rules.keys[rule])
     assert weights == mean_action_weights(rows, learner.epsilon)
-    assert viz.rule_weights(model, 2**9 - 1) == [1 / 8] * 8
+    assert viz.inspector.rule_weights(model, 2**9 - 1) == [1 / 8] * 8
 
 
 def test_rules_frame_names_the_most_likely_action_from_one():
     model = ForagingModel(**_small())
     rule = model.knowledge.rules.lookup(0b10)
     model.knowledge.rules.q[rule][2] = 5.0  # action 3 is best
-    frame = viz.rules_frame(model)
+    frame = viz.inspector.rules_frame(model)
     row = frame[frame["rule"] == f"R{rule}"].iloc[0]
     assert row["state S"] == "010000000" and row["best action"] == "3"
     assert frame.loc[0, "best action"] == "any"
@@ -264,32 +264,34 @@ def test_targets_frame_numbers_the_targets_from_one():
     model = ForagingModel(**_small())
     model.knowledge.targets.observe(1, 2.0, 3.0, 4)
     expected = [{"target": 2, "x": 2.0, "y": 3.0, "moving m": 0, "seen at step": 4}]
-    assert viz.targets_frame(model).to_dict("records") == expected
-    assert viz.targets_frame(model, lambda m, key: f"patch {key}")["target"][0] == "patch 1"
+    assert viz.inspector.targets_frame(model).to_dict("records") == expected
+    assert (
+        viz.inspector.targets_frame(model, lambda m, key: f"patch {key}")["target"][0] == "patch 1"
+    )
 
 
 def test_expertise_and_sharing_are_drawn_only_for_the_algorithms_that_have_them():
     model = ForagingModel(**_small(max_trial_steps=20))
     while model.trial < 3:
         model.step()
-    figure = ET.fromstring(viz.sharing_svg(model))
+    figure = ET.fromstring(viz.inspector.sharing_svg(model))
     n = model.n_robots
     w = np.full((n, n), np.nan)
     for c in _marks(figure, "share"):
         w[int(c.get("data-i")) - 1, int(c.get("data-j")) - 1] = float(c.get("data-w"))
     expected = wss_weights(model.learner.expertise(model.trial), 0.5)
     np.testing.assert_array_equal(w, expected)
-    bars = ET.fromstring(f"<div>{viz.expertise_svg(model)}</div>")
+    bars = ET.fromstring(f"<div>{viz.inspector.expertise_svg(model)}</div>")
     assert len(_marks(bars, "bar")) == 2 * n  # expertise, then the team weights
-    assert viz.sharing_svg(ForagingModel(**_small(algorithm="conventional"))) is None
-    assert viz.expertise_svg(ForagingModel(**_small(algorithm="shared_table"))) is None
+    assert viz.inspector.sharing_svg(ForagingModel(**_small(algorithm="conventional"))) is None
+    assert viz.inspector.expertise_svg(ForagingModel(**_small(algorithm="shared_table"))) is None
 
 
 def test_a_large_teams_sharing_weights_are_one_picture_of_the_block_means():
     model = ForagingModel(**_small(n_robots=300, width=40, height=40, max_trial_steps=5))
     while model.trial < 2:
         model.step()
-    text = viz.sharing_svg(model)
+    text = viz.inspector.sharing_svg(model)
     assert len(text) < 200_000  # a rectangle per cell was 90,000 of them, about 19 MB
     figure = ET.fromstring(text)
     assert not _marks(figure, "share")
@@ -298,7 +300,7 @@ def test_a_large_teams_sharing_weights_are_one_picture_of_the_block_means():
     png = base64.b64decode(image.get("href").split(",", 1)[1])
     picture = matplotlib.image.imread(io.BytesIO(png))[..., :3]
     w = wss_weights(model.learner.expertise(model.trial), 0.5)
-    expected = viz.shares_picture(w, 234)
+    expected = viz.inspector.shares_picture(w, 234)
     assert picture.shape == (234, 234, 3) == expected.shape
     np.testing.assert_array_equal(np.round(picture * 255).astype(np.uint8), expected)
 
@@ -325,12 +327,13 @@ def test_a_y_axis_label_stays_clear_of_long_tick_labels():
 
 def test_shares_picture_shades_each_pixel_by_its_blocks_mean_weight():
     w = np.eye(4)
-    picture = viz.shares_picture(w, 2)  # blocks of 2 x 2 cells: 0.5 on the diagonal, 0 off
+    # blocks of 2 x 2 cells: 0.5 on the diagonal, 0 off
+    picture = viz.inspector.shares_picture(w, 2)
     blue, white = np.array([0x1F, 0x77, 0xB4]), np.array([255, 255, 255])
     shade = np.round(255 * (1 - np.sqrt(0.5)) + blue * np.sqrt(0.5)).astype(np.uint8)
     np.testing.assert_array_equal(picture[0, 0], shade)
     np.testing.assert_array_equal(picture[0, 1], white)
-    np.testing.assert_array_equal(viz.shares_picture(w, 4)[2, 2], blue)  # a cell a pixel
+    np.testing.assert_array_equal(viz.inspector.shares_picture(w, 4)[2, 2], blue)  # a cell a pixel
 
 
 def test_the_knowledge_download_loads_and_warm_starts_a_model(tmp_path):
@@ -338,7 +341,7 @@ def test_the_knowledge_download_loads_and_warm_starts_a_model(tmp_path):
     for _ in range(25):
         model.step()
     path = tmp_path / "k.json"
-    path.write_bytes(viz.knowledge_bytes(model))
+    path.write_bytes(viz.inspector.knowledge_bytes(model))
     assert SharedKnowledge.load(path).rules.q == model.knowledge.rules.q
     warm = ForagingModel(**_small(seed=4, knowledge=str(path)))
     assert warm.knowledge.rules.keys == model.knowledge.rules.keys
@@ -346,7 +349,7 @@ def test_the_knowledge_download_loads_and_warm_starts_a_model(tmp_path):
 
 def test_settings_frame_lists_every_parameter_of_the_table():
     model = ForagingModel(**_small())
-    frame = viz.settings_frame(model)
+    frame = viz.inspector.settings_frame(model)
     assert frame["parameter"].tolist() == list(ForagingModel.PARAMETERS)
     assert frame.set_index("parameter").loc["n_robots", "value"] == "4"
 
@@ -370,13 +373,14 @@ def test_an_app_model_turns_text_into_numbers_and_pickles_as_its_own_class():
 def test_a_step_waits_for_a_reader():
     model = AppForaging(**_small())
     stepped = threading.Event()
-    with viz.reading(model):
+    with viz.session.reading(model):
         worker = threading.Thread(target=lambda: (model.step(), stepped.set()))
         worker.start()
         assert not stepped.wait(0.3)
     assert stepped.wait(30)
     worker.join()
-    assert viz.reading(ForagingModel(**_small())).__enter__() is None  # a plain model: no lock
+    # a plain model: no lock
+    assert viz.session.reading(ForagingModel(**_small())).__enter__() is None
 
 
 @pytest.fixture
@@ -384,11 +388,11 @@ def page():
     comparison = viz.Comparison(PORTRAYAL, viz.Chart("pair", {"Delivered": "", "Carrying": ""}))
     inputs = {"seed": {"type": "InputText", "value": "5", "label": "seed"}, "n_robots": 4}
     pages = {
-        "World": [viz.make_world_component(PORTRAYAL), viz.TrialsChart],
-        "Knowledge": viz.inspector_components(),
+        "World": [viz.world.make_world_component(PORTRAYAL), viz.charts.TrialsChart],
+        "Knowledge": viz.inspector.inspector_components(),
         "Compare": comparison.components(),
     }
-    shown = viz.make_page(AppForaging, pages=pages, model_params=inputs, name="t")
+    shown = viz.session.make_page(AppForaging, pages=pages, model_params=inputs, name="t")
     model = solara.reactive(AppForaging(**_small()))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -401,7 +405,7 @@ def test_a_page_steps_resets_and_inspects_its_model(page):
     model, rc, _ = page
     assert rc.find(v.Checkbox, label="Use Threads").widget.v_model is True
     rc.find(v.Btn, children=["Step"]).widget.click()
-    viz.settle()
+    viz.live.settle()
     assert model.value.steps == 1
     assert _canvas(rc)["label"] == "world at step 1"
     assert [w.children for w in rc.find(v.Tab).widgets] == [["World"], ["Knowledge"], ["Compare"]]
@@ -411,7 +415,7 @@ def test_a_page_steps_resets_and_inspects_its_model(page):
     rc.find(v.Tabs).widget.v_model = 1
     for _ in range(20):
         model.value.step()
-    viz.settle()  # the rules chart follows the steps by itself
+    viz.live.settle()  # the rules chart follows the steps by itself
     figures = _figures(rc)
     (line,) = _marks(figures["Rules in the shared repository R"], "series")
     assert len(line.get("points").split()) == 21

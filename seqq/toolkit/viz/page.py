@@ -25,7 +25,7 @@ def model_page(
     world: str = "Arena",
     number: Callable[[Any, int], Any] = target_number,
 ) -> Callable:
-    """The page every seqq model's app shows (:func:`~seqq.toolkit.viz.make_page`).
+    """The page every seqq model's app shows (:func:`~seqq.toolkit.viz.session.make_page`).
 
     - ``world`` (default "Arena"): the world drawn as ``portrayal`` says, the ``charts`` and
       the execution time of every finished trial (Figure 6);
