@@ -7,13 +7,13 @@ Python and numpy: sensing (:mod:`seqq.sensing`), the behaviours database
 sharing (:mod:`seqq.sharing`), the algorithms (:mod:`seqq.learners`), K's guidance
 (:mod:`seqq.guidance`), the continuous arena (:mod:`seqq.arena`, :mod:`seqq.surround`),
 portable floating point (:mod:`seqq.fpmath`) and the parameter table (:mod:`seqq.params`);
-two helpers for packages built on it: names imported on first use (:mod:`seqq.lazy`) and
+two helpers for packages built on it: names imported on first use or moved (:mod:`seqq.lazy`) and
 letting a finished Mesa model go (:mod:`seqq.lifetime`).
 
 Mesa appears in the toolkit (:mod:`seqq.toolkit`, the pieces for your own models), in the
 experiment tooling (:mod:`seqq.experiments`: sweeps, reports, the reproduction, the command
-line) and in ``models/``. :mod:`seqq.batch` and :mod:`seqq.sweepfile` re-export the sweep
-names from their old place.
+line) and in ``models/``. :mod:`seqq.batch` and :mod:`seqq.sweepfile`, the sweep names' old
+place, still give them for one release, with a ``DeprecationWarning``.
 """
 
 __version__ = "0.1.0"

@@ -1,11 +1,20 @@
-"""Sweeps moved to :mod:`seqq.experiments.batch`; the names documented here still import."""
+"""Deprecated: sweeps moved to :mod:`seqq.experiments.batch`.
 
-from seqq.experiments.batch import (
-    SweepAbortedError,
-    dask_executor,
-    load_results,
-    plan_runs,
-    run_sweep,
+Each name below still imports from here for one release, with a ``DeprecationWarning``.
+"""
+
+from seqq.lazy import moved_names
+
+__getattr__ = moved_names(
+    __name__,
+    {
+        name: f"seqq.experiments.batch.{name}"
+        for name in (
+            "SweepAbortedError",
+            "dask_executor",
+            "load_results",
+            "plan_runs",
+            "run_sweep",
+        )
+    },
 )
-
-__all__ = ["SweepAbortedError", "dask_executor", "load_results", "plan_runs", "run_sweep"]

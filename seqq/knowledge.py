@@ -218,7 +218,7 @@ class SharedKnowledge:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> SharedKnowledge:
-        """Read a knowledge file; raises :class:`seqq.persist.KnowledgeFileError` on a bad file.
+        """Read a knowledge file; raises :class:`~seqq.knowledge_file.KnowledgeFileError` if bad.
 
         The whole file is validated (:func:`seqq.knowledge_file.read`) before anything is built.
         """

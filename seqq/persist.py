@@ -9,7 +9,8 @@ is in docs/knowledge-format.md.
 The file format itself (writing, reading, checking, and the records :class:`SavedKnowledge`,
 :class:`RunState`, :class:`KnowledgeFileError`) is :mod:`seqq.knowledge_file`, below
 :mod:`seqq.knowledge`, so that ``SharedKnowledge.save`` and ``SharedKnowledge.load`` can use
-it; its names are importable from here too. This module uses loaded knowledge:
+it (its names imported from here still work for one release, with a ``DeprecationWarning``).
+This module uses loaded knowledge:
 
 - :func:`load` and :func:`from_document` read a file or a parsed document into a
   :class:`~seqq.knowledge.SharedKnowledge`; :func:`snapshot` copies a live one as if saved
@@ -19,7 +20,8 @@ it; its names are importable from here too. This module uses loaded knowledge:
 - :func:`transfer` copies loaded knowledge into a new team's objects, with the team-size rule of
   :func:`assign_robots`.
 
-Mesa is not needed here: a model supplies its run state as a :class:`RunState`.
+Mesa is not needed here: a model supplies its run state as a
+:class:`~seqq.knowledge_file.RunState`.
 """
 
 from __future__ import annotations
@@ -31,44 +33,32 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from seqq.atomic import atomic_write
+from seqq import knowledge_file
 from seqq.fpmath import ordered_sum
 from seqq.knowledge import SharedKnowledge, Target
-from seqq.knowledge_file import (
-    FORMAT,
-    FORMAT_VERSION,
-    KnowledgeFileError,
-    RobotRecord,
-    RunState,
-    SavedKnowledge,
-    check,
-    document,
-    encode,
-    save,
-)
+from seqq.lazy import moved_names
 
 if TYPE_CHECKING:
     from seqq.learners import TeamLearner
 
 __all__ = [
-    "FORMAT",
-    "FORMAT_VERSION",
-    "KnowledgeFileError",
-    "RobotRecord",
-    "RunState",
-    "SavedKnowledge",
     "assign_robots",
-    "atomic_write",
-    "document",
-    "encode",
     "from_document",
     "load",
     "read_knowledge",
     "require_same",
-    "save",
     "snapshot",
     "transfer",
 ]
+
+#: The names of the file format that this module re-exported, now only at their homes.
+_FORMAT_NAMES = (
+    "FORMAT", "FORMAT_VERSION", "KnowledgeFileError", "RobotRecord", "RunState",
+    "SavedKnowledge", "document", "encode", "save",
+)  # fmt: skip
+_MOVED = {name: f"seqq.knowledge_file.{name}" for name in _FORMAT_NAMES}
+_MOVED["atomic_write"] = "seqq.atomic.atomic_write"
+__getattr__ = moved_names(__name__, _MOVED)
 
 
 def load(path: str | os.PathLike[str]) -> SharedKnowledge:
@@ -87,7 +77,7 @@ def from_document(doc: Any, source: str) -> SharedKnowledge:
     Raises:
         KnowledgeFileError: For the first problem found, naming ``source`` and the field.
     """
-    return SharedKnowledge.from_contents(check(doc, source))
+    return SharedKnowledge.from_contents(knowledge_file.check(doc, source))
 
 
 # -- using loaded knowledge ----------------------------------------------------------------
@@ -97,7 +87,7 @@ def snapshot(knowledge: SharedKnowledge) -> SharedKnowledge:
         source = knowledge.saved.source
     else:
         source = "the given SharedKnowledge"
-    doc = json.loads(encode(document(knowledge)))
+    doc = json.loads(knowledge_file.encode(knowledge_file.document(knowledge)))
     return from_document(doc, source)
 
 

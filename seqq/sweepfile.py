@@ -1,5 +1,14 @@
-"""Sweep files moved to :mod:`seqq.experiments.sweepfile`; ``load_sweep`` still imports here."""
+"""Deprecated: sweep files moved to :mod:`seqq.experiments.sweepfile`.
 
-from seqq.experiments.sweepfile import SweepFileError, SweepSpec, load_sweep
+Each name below still imports from here for one release, with a ``DeprecationWarning``.
+"""
 
-__all__ = ["SweepFileError", "SweepSpec", "load_sweep"]
+from seqq.lazy import moved_names
+
+__getattr__ = moved_names(
+    __name__,
+    {
+        name: f"seqq.experiments.sweepfile.{name}"
+        for name in ("SweepFileError", "SweepSpec", "load_sweep")
+    },
+)

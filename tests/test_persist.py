@@ -15,16 +15,11 @@ import pytest
 
 from models.pursuit import PursuitModel
 from seqq import __version__
+from seqq.atomic import atomic_write
 from seqq.experiments.cli import main
 from seqq.knowledge import SharedKnowledge
-from seqq.persist import (
-    FORMAT,
-    FORMAT_VERSION,
-    KnowledgeFileError,
-    assign_robots,
-    atomic_write,
-    load,
-)
+from seqq.knowledge_file import FORMAT, FORMAT_VERSION, KnowledgeFileError
+from seqq.persist import assign_robots, load
 
 SMALL = dict(n_trials=4, max_trial_steps=30)
 
@@ -104,14 +99,15 @@ def test_load_then_save_writes_the_same_file(tmp_path) -> None:
     assert first.read_bytes() == second.read_bytes()
 
 
-def test_the_file_format_is_importable_from_persist() -> None:
+def test_the_file_format_still_imports_from_persist_with_a_warning() -> None:
     from seqq import knowledge_file, persist
 
     for name in (
         "FORMAT", "FORMAT_VERSION", "KnowledgeFileError", "RobotRecord", "RunState",
         "SavedKnowledge", "document", "encode", "save",
     ):  # fmt: skip
-        assert getattr(persist, name) is getattr(knowledge_file, name), name
+        with pytest.warns(DeprecationWarning, match=f"use seqq.knowledge_file.{name}$"):
+            assert getattr(persist, name) is getattr(knowledge_file, name), name
     for name in persist.__all__:
         assert hasattr(persist, name), f"seqq.persist.__all__ names {name}, which is not there"
 

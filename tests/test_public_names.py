@@ -9,9 +9,7 @@ import pytest
 DOCUMENTED = [
     ("models.pursuit", ["PursuitModel", "Predator", "Prey", "PARAMETERS"]),
     ("models.foraging", ["ForagingModel", "Forager", "PARAMETERS"]),
-    ("seqq.batch", ["run_sweep", "load_results", "plan_runs", "dask_executor"]),
     ("seqq.experiments.batch", ["run_sweep", "load_results", "plan_runs", "dask_executor"]),
-    ("seqq.sweepfile", ["load_sweep"]),
     ("seqq.experiments.sweepfile", ["load_sweep", "SweepSpec"]),
     ("seqq.sensing", ["sector_bits", "sector_of", "bits_to_key"]),
     ("seqq.sharing", ["wss_weights", "wss_mix", "expertise", "team_weights"]),
@@ -19,6 +17,7 @@ DOCUMENTED = [
     ("seqq.learners", ["ALGORITHMS", "TeamLearner", "settings_for"]),
     ("seqq.fpmath", ["sin", "cos", "atan2", "ordered_sum"]),
     ("seqq.toolkit", ["LearningModel", "LearningRobot", "moore_bits", "sector_key"]),
+    ("seqq.toolkit.viz", ["Portrayal", "Chart", "Comparison", "AppModel", "model_page"]),
     ("seqq.experiments.cli", ["main", "UsageError"]),
 ]
 
@@ -35,6 +34,21 @@ def test_every_public_name_is_defined() -> None:
         imported = importlib.import_module(module)
         for name in getattr(imported, "__all__", []):
             assert hasattr(imported, name), f"{module}.__all__ names {name}, which is not there"
+
+
+def test_the_viz_package_names_what_the_apps_use() -> None:
+    """``seqq.toolkit.viz`` exports the pieces an app's ``app.py`` uses, and no others."""
+    import re
+    from pathlib import Path
+
+    from seqq.toolkit import viz
+
+    root = Path(__file__).resolve().parents[1]
+    used = set()
+    for app in ("models/pursuit/app.py", "models/foraging/app.py"):
+        used |= set(re.findall(r"\bviz\.(\w+)", (root / app).read_text()))
+    assert used == set(viz.__all__)
+    assert not set(viz._MOVED) & set(viz.__all__)
 
 
 def test_knowledge_loads_through_its_documented_method(tmp_path) -> None:

@@ -28,7 +28,7 @@ from mesa.experimental.continuous_space import ContinuousSpace
 
 from models.pursuit.agents import Predator, Prey
 from models.pursuit.fast import MODES, CompiledSteps, FastEngine, FastPredator, FastPrey
-from seqq import persist
+from seqq import knowledge_file, persist
 from seqq.arena import Arena, max_random_packing
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS
@@ -550,7 +550,7 @@ class PursuitModel(CompiledSteps, LearningModel):
         return loaded
 
     @staticmethod
-    def _check_resume(p: dict[str, Any], saved: persist.SavedKnowledge) -> None:
+    def _check_resume(p: dict[str, Any], saved: knowledge_file.SavedKnowledge) -> None:
         run = saved.run
         source = saved.source
         if run is None:
@@ -598,13 +598,13 @@ class PursuitModel(CompiledSteps, LearningModel):
                 f"[0, {p['width']:g}] x [0, {p['height']:g}]"
             )
 
-    def run_state(self) -> persist.RunState | None:
+    def run_state(self) -> knowledge_file.RunState | None:
         """The state a resumed run needs, at a trial boundary; None elsewhere."""
         if not self.at_trial_boundary:
             return None
         trials = self.datacollector.tables["trials"]
         version, internal, gauss = self.random.getstate()
-        return persist.RunState(
+        return knowledge_file.RunState(
             trial=self.trial,
             trial_step=self.trial_step,
             trials_done=self.trials_done,
@@ -622,7 +622,7 @@ class PursuitModel(CompiledSteps, LearningModel):
             trials={c: [_plain(v) for v in trials[c]] for c in TRIAL_COLUMNS},
         )
 
-    def _resume(self, run: persist.RunState) -> None:
+    def _resume(self, run: knowledge_file.RunState) -> None:
         """Put the model where ``run`` stood, at the end of trial ``run.trial``."""
         arena = self.arena
         arena.clear()

@@ -17,7 +17,7 @@ import solara
 from matplotlib.ticker import MaxNLocator
 from mesa.visualization.utils import update_counter
 
-from seqq import persist
+from seqq import knowledge_file
 from seqq.sensing import key_to_bits
 from seqq.sharing import wss_weights
 from seqq.toolkit.viz.charts import Chart, make_chart_component
@@ -253,7 +253,7 @@ def knowledge_bytes(model: Any) -> bytes:
     Load it with ``SharedKnowledge.load`` or pass its path as the model's ``knowledge=``.
     """
     with reading(model):
-        return persist.encode(persist.document(model.knowledge)).encode()
+        return knowledge_file.encode(knowledge_file.document(model.knowledge)).encode()
 
 
 def _shown(value: Any) -> str:
