@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib
-import warnings
 
 import pytest
 
@@ -68,15 +67,20 @@ def test_names_that_never_were_raise_attribute_error() -> None:
             importlib.import_module(module).nope  # noqa: B018
 
 
-def test_the_current_names_do_not_warn() -> None:
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        from seqq.experiments.batch import Results, load_results, run_sweep  # noqa: F401
-        from seqq.persist import load, read_knowledge  # noqa: F401
-        from seqq.toolkit.viz import AppModel, Chart, Portrayal, model_page  # noqa: F401
+def test_the_current_names_and_the_apps_do_not_warn() -> None:
+    """In a fresh process, so that the apps' imports run here: none uses a moved name."""
+    import subprocess
+    import sys
 
-        importlib.import_module("models.pursuit.app")
-        importlib.import_module("models.foraging.app")
+    code = (
+        "from seqq.experiments.batch import Results, load_results, run_sweep\n"
+        "from seqq.persist import load, read_knowledge\n"
+        "from seqq.toolkit.viz import AppModel, Chart, Portrayal, model_page\n"
+        "import models.pursuit.app, models.foraging.app, seqq.experiments.report\n"
+    )
+    # an error for a DeprecationWarning whose message starts with "seqq.": moved_names' own
+    flags = ["-W", "error:seqq.:DeprecationWarning"]
+    subprocess.run([sys.executable, *flags, "-c", code], check=True, capture_output=True)
 
 
 def test_a_deprecated_scan_reads_what_load_results_reads(tmp_path) -> None:
