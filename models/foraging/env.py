@@ -4,8 +4,9 @@
     env = parallel_env(n_robots=10)
     observations, infos = env.reset(seed=1)
 
-Agents ``robot_0 .. robot_{n-1}``; observation ``MultiBinary(9)`` (food in the 8 Moore
-directions, or the nest's direction when carrying, and the carrying bit); action
+Agents ``robot_0 .. robot_{n-1}``; observation ``Box(0, 1, (9,), int8)`` (food in the 8 Moore
+directions, or the nest's direction when carrying, and the carrying bit; ``MultiBinary(9)``
+with ``obs_space="multibinary"``); action
 ``Discrete(8)``, the moves; reward: the model's (approach, pick-up, delivery); termination when
 all the food is home, truncation at ``max_trial_steps``. See :mod:`seqq.toolkit.env`.
 """

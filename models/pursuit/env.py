@@ -6,10 +6,11 @@
 
 - **Agents**: ``predator_0 .. predator_{n-1}``. The preys are part of the environment: they
   flee by the model's rule, with the model's random numbers.
-- **Observation**: the predator's sector state, ``MultiBinary(n_sectors)``: bit k is set when
+- **Observation**: the predator's sector state, ``Box(0, 1, (n_sectors,), int8)`` (or
+  ``MultiBinary(n_sectors)`` with ``obs_space="multibinary"``, the same bits): bit k is set when
   a free prey lies in sector k within the sensing radius (sectors from the heading, or from
-  the x axis with ``frame="world"``). With ``observe_target=True`` it is
-  ``MultiBinary(2 * n_sectors)``: then bit ``n_sectors + k`` is set when the predator senses
+  the x axis with ``frame="world"``). With ``observe_target=True`` it has ``2 * n_sectors``
+  bits: then bit ``n_sectors + k`` is set when the predator senses
   no prey and K holds a target it would head for (the least-claimed, the nearest, as the
   model's guidance picks it, predator after predator) whose stored position lies in sector k.
   K records every sighting as in the model (under an algorithm that uses K).
@@ -38,31 +39,35 @@ from models.pursuit.agents import Predator
 from models.pursuit.model import PursuitModel
 from seqq.params import Param
 from seqq.sensing import sector_of
-from seqq.toolkit.env import ModelParallelEnv, constructors
+from seqq.toolkit.env import OPTIONS as ENV_OPTIONS
+from seqq.toolkit.env import ModelParallelEnv, bits_space, constructors
 
 __all__ = ["OPTIONS", "PursuitParallelEnv", "draw_arena", "env", "parallel_env"]
 
 _BIG = 1e9
 
-#: The environment's own options, besides the model's parameters.
+#: The environment's own options, besides the model's parameters (``obs_space`` too).
 OPTIONS: dict[str, Param] = {
-    p.name: p
-    for p in [
-        Param(
-            "observe_target",
-            bool,
-            False,
-            "also observe the sector of the target of K the predator would head for",
-        ),
-        Param(
-            "team_reward",
-            float,
-            0.0,
-            "reward every predator gets for each prey surrounded in the step",
-            low=-_BIG,
-            high=_BIG,
-        ),
-    ]
+    **ENV_OPTIONS,
+    **{
+        p.name: p
+        for p in [
+            Param(
+                "observe_target",
+                bool,
+                False,
+                "also observe the sector of the target of K the predator would head for",
+            ),
+            Param(
+                "team_reward",
+                float,
+                0.0,
+                "reward every predator gets for each prey surrounded in the step",
+                low=-_BIG,
+                high=_BIG,
+            ),
+        ]
+    },
 }
 
 
@@ -72,6 +77,8 @@ class PursuitParallelEnv(ModelParallelEnv):
     Args:
         model_cls: :class:`~models.pursuit.model.PursuitModel` (or a subclass).
         render_mode: None or ``"rgb_array"`` (:func:`draw_arena`).
+        obs_space: ``"box"`` (default): ``Box(0, 1, (n,), int8)``; ``"multibinary"``:
+            ``MultiBinary(n)``, the same bits.
         observe_target: Add the sector of K's target to the observation (default False).
         team_reward: Reward every predator gets for each prey surrounded in a step (default 0).
         **params: The model's parameters, except ``seed`` and ``n_trials``.
@@ -82,9 +89,9 @@ class PursuitParallelEnv(ModelParallelEnv):
     RENDER_MODES = ("rgb_array",)
 
     def make_observation_space(self, model: PursuitModel) -> spaces.Space:
-        """``MultiBinary(n_sectors)``; ``MultiBinary(2 * n_sectors)`` with ``observe_target``."""
+        """``n_sectors`` bits, ``2 * n_sectors`` with ``observe_target`` (:func:`bits_space`)."""
         self._width = model.n_sectors * (2 if self.options["observe_target"] else 1)
-        return spaces.MultiBinary(self._width)
+        return bits_space(self._width, self.options["obs_space"])
 
     def observe(self, model: PursuitModel) -> np.ndarray:
         """The observations at the start of an episode."""

@@ -9,7 +9,10 @@ By default (the hooks below, as ``models/foraging/env.py`` uses them):
 
 - **Agents**: ``robot_0 .. robot_{n-1}``, the model's robots in the order they act.
 - **Observation**: the robot's state bits (:meth:`~seqq.toolkit.robot.LearningRobot.observe`),
-  ``MultiBinary(n_state_bits)``, bit k at index k (a key with more bits is an error).
+  bit k at index k, as int8 in ``Box(0, 1, (n_state_bits,), int8)``, the space most wrappers
+  (SuperSuit's among them) expect; ``obs_space="multibinary"`` declares the same bits as
+  ``MultiBinary(n_state_bits)`` (a key with more bits is an error). Observing may
+  record targets in K, as it does in the model.
 - **Action**: ``Discrete(n_actions)``.
 - **Reward**: the robot's own :meth:`~seqq.toolkit.robot.LearningRobot.reward`.
 - **Termination**: when the model's :meth:`~seqq.toolkit.model.LearningModel.trial_done` says
@@ -52,10 +55,30 @@ from seqq.mesa_compat import count_steps
 from seqq.params import Param, check_values
 from seqq.toolkit.model import LearningModel
 
-__all__ = ["ModelParallelEnv", "constructors"]
+__all__ = ["OPTIONS", "ModelParallelEnv", "bits_space", "constructors"]
 
 #: Parameters the environment sets itself.
 ENV_SET = ("seed", "n_trials")
+#: Values of the ``obs_space`` option.
+OBS_SPACES = ("box", "multibinary")
+
+#: The options every model's environment has, besides the model's parameters.
+OPTIONS: dict[str, Param] = {
+    "obs_space": Param(
+        "obs_space",
+        str,
+        "box",
+        "the observations' space: Box(0, 1, (n,), int8), or MultiBinary(n) (the same bits)",
+        choices=OBS_SPACES,
+    ),
+}
+
+
+def bits_space(n: int, kind: str) -> spaces.Space:
+    """The space of ``n`` observation bits: ``Box(0, 1, (n,), int8)`` or ``MultiBinary(n)``."""
+    if kind == "multibinary":
+        return spaces.MultiBinary(n)
+    return spaces.Box(0, 1, (n,), np.int8)
 
 
 class ModelParallelEnv(ParallelEnv):
@@ -77,8 +100,9 @@ class ModelParallelEnv(ParallelEnv):
     metadata: ClassVar[dict[str, Any]] = {"render_modes": [], "is_parallelizable": True}
     #: Agent ``k`` is named ``f"{AGENT_NAME}_{k}"``.
     AGENT_NAME: ClassVar[str] = "robot"
-    #: The environment's own parameters (not the model's), checked like the model's.
-    OPTIONS: ClassVar[dict[str, Param]] = {}
+    #: The environment's own parameters (not the model's), checked like the model's; a
+    #: subclass adds its own to :data:`OPTIONS` (``{**OPTIONS, ...}``).
+    OPTIONS: ClassVar[dict[str, Param]] = OPTIONS
     #: The values of ``render_mode`` that :meth:`render` serves (with :meth:`draw`).
     RENDER_MODES: ClassVar[tuple[str, ...]] = ()
 
@@ -124,8 +148,9 @@ class ModelParallelEnv(ParallelEnv):
 
     # -- the hooks -------------------------------------------------------------------------
     def make_observation_space(self, model: LearningModel) -> spaces.Space:
-        """The observation space, built once: ``MultiBinary(n_state_bits)`` by default."""
-        return spaces.MultiBinary(model.knowledge.rules.n_sectors)
+        """The observation space, built once: the state bits (:func:`bits_space`)."""
+        self._width = model.knowledge.rules.n_sectors
+        return bits_space(self._width, self.options["obs_space"])
 
     def observe(self, model: LearningModel) -> np.ndarray:
         """Every agent's observation, row ``k`` for agent ``k`` (a new array each call).
@@ -135,7 +160,7 @@ class ModelParallelEnv(ParallelEnv):
         keys = np.fromiter(
             (robot.observe() for robot in model.robots), np.int64, len(model.robots)
         )
-        n = self._observation_space.n
+        n = self._width
         if keys.size and (keys.min() < 0 or keys.max() >> n):
             bad = int(keys[(keys < 0) | (keys >> n > 0)][0])
             raise ValueError(
@@ -185,8 +210,14 @@ class ModelParallelEnv(ParallelEnv):
         return dict(zip(names, self.observe(model), strict=True)), {a: {} for a in names}
 
     def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
-        """Every live agent performs its action, in index order; one model step passes."""
+        """Every live agent performs its action, in index order; one model step passes.
+
+        After the episode's end, a step without actions returns empty dicts (as PettingZoo's
+        own conversions do; SuperSuit's ``black_death`` steps so once more).
+        """
         model = self.model
+        if model is not None and not self.agents and not actions:
+            return {}, {}, {}, {}, {}
         if model is None or not self.agents:
             raise RuntimeError("step() before reset(), or after the episode ended")
         names = self.possible_agents

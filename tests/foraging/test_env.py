@@ -9,6 +9,7 @@ import pytest
 
 pettingzoo = pytest.importorskip("pettingzoo", reason="needs the marl extra")
 
+from gymnasium import spaces  # noqa: E402
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test  # noqa: E402
 
 from models.foraging.env import env, parallel_env  # noqa: E402
@@ -42,7 +43,10 @@ def test_spaces_are_cached_and_sized_by_the_model() -> None:
     e = parallel_env(n_robots=4)
     assert e.possible_agents == ["robot_0", "robot_1", "robot_2", "robot_3"]
     assert e.observation_space("robot_0") is e.observation_space("robot_0")
-    assert e.observation_space("robot_0").n == 9 and e.action_space("robot_3").n == 8
+    assert e.observation_space("robot_0") == spaces.Box(0, 1, (9,), np.int8)
+    assert e.action_space("robot_3").n == 8
+    multi = parallel_env(n_robots=4, obs_space="multibinary")
+    assert multi.observation_space("robot_0") == spaces.MultiBinary(9)
 
 
 def test_random_episodes_keep_the_models_invariants() -> None:

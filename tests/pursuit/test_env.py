@@ -11,6 +11,7 @@ import pytest
 
 pettingzoo = pytest.importorskip("pettingzoo", reason="needs the marl extra")
 
+from gymnasium import spaces  # noqa: E402
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test  # noqa: E402
 
 from models.pursuit.env import env, parallel_env  # noqa: E402
@@ -29,10 +30,11 @@ PARAMETER_SETS = [
     {"n_predators": 24, "n_preys": 2, "width": 6.0, "height": 6.0, "team_reward": 0.5},
     {"observe_target": True, "target_ttl": 5, "n_preys": 6, "max_trial_steps": 150},
     {"observe_target": True, "guide_limit": 2, "max_trial_steps": 100},
+    {"obs_space": "multibinary", "n_preys": 3, "max_trial_steps": 80},
 ]
 IDS = [
     "paper", "six-world", "hull-target", "conventional-team", "small-arena", "target-ttl",
-    "guide-limit",
+    "guide-limit", "multibinary",
 ]  # fmt: skip
 
 
@@ -61,10 +63,16 @@ def test_agents_spaces_and_options() -> None:
     assert e.possible_agents == ["predator_0", "predator_1", "predator_2"]
     assert e.observation_space("predator_0") is e.observation_space("predator_2")
     assert e.action_space("predator_0") is e.action_space("predator_1")
-    assert e.observation_space("predator_0").n == 6 and e.action_space("predator_0").n == 6
+    assert e.observation_space("predator_0") == spaces.Box(0, 1, (6,), np.int8)
+    assert e.action_space("predator_0").n == 6
     assert e.metadata["name"] == "pursuit_v0"
     wide = parallel_env(n_predators=3, observe_target=True)
-    assert wide.observation_space("predator_0").n == 16
+    assert wide.observation_space("predator_0").shape == (16,)
+    multi = parallel_env(n_predators=3, observe_target=True, obs_space="multibinary")
+    assert multi.observation_space("predator_0") == spaces.MultiBinary(16)
+    a, _ = wide.reset(seed=4)
+    b, _ = multi.reset(seed=4)
+    assert all(np.array_equal(a[k], b[k]) and b[k] in multi.observation_space(k) for k in a)
     observations, _ = wide.reset(seed=0)
     assert all(obs.shape == (16,) and obs.dtype == np.int8 for obs in observations.values())
 
@@ -228,6 +236,10 @@ def test_bad_input_is_one_clear_error() -> None:
     with pytest.raises(TypeError, match=r"observe_target must be True or False, actual value: 1"):
         parallel_env(observe_target=1)
     with pytest.raises(
+        ValueError, match=r"^obs_space must be one of 'box', 'multibinary', actual value: 'bits'$"
+    ):
+        parallel_env(obs_space="bits")
+    with pytest.raises(
         ValueError, match=r"n_sectors must be an integer in \[2, 16\], actual value: 1"
     ):
         parallel_env(n_sectors=1)
@@ -259,7 +271,7 @@ def test_the_docs_python_runs_as_written(capsys: pytest.CaptureFixture) -> None:
     for block in blocks:
         exec(compile(block, "docs/pettingzoo.md", "exec"), space)
     out = capsys.readouterr().out
-    assert "predator_0" in out and "MultiBinary(8)" in out
+    assert "predator_0" in out and "Box(0, 1, (8,), int8)" in out
 
 
 def test_the_benchmark_runs_in_its_quick_mode() -> None:
