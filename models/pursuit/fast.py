@@ -30,6 +30,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import time
 from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
@@ -75,17 +76,7 @@ class FastEngine:
         model: The model being built; its parameters, arena and space exist already.
     """
 
-    #: Whether this process has looked whether the kernel must be compiled (once is enough).
-    compile_checked = False
-
     def __init__(self, model: PursuitModel) -> None:
-        if not FastEngine.compile_checked:
-            FastEngine.compile_checked = True
-            if kernel_cached() is False:
-                _log.warning(
-                    "seqq: compiling the fast engine's kernel, once per machine (20-40 s; "
-                    "`make install` or `python -m models.pursuit.warmup` does it ahead)"
-                )
         p = model.params
         arena = model._arena
         n_pred, n_prey = model.n_predators, model.n_preys
@@ -384,8 +375,12 @@ class FastEngine:
         self.cnt[kernel.C_STEPS] = steps_before
         self.out = out = np.empty((len(u), kernel.N_OUT))
         total = 0
+        if kernel.run_steps not in _LOOKED_AT:
+            before_first_call(kernel.run_steps, "step of the model")
         while True:
             done, status = kernel.run_steps(u[total:], *self.world(), out[total:])
+            if _COMPILING:
+                after_call()
             total += done
             if status != kernel.ST_GROW:
                 return total, status
@@ -428,9 +423,13 @@ class FastEngine:
         else:
             actions, u = _NO_ACTIONS, _NO_UNIFORMS
             self.cnt[kernel.C_STEPS] = model.steps
+        if kernel.env_step not in _LOOKED_AT:
+            before_first_call(kernel.env_step, "step of the environment")
         kernel.env_step(
             actions, u, rewards, obs, team_reward, with_target, play, *self.world()
         )  # fmt: skip
+        if _COMPILING:
+            after_call()
         model.trial_step = int(self.cnt[kernel.C_TRIAL_STEP])
 
     def modes(self, rows: np.ndarray) -> np.ndarray:
@@ -521,13 +520,57 @@ class ArrayTables:
         self.engine.rule_q[rule] = values
 
 
-def kernel_cached() -> bool | None:
-    """True when numba's cache on disk holds the compiled kernel; None when that is unknown."""
+def kernel_cached(function: Any = None) -> bool | None:
+    """True when numba's cache on disk holds ``function`` compiled; None when that is unknown.
+
+    Args:
+        function: A compiled entry point of :mod:`models.pursuit.kernel` (default
+            :func:`~models.pursuit.kernel.run_steps`).
+    """
+    function = kernel.run_steps if function is None else function
     try:
-        index = kernel.run_steps._cache._cache_file._index_path  # numba's per-function index
+        index = function._cache._cache_file._index_path  # numba's per-function index
     except AttributeError:
         return None
     return os.path.exists(index)
+
+
+#: The entry points whose first call in this process has been looked at.
+_LOOKED_AT: set[Any] = set()
+#: Entry points being compiled now: when the compile started, and what it is.
+_COMPILING: dict[Any, tuple[float, str]] = {}
+
+
+def before_first_call(function: Any, what: str) -> None:
+    """Before the first call of ``function`` in this process: warn if that call compiles it.
+
+    It compiles when it is not compiled in this process yet and numba's cache on disk does not
+    hold it (:func:`kernel_cached`); nothing is said for a function loaded from the cache, nor
+    on later calls. The caller calls :func:`after_call` after the call, which then gives the
+    seconds the compile took.
+    """
+    if function in _LOOKED_AT:
+        return
+    _LOOKED_AT.add(function)
+    if function.signatures or kernel_cached(function) is not False:
+        return
+    _log.warning(
+        "seqq: compiling the fast engine's %s (numba), once per machine; "
+        "`python -m models.pursuit.warmup` does it ahead",
+        what,
+    )
+    _COMPILING[function] = (time.perf_counter(), what)
+
+
+def after_call() -> None:
+    """After a call announced by :func:`before_first_call`: how long the compile took."""
+    for function, (start, what) in list(_COMPILING.items()):
+        del _COMPILING[function]
+        _log.warning(
+            "seqq: the fast engine's %s compiled in %.0f s (cached on disk now)",
+            what,
+            time.perf_counter() - start,
+        )
 
 
 #: Up to this many entries, ``FastEngine.seen`` has room for every prey in every row.

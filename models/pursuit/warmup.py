@@ -1,11 +1,13 @@
-"""Compile the pursuit model's kernel ahead: ``python -m models.pursuit.warmup``.
+"""Compile the pursuit model's kernels ahead: ``python -m models.pursuit.warmup``.
 
-``make install`` runs it, so that the first run of the fast engine does not wait 20-40 s for
-the compiler; numba caches the result on disk, and with a warm cache this takes a second.
+``make install`` runs it, so that a first run does not wait for the compiler: the model's step
+(``engine="fast"``) and, when PettingZoo is installed, the environment's step. numba caches
+them on disk; with a warm cache this takes a few seconds.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import time
 
 from models.pursuit.model import PursuitModel
@@ -14,14 +16,20 @@ __all__ = ["warm_up"]
 
 
 def warm_up() -> float:
-    """Compile the kernel now (numba caches it on disk); returns the seconds it took."""
+    """Compile the kernels now (numba caches them on disk); returns the seconds it took."""
     start = time.perf_counter()
     for algorithm in ("improved", "conventional"):
         model = PursuitModel(engine="fast", algorithm=algorithm, seed=0, n_trials=1)
         model.advance(3)
         model.step()
+    if importlib.util.find_spec("pettingzoo") is not None:
+        from models.pursuit.env import parallel_env
+
+        env = parallel_env(n_predators=2, n_preys=1)
+        env.reset(seed=0)
+        env.step(dict.fromkeys(env.agents, 0))
     return time.perf_counter() - start
 
 
 if __name__ == "__main__":
-    print(f"seqq: the fast engine's kernel is ready ({warm_up():.1f} s)")
+    print(f"seqq: the fast engine's kernels are ready ({warm_up():.1f} s)")

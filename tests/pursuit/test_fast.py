@@ -5,8 +5,12 @@ from __future__ import annotations
 import logging
 import math
 import pickle
+import re
+import subprocess
+import sys
 
 import mesa
+import numba
 import numpy as np
 import pandas as pd
 import pytest
@@ -297,18 +301,49 @@ def test_auto_engine_is_fast_unless_a_step_method_changed(monkeypatch, pytestcon
         PursuitModel(seed=1, engine="fast")
 
 
-def test_a_first_compile_is_announced_once(monkeypatch, caplog) -> None:
+def test_a_compile_is_announced_with_its_time_and_only_then(monkeypatch, caplog) -> None:
     PursuitModel(engine="fast", seed=1).step()
     assert fast.kernel_cached() is True  # numba's cache layout is still the one we read
-    monkeypatch.setattr(fast, "kernel_cached", lambda: False)
-    monkeypatch.setattr(fast.FastEngine, "compile_checked", False)
+    assert fast.kernel_cached(kernel.env_step) in (True, False)
+    fresh = numba.njit(lambda x: x + 1)  # not compiled yet
+    monkeypatch.setattr(fast, "kernel_cached", lambda function=None: False)
+    monkeypatch.setattr(fast, "_LOOKED_AT", set())
     with caplog.at_level(logging.WARNING, logger="seqq"):
-        PursuitModel(engine="fast", seed=1)
-        PursuitModel(engine="fast", seed=2)
-        PursuitModel(engine="mesa", seed=3)
-    assert [r.getMessage()[:38] for r in caplog.records] == [
-        "seqq: compiling the fast engine's kern"
-    ]
+        PursuitModel(engine="fast", seed=2).step()  # compiled in this process: nothing said
+        for _ in range(2):
+            fast.before_first_call(fresh, "test function")
+            fresh(1)
+            fast.after_call()
+    messages = [r.getMessage() for r in caplog.records]
+    assert len(messages) == 2
+    assert messages[0].startswith("seqq: compiling the fast engine's test function (numba)")
+    assert re.fullmatch(
+        r"seqq: the fast engine's test function compiled in \d+ s \(cached on disk now\)",
+        messages[1],
+    )
+
+
+def test_no_compile_warning_for_an_environment_user_with_its_step_cached() -> None:
+    """The environment's step compiles alone: the model's step being uncached says nothing."""
+    pytest.importorskip("pettingzoo", reason="needs the marl extra")
+    from models.pursuit.env import parallel_env
+
+    e = parallel_env()
+    e.reset(seed=1)
+    e.step(dict.fromkeys(e.agents, 0))
+    assert fast.kernel_cached(kernel.env_step) is True
+    script = (
+        "import logging; logging.basicConfig()\n"
+        "import models.pursuit.fast as fast, models.pursuit.kernel as kernel\n"
+        "fast.kernel_cached = lambda f=None: f is kernel.env_step\n"
+        "from models.pursuit.env import parallel_env\n"
+        "e = parallel_env(); e.reset(seed=1); e.step(dict.fromkeys(e.agents, 0))\n"
+        "print('stepped')\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=600, check=True
+    )
+    assert "stepped" in done.stdout and "compil" not in done.stderr
 
 
 def test_bad_engine_is_refused() -> None:
