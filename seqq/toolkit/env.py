@@ -47,7 +47,7 @@ try:
     from pettingzoo.utils import parallel_to_aec
 except ImportError:  # pragma: no cover - depends on the environment
     raise ImportError(
-        'seqq.toolkit.env needs PettingZoo 1.28 or later: pip install "seqq[marl]"'
+        'seqq.toolkit.env needs PettingZoo 1.26 or later: pip install "seqq[marl]"'
     ) from None
 
 from seqq.lifetime import release_model

@@ -16,6 +16,12 @@ from models.foraging.env import env, parallel_env  # noqa: E402
 from tests.foraging.test_model import check_invariants  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
+#: PettingZoo 1.28's parallel_seed_test compares whole episodes and the reset outputs; the
+#: environments also run on 1.26 and 1.27, whose API tests the other tests run.
+NEEDS_128 = pytest.mark.skipif(
+    tuple(int(v) for v in pettingzoo.__version__.split(".")[:2]) < (1, 28),
+    reason="parallel_seed_test as PettingZoo 1.28 has it",
+)
 
 PARAMETER_SETS = [
     {},
@@ -30,6 +36,7 @@ def test_pettingzoo_parallel_api(params: dict) -> None:
 
 
 @pytest.mark.parametrize("params", PARAMETER_SETS)
+@NEEDS_128
 def test_pettingzoo_seed_test(params: dict) -> None:
     parallel_seed_test(lambda: parallel_env(**params), num_cycles=500)
 

@@ -18,6 +18,12 @@ from models.pursuit.env import env, parallel_env  # noqa: E402
 from seqq.sensing import sector_of  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
+#: PettingZoo 1.28's parallel_seed_test compares whole episodes and the reset outputs; the
+#: environments also run on 1.26 and 1.27, whose API tests the other tests run.
+NEEDS_128 = pytest.mark.skipif(
+    tuple(int(v) for v in pettingzoo.__version__.split(".")[:2]) < (1, 28),
+    reason="parallel_seed_test as PettingZoo 1.28 has it",
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 TOL = 1e-9
@@ -49,6 +55,7 @@ def test_pettingzoo_parallel_api(params: dict) -> None:
 
 
 @pytest.mark.parametrize("params", PARAMETER_SETS, ids=IDS)
+@NEEDS_128
 def test_pettingzoo_seed_test(params: dict) -> None:
     parallel_seed_test(lambda: parallel_env(**params), num_cycles=300)
 
