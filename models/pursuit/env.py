@@ -30,7 +30,7 @@ See :mod:`seqq.toolkit.env` for the adapter.
 from __future__ import annotations
 
 import math
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -42,7 +42,7 @@ from seqq.sensing import sector_of
 from seqq.toolkit.env import OPTIONS as ENV_OPTIONS
 from seqq.toolkit.env import ModelParallelEnv, bits_space, constructors
 
-__all__ = ["OPTIONS", "PursuitParallelEnv", "draw_arena", "env", "parallel_env"]
+__all__ = ["OPTIONS", "PursuitParallelEnv", "draw_arena", "env", "parallel_env", "vector_env"]
 
 _BIG = 1e9
 
@@ -125,6 +125,23 @@ class PursuitParallelEnv(ModelParallelEnv):
 
 
 parallel_env, env = constructors(PursuitModel, PursuitParallelEnv)
+
+
+def vector_env(num_envs: int, **params: Any) -> Any:
+    """``num_envs`` copies of ``parallel_env(**params)``, stepped in one compiled call.
+
+    A :class:`models.pursuit.vector.PursuitVectorEnv`: one row per predator of every copy,
+    automatic reset, copy ``i`` seeded ``seed + i``, each copy bit for bit the episodes of
+    ``parallel_env(**params)``.
+
+    Args:
+        num_envs: How many copies (at least 1).
+        **params: ``parallel_env``'s parameters and options, and ``num_threads`` (numba
+            threads; default None, numba's setting).
+    """
+    from models.pursuit.vector import PursuitVectorEnv
+
+    return PursuitVectorEnv(num_envs, **params)
 
 
 # -- the step with the actions injected, by the Mesa agents' Python methods ------------------

@@ -59,9 +59,11 @@ _SPLIT = 134217729.0  # 2 ** 27 + 1, Veltkamp's splitter
 def _drop_stale_cache() -> None:
     """Delete the compiled cache when this module, or a module it compiles in, changed since.
 
-    Those are :mod:`seqq.sensing` and :mod:`seqq.fpmath`. numba checks only the source file of
-    the function it caches. The kernel compiles the sensing primitives and the portable sine,
-    cosine and arctangent into itself, so their files must count for its functions; and it
+    Those are :mod:`seqq.sensing` and :mod:`seqq.fpmath`; and the cache of
+    :mod:`models.pursuit.vector_kernel`, which compiles this module's functions into its own.
+    numba checks only the source file of the function it caches. The kernel compiles the
+    sensing primitives and the portable sine, cosine and arctangent into itself, so their
+    files must count for its functions; and it
     compiles them with its own bindings (:func:`_compile_from`), cached beside their source as
     ``sensing.*`` and ``fpmath.*``, so this file must count for theirs.
     """
@@ -82,6 +84,7 @@ def _drop_stale_cache() -> None:
             (folder, "kernel.*.nb[ic]"),
             (theirs, "sensing.*.nb[ic]"),
             (theirs, "fpmath.*.nb[ic]"),
+            (folder, "vector_kernel.*.nb[ic]"),  # compiled with this module's functions
         ):
             for path in where.glob(pattern):
                 path.unlink()
@@ -1067,12 +1070,21 @@ def observe(world, i, record, goal, keep):
 
 @_jit
 def sense(world, i):
-    """``Predator.sense``: steps (3.1)-(3.3)."""
+    """``Predator.sense``: steps (3.1)-(3.3): :func:`perceive`, then the rule looked up in R."""
+    w = _deref(world)
+    perceive(world, i)
+    w.robot_ints[i, R_RULE] = lookup(
+        w.rule_index, w.rule_keys, w.rule_q, w.rule_uses, w.cnt, w.robot_ints[i, R_STATE]
+    )
+
+
+@_jit
+def perceive(world, i):
+    """What :func:`sense` does but the lookup in R: the state, the preys sensed, K's upkeep."""
     w = _deref(world)
     pos, robot_floats, robot_ints = w.pos, w.robot_floats, w.robot_ints
     target_xy, target_fields, target_index = w.target_xy, w.target_fields, w.target_index
     claims, cnt = w.claims, w.cnt
-    rule_index, rule_keys, rule_q, rule_uses = w.rule_index, w.rule_keys, w.rule_q, w.rule_uses
     float_params, int_params = w.float_params, w.int_params
     use_k = int_params[I_USE_K] != 0
     goal = robot_ints[i, R_GOAL]
@@ -1080,7 +1092,6 @@ def sense(world, i):
     robot_ints[i, R_STATE] = key
     robot_ints[i, R_PREY] = nearest
     robot_floats[i, R_DIST] = math.sqrt(best) if nearest >= 0 else 0.0
-    robot_ints[i, R_RULE] = lookup(rule_index, rule_keys, rule_q, rule_uses, cnt, key)
     first_prey = int_params[I_PRED]
     if use_k and goal >= 0 and not goal_seen and target_fields[goal - first_prey, K_IN]:
         g = goal - first_prey
@@ -1735,22 +1746,46 @@ def env_step(
         )
     )  # fmt: skip
     if play:
-        begin_step(world)
-        for i in range(int_params[I_PRED]):
-            sense(world, i)
-            act_given(world, i, actions[i])
-            reward = 0.0
-            if robot_ints[i, R_STATE] != 0:
-                reward = move_reward(pos, robot_floats, robot_ints, float_params, i)
-            robot_floats[i, R_REWARD] = reward
-            rewards[i] = reward
-        before = cnt[C_SURROUNDED]
-        end_step(world, uniforms)
-        caught = cnt[C_SURROUNDED] - before
-        if caught > 0:
-            for i in range(int_params[I_PRED]):
-                rewards[i] += team_reward * caught
+        play_given(world, actions, uniforms, rewards, team_reward, SENSE_RULES)
     observe_all(world, obs, with_target)
+
+
+#: How :func:`play_given` senses: as the model (:func:`sense`, R's rule looked up), without R
+#: (:func:`perceive`), or not at all: the state, the nearest prey, its distance and the preys
+#: seen were sensed since nothing but the predator itself moved (:data:`SENSED`).
+SENSE_RULES, SENSE_ONLY, SENSED = 0, 1, 2
+
+
+@_jit
+def play_given(world, actions, uniforms, rewards, team_reward, sensing):
+    """The step of :func:`env_step` (without the observations), sensing by ``sensing``.
+
+    R's rules only say which rule a predator would learn into, and K only the bits of the
+    environment's ``observe_target``: the vector environment leaves R out, and K too without
+    those bits; then a predator's sensing before it moves gives what the last observations
+    gave (no prey has moved since, nor the predator), and is not done again (:data:`SENSED`).
+    """
+    w = _deref(world)
+    pos, robot_floats, robot_ints, cnt = w.pos, w.robot_floats, w.robot_ints, w.cnt
+    float_params, int_params = w.float_params, w.int_params
+    begin_step(world)
+    for i in range(int_params[I_PRED]):
+        if sensing == SENSE_RULES:
+            sense(world, i)
+        elif sensing == SENSE_ONLY:
+            perceive(world, i)
+        act_given(world, i, actions[i])
+        reward = 0.0
+        if robot_ints[i, R_STATE] != 0:
+            reward = move_reward(pos, robot_floats, robot_ints, float_params, i)
+        robot_floats[i, R_REWARD] = reward
+        rewards[i] = reward
+    before = cnt[C_SURROUNDED]
+    end_step(world, uniforms)
+    caught = cnt[C_SURROUNDED] - before
+    if caught > 0:
+        for i in range(int_params[I_PRED]):
+            rewards[i] += team_reward * caught
 
 
 @_jit

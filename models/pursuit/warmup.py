@@ -1,8 +1,8 @@
 """Compile the pursuit model's kernels ahead: ``python -m models.pursuit.warmup``.
 
 ``make install`` runs it, so that a first run does not wait for the compiler: the model's step
-(``engine="fast"``) and, when PettingZoo is installed, the environment's step. numba caches
-them on disk; with a warm cache this takes a few seconds.
+(``engine="fast"``) and, when PettingZoo is installed, the environment's and the vector
+environment's steps. numba caches them on disk; with a warm cache this takes a few seconds.
 """
 
 from __future__ import annotations
@@ -23,11 +23,14 @@ def warm_up() -> float:
         model.advance(3)
         model.step()
     if importlib.util.find_spec("pettingzoo") is not None:
-        from models.pursuit.env import parallel_env
+        from models.pursuit.env import parallel_env, vector_env
 
         env = parallel_env(n_predators=2, n_preys=1)
         env.reset(seed=0)
         env.step(dict.fromkeys(env.agents, 0))
+        venv = vector_env(2, n_predators=2, n_preys=1)
+        venv.reset(seed=0)
+        venv.step([0] * venv.num_rows)
     return time.perf_counter() - start
 
 

@@ -202,10 +202,21 @@ class ModelParallelEnv(ParallelEnv):
     def reset(
         self, seed: int | None = None, options: dict | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
-        """Start an episode: a new model (one trial), seeded with ``seed``."""
-        if self.model is not None:
-            release_model(self.model)  # Mesa 3.3 would keep every episode's model (seqq.lifetime)
-        self.model = model = self.model_cls(**self.params, n_trials=1, seed=seed)
+        """Start an episode: a new model (one trial) seeded with ``seed``.
+
+        Without a seed after an episode, the model's next trial instead, as the model runs
+        its trials: everything placed anew by the model's generator, which goes on from
+        where it stood (Gymnasium's convention for ``reset()`` without a seed). So the
+        episodes after ``reset(seed=s)`` follow from ``s`` too. Without a seed at first, a
+        model with a random seed.
+        """
+        model = self.model
+        if seed is None and model is not None:
+            model._start_trial()
+        else:
+            if model is not None:
+                release_model(model)  # Mesa 3.3 would keep every episode's model (seqq.lifetime)
+            self.model = model = self.model_cls(**self.params, n_trials=1, seed=seed)
         self.agents = names = list(self.possible_agents)
         return dict(zip(names, self.observe(model), strict=True)), {a: {} for a in names}
 
