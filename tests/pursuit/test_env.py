@@ -282,9 +282,15 @@ def test_the_docs_python_runs_as_written(capsys: pytest.CaptureFixture) -> None:
 
 
 def test_the_benchmark_runs_in_its_quick_mode() -> None:
+    pytest.importorskip("pettingzoo.sisl.pursuit_v6", reason="SISL pursuit_v6 (PettingZoo 1.28)")
     from benchmarks import env_bench
 
     results = env_bench.measure(quick=True)
-    assert set(results) == {"sisl-pursuit", "seqq-24", "seqq-2400"}
+    assert set(results) == set(env_bench.default_names())
+    assert {"sisl-pursuit", "seqq-24", "seqq-vector-1024-1t", "seqq-vector-1024-2t"} <= set(
+        results
+    )
+    assert results["seqq-vector-1024-1t"]["agents"] == 1024 * 20
     assert all(r["us"] > 0 for r in results.values())
-    assert "x" in env_bench.report(results)
+    table = env_bench.report(results)
+    assert "x" in table and "1 -> 2 threads" in table
