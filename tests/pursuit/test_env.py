@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import pickle
 import re
 from pathlib import Path
@@ -264,21 +265,37 @@ def test_bad_input_is_one_clear_error() -> None:
         e.step({"predator_0": 0})
 
 
-def pettingzoo_section() -> str:
+def pettingzoo_section(title: str) -> str:
     text = (ROOT / "docs" / "pettingzoo.md").read_text()
-    start = text.index("## seqq models as PettingZoo environments")
+    start = text.index(f"## {title}\n")
     end = text.find("\n## ", start + 1)
     return text[start : end if end >= 0 else len(text)]
 
 
+def missing(block: str) -> list[str]:
+    """The packages a block's ``# needs:`` line names that are not installed."""
+    needs = re.match(r"# needs: (.*)\n", block)
+    names = [] if needs is None else [n.strip() for n in needs.group(1).split(",")]
+    return [n for n in names if importlib.util.find_spec(n) is None]
+
+
 def test_the_docs_python_runs_as_written(capsys: pytest.CaptureFixture) -> None:
-    blocks = re.findall(r"```python\n(.*?)```", pettingzoo_section(), flags=re.S)
-    assert len(blocks) >= 2
+    text = pettingzoo_section("seqq models as PettingZoo environments") + pettingzoo_section(
+        "Training with Stable-Baselines3, SuperSuit and Tianshou"
+    )
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 6
+    assert sum(bool(re.match("# needs: ", b)) for b in blocks) == 3
     space: dict = {"__name__": "pettingzoo_docs"}
+    ran = 0
     for block in blocks:
-        exec(compile(block, "docs/pettingzoo.md", "exec"), space)
+        if not missing(block):
+            exec(compile(block, "docs/pettingzoo.md", "exec"), space)
+            ran += 1
     out = capsys.readouterr().out
     assert "predator_0" in out and "Box(0, 1, (8,), int8)" in out
+    assert "(5120, 8) int8 (5120,)" in out and "episodes ended" in out
+    assert out.count("trained on") == ran - 3 - (importlib.util.find_spec("tianshou") is not None)
 
 
 def test_the_benchmark_runs_in_its_quick_mode() -> None:
