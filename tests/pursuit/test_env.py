@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import pickle
 import re
 from pathlib import Path
@@ -11,12 +12,19 @@ import pytest
 
 pettingzoo = pytest.importorskip("pettingzoo", reason="needs the marl extra")
 
+from gymnasium import spaces  # noqa: E402
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test  # noqa: E402
 
 from models.pursuit.env import env, parallel_env  # noqa: E402
 from seqq.sensing import sector_of  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
+#: PettingZoo 1.28's parallel_seed_test compares whole episodes and the reset outputs; the
+#: environments also run on 1.26 and 1.27, whose API tests the other tests run.
+NEEDS_128 = pytest.mark.skipif(
+    tuple(int(v) for v in pettingzoo.__version__.split(".")[:2]) < (1, 28),
+    reason="parallel_seed_test as PettingZoo 1.28 has it",
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 TOL = 1e-9
@@ -29,10 +37,11 @@ PARAMETER_SETS = [
     {"n_predators": 24, "n_preys": 2, "width": 6.0, "height": 6.0, "team_reward": 0.5},
     {"observe_target": True, "target_ttl": 5, "n_preys": 6, "max_trial_steps": 150},
     {"observe_target": True, "guide_limit": 2, "max_trial_steps": 100},
+    {"obs_space": "multibinary", "n_preys": 3, "max_trial_steps": 80},
 ]
 IDS = [
     "paper", "six-world", "hull-target", "conventional-team", "small-arena", "target-ttl",
-    "guide-limit",
+    "guide-limit", "multibinary",
 ]  # fmt: skip
 
 
@@ -47,6 +56,7 @@ def test_pettingzoo_parallel_api(params: dict) -> None:
 
 
 @pytest.mark.parametrize("params", PARAMETER_SETS, ids=IDS)
+@NEEDS_128
 def test_pettingzoo_seed_test(params: dict) -> None:
     parallel_seed_test(lambda: parallel_env(**params), num_cycles=300)
 
@@ -61,10 +71,16 @@ def test_agents_spaces_and_options() -> None:
     assert e.possible_agents == ["predator_0", "predator_1", "predator_2"]
     assert e.observation_space("predator_0") is e.observation_space("predator_2")
     assert e.action_space("predator_0") is e.action_space("predator_1")
-    assert e.observation_space("predator_0").n == 6 and e.action_space("predator_0").n == 6
+    assert e.observation_space("predator_0") == spaces.Box(0, 1, (6,), np.int8)
+    assert e.action_space("predator_0").n == 6
     assert e.metadata["name"] == "pursuit_v0"
     wide = parallel_env(n_predators=3, observe_target=True)
-    assert wide.observation_space("predator_0").n == 16
+    assert wide.observation_space("predator_0").shape == (16,)
+    multi = parallel_env(n_predators=3, observe_target=True, obs_space="multibinary")
+    assert multi.observation_space("predator_0") == spaces.MultiBinary(16)
+    a, _ = wide.reset(seed=4)
+    b, _ = multi.reset(seed=4)
+    assert all(np.array_equal(a[k], b[k]) and b[k] in multi.observation_space(k) for k in a)
     observations, _ = wide.reset(seed=0)
     assert all(obs.shape == (16,) and obs.dtype == np.int8 for obs in observations.values())
 
@@ -228,6 +244,10 @@ def test_bad_input_is_one_clear_error() -> None:
     with pytest.raises(TypeError, match=r"observe_target must be True or False, actual value: 1"):
         parallel_env(observe_target=1)
     with pytest.raises(
+        ValueError, match=r"^obs_space must be one of 'box', 'multibinary', actual value: 'bits'$"
+    ):
+        parallel_env(obs_space="bits")
+    with pytest.raises(
         ValueError, match=r"n_sectors must be an integer in \[2, 16\], actual value: 1"
     ):
         parallel_env(n_sectors=1)
@@ -245,27 +265,49 @@ def test_bad_input_is_one_clear_error() -> None:
         e.step({"predator_0": 0})
 
 
-def pettingzoo_section() -> str:
+def pettingzoo_section(title: str) -> str:
     text = (ROOT / "docs" / "pettingzoo.md").read_text()
-    start = text.index("## seqq models as PettingZoo environments")
+    start = text.index(f"## {title}\n")
     end = text.find("\n## ", start + 1)
     return text[start : end if end >= 0 else len(text)]
 
 
+def missing(block: str) -> list[str]:
+    """The packages a block's ``# needs:`` line names that are not installed."""
+    needs = re.match(r"# needs: (.*)\n", block)
+    names = [] if needs is None else [n.strip() for n in needs.group(1).split(",")]
+    return [n for n in names if importlib.util.find_spec(n) is None]
+
+
 def test_the_docs_python_runs_as_written(capsys: pytest.CaptureFixture) -> None:
-    blocks = re.findall(r"```python\n(.*?)```", pettingzoo_section(), flags=re.S)
-    assert len(blocks) >= 2
+    text = pettingzoo_section("seqq models as PettingZoo environments") + pettingzoo_section(
+        "Training with Stable-Baselines3, SuperSuit and Tianshou"
+    )
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 6
+    assert sum(bool(re.match("# needs: ", b)) for b in blocks) == 3
     space: dict = {"__name__": "pettingzoo_docs"}
+    ran = 0
     for block in blocks:
-        exec(compile(block, "docs/pettingzoo.md", "exec"), space)
+        if not missing(block):
+            exec(compile(block, "docs/pettingzoo.md", "exec"), space)
+            ran += 1
     out = capsys.readouterr().out
-    assert "predator_0" in out and "MultiBinary(8)" in out
+    assert "predator_0" in out and "Box(0, 1, (8,), int8)" in out
+    assert "(5120, 8) int8 (5120,)" in out and "episodes ended" in out
+    assert out.count("trained on") == ran - 3 - (importlib.util.find_spec("tianshou") is not None)
 
 
 def test_the_benchmark_runs_in_its_quick_mode() -> None:
+    pytest.importorskip("pettingzoo.sisl.pursuit_v6", reason="SISL pursuit_v6 (PettingZoo 1.28)")
     from benchmarks import env_bench
 
     results = env_bench.measure(quick=True)
-    assert set(results) == {"sisl-pursuit", "seqq-24", "seqq-2400"}
+    assert set(results) == set(env_bench.default_names())
+    assert {"sisl-pursuit", "seqq-24", "seqq-vector-1024-1t", "seqq-vector-1024-2t"} <= set(
+        results
+    )
+    assert results["seqq-vector-1024-1t"]["agents"] == 1024 * 20
     assert all(r["us"] > 0 for r in results.values())
-    assert "x" in env_bench.report(results)
+    table = env_bench.report(results)
+    assert "x" in table and "1 -> 2 threads" in table
