@@ -4,7 +4,10 @@ An :class:`Experiment` is all that ``seqq reproduce`` and ``seqq report`` know o
 which sweep files of ``batch/`` to run, how ``--quick`` shrinks them, which columns and
 figures the report has and which claims it checks. Each model declares its own as
 ``EXPERIMENT`` in ``models/<name>/experiment.py``; ``seqq reproduce --experiment <name>``
-finds it there (``pursuit``, the paper's, is the default).
+finds it there (``pursuit``, the paper's, is the default). A model's further experiments,
+each with its own time budget, are ``EXPERIMENT`` of ``models/<model>/experiment_<name>.py``
+(pursuit's ``experiment_scaling.py`` is ``seqq reproduce --experiment scaling``): adding one
+is adding a file, and the names are found without importing anything.
 
 The figures and claims are the model's own code: callables that take the loaded sweeps (by
 name, :class:`seqq.experiments.report.Sweep`) and the output folder. The report's frame
@@ -14,6 +17,7 @@ name, :class:`seqq.experiments.report.Sweep`) and the output folder. The report'
 from __future__ import annotations
 
 import importlib
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -57,6 +61,14 @@ class Quick:
     """Trials of each run."""
     max_trial_steps: int
     """Step limit of a trial; a run's limit becomes ``n_trials * max_trial_steps + 1``."""
+    samples: int | None = None
+    """A sampling design's base sample N (``[design]``, a power of two); None keeps the
+    file's."""
+
+    def __post_init__(self) -> None:
+        n = self.samples
+        if n is not None and (not isinstance(n, int) or n < 2 or n & (n - 1)):
+            raise ValueError(f"samples must be a power of two >= 2 or None, actual value: {n!r}")
 
 
 @dataclass(frozen=True)
@@ -194,21 +206,40 @@ class Experiment:
         return tuple(n for n in self.sweeps if n not in self.optional)
 
 
+#: A model's further experiment: ``models/<model>/experiment_<name>.py``.
+_FURTHER = re.compile(r"^experiment_([a-z][a-z0-9_]*)\.py$")
+
+
+def _modules() -> dict[str, str]:
+    """Short name -> module, for every experiment file under ``models`` (none imported)."""
+    found: dict[str, str] = {}
+    for folder in sorted(resources.files("models").iterdir(), key=lambda p: p.name):
+        if not folder.is_dir():
+            continue
+        if (folder / "experiment.py").is_file():
+            found[folder.name] = f"models.{folder.name}.experiment"
+        for file in sorted(folder.iterdir(), key=lambda p: p.name):
+            match = _FURTHER.match(file.name)
+            if match and match.group(1) not in found:
+                found[match.group(1)] = f"models.{folder.name}.{file.name[:-3]}"
+    return found
+
+
 def experiment_names() -> list[str]:
     """The short names that :func:`load_experiment` knows.
 
-    They are the folders of ``models`` with an ``experiment.py``.
+    They are the folders of ``models`` with an ``experiment.py`` (the model's experiment) and
+    the ``<name>`` of every ``models/<model>/experiment_<name>.py`` (its further ones).
     """
-    root = resources.files("models")
-    return sorted(p.name for p in root.iterdir() if p.is_dir() and (p / "experiment.py").is_file())
+    return sorted(_modules())
 
 
 def load_experiment(name: str) -> Experiment:
     """The experiment ``name``.
 
     Args:
-        name: A short name (``"foraging"``: ``models.foraging.experiment``'s ``EXPERIMENT``)
-            or ``"module:NAME"``.
+        name: A short name (``"foraging"``: ``models.foraging.experiment``'s ``EXPERIMENT``;
+            ``"scaling"``: ``models.pursuit.experiment_scaling``'s) or ``"module:NAME"``.
 
     Raises:
         ValueError: When there is no such experiment; the message lists the short names.
@@ -216,7 +247,7 @@ def load_experiment(name: str) -> Experiment:
     if ":" in name:
         module, _, attr = name.partition(":")
     else:
-        module, attr = f"models.{name}.experiment", "EXPERIMENT"
+        module, attr = _modules().get(name, f"models.{name}.experiment"), "EXPERIMENT"
     expected = f"experiment must be one of {', '.join(experiment_names())} or 'module:NAME'"
     try:
         found = getattr(importlib.import_module(module), attr, None)

@@ -73,7 +73,14 @@ def test_a_bad_definition_is_refused_at_construction(changes: dict, match: str) 
 
 
 def test_names_find_the_experiments_beside_the_models() -> None:
-    assert experiment_names() == ["foraging", "pursuit"]
+    names = experiment_names()
+    assert names == sorted(names) and {"foraging", "pursuit", "scaling", "sensitivity"} <= set(
+        names
+    )
+    from models.pursuit.experiment_scaling import EXPERIMENT as SCALING
+
+    assert load_experiment("scaling") is SCALING and SCALING.name == "scaling"
+    assert load_experiment("models.pursuit.experiment_scaling:EXPERIMENT") is SCALING
     assert load_experiment("pursuit") is PURSUIT
     assert load_experiment("foraging") is FORAGING
     assert load_experiment("models.foraging.experiment:EXPERIMENT") is FORAGING
@@ -87,8 +94,8 @@ def test_names_find_the_experiments_beside_the_models() -> None:
 @pytest.mark.parametrize(
     ("name", "match"),
     [
-        ("nope", r"experiment must be one of foraging, pursuit or 'module:NAME', "
-                 r"actual value: 'nope'$"),
+        ("nope", r"experiment must be one of foraging, pursuit, (\w+, )*sensitivity or "
+                 r"'module:NAME', actual value: 'nope'$"),
         ("seqq_no_such_module:X", r"actual value: 'seqq_no_such_module:X'$"),
         ("models.pursuit.experiment:MOST", r"is not an Experiment, actual value: 0.8$"),
     ],
@@ -132,7 +139,7 @@ def test_an_unknown_experiment_on_the_command_line_is_one_line(
     assert main([command, "--experiment", "nope", *args]) == 2
     err = capsys.readouterr().err
     assert err == (
-        f"seqq {command}: error: --experiment must be one of foraging, pursuit or "
+        f"seqq {command}: error: --experiment must be one of {', '.join(experiment_names())} or "
         "'module:NAME', actual value: 'nope'\n"
     )
     assert not (tmp_path / "out").exists()
