@@ -574,8 +574,10 @@ def _differences(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:
     return diffs
 
 
-def _show(value: Any) -> str:
-    return "absent" if value is None else json.dumps(value)
+def _show(value: Any, limit: int = 200) -> str:
+    text = "absent" if value is None else json.dumps(value)
+    # a design's points or many cases would fill the screen: their start says enough
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
 def _prepare_folder(out: Path, definition: dict[str, Any]) -> None:
@@ -752,6 +754,7 @@ def run_sweep(
     collect_agents: bool = False,
     display_progress: bool = True,
     cases: Iterable[Mapping[str, Any]] | None = None,
+    design: Mapping[str, Any] | None = None,
 ) -> SweepSummary:
     """Run a model over a grid of parameters, streaming every run's data to ``out``.
 
@@ -790,6 +793,9 @@ def run_sweep(
             combination of ``parameters`` with every case. For example a team size with
             its arena: ``[{"n_predators": 10, "width": 7.07}, {"n_predators": 40,
             "width": 14.1}]``. None (default): the grid alone.
+        design: What drew the cases (a sampling design: its settings and points, JSON
+            values), kept in ``sweep.json``'s definition as ``design`` for the analysis; a
+            resume must give the same. None (default): nothing is kept.
 
     Returns:
         The :class:`SweepSummary`.
@@ -818,6 +824,8 @@ def run_sweep(
         )
     grid = _check_grid(model_cls, parameters)
     checked_cases = _check_cases(model_cls, cases, grid)
+    if design is not None and not isinstance(design, Mapping):
+        raise TypeError(f"design must be a mapping (JSON values), actual value: {design!r}")
     out = Path(out)
     settings.pop("number_processes")
     # Through JSON, so that it compares equal to what sweep.json gives back; a sweep
@@ -826,6 +834,7 @@ def run_sweep(
         _canonical(
             {"model": _class_path(model_cls), "parameters": grid}
             | ({"cases": checked_cases} if cases is not None else {})
+            | ({"design": dict(design)} if design is not None else {})
             | settings
         )
     )

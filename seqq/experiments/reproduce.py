@@ -30,7 +30,7 @@ from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 
-from seqq.experiments.batch import local_processes
+from seqq.experiments.batch import MissingExtraError, local_processes
 from seqq.experiments.experiment import (
     DEFAULT_EXPERIMENT,
     Experiment,
@@ -65,9 +65,13 @@ def sweep_spec(experiment: Experiment, name: str, *, quick: bool = False) -> Swe
         return spec
     small = experiment.quick
     fixed = {**spec.fixed, "n_trials": small.n_trials, "max_trial_steps": small.max_trial_steps}
+    design = spec.design
+    if design is not None and small.samples is not None:
+        design = replace(design, samples=small.samples)
     return replace(
         spec,
         fixed=fixed,
+        design=design,
         replicates=small.replicates,
         max_steps=small.n_trials * small.max_trial_steps + 1,
     )
@@ -255,4 +259,6 @@ def reproduce_command(argv: list[str]) -> int:
     except ReproduceError as exc:
         print(f"seqq reproduce: {exc}", file=sys.stderr)
         return 1
+    except MissingExtraError as exc:
+        raise UsageError(str(exc)) from None
     return 0

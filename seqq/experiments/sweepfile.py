@@ -19,6 +19,10 @@ A sweep file names the model, its fixed and swept parameters and the sweep's set
     n_predators = 10
     width = 7.0710678
 
+Instead of ``[[cases]]``, a ``[design]`` section samples named parameters over ranges (a
+Sobol' design through SALib, :mod:`seqq.experiments.design`); each of its points is run as a
+case.
+
 :func:`load_sweep` checks all of it against the model's ``PARAMETERS`` before any run
 starts and reports a mistake with the file, the key, the allowed values and the actual
 value. :meth:`SweepSpec.run` hands the sweep to :func:`seqq.experiments.batch.run_sweep`.
@@ -48,6 +52,7 @@ from seqq.experiments.batch import (
     dask_executor,
     run_sweep,
 )
+from seqq.experiments.design import SobolDesign, load_design
 from seqq.params import Param, check_value
 
 __all__ = [
@@ -99,6 +104,8 @@ class SweepSpec:
         seed_mode: ``"paired"`` or ``"independent"``; see :func:`seqq.experiments.batch.run_sweep`.
         collect_agents: Also write the agent reporters.
         description: Free text.
+        design: A sampling design (``[design]``) whose points are the cases, or None. It is
+            recorded in the sweep folder's ``sweep.json``, every point with it.
     """
 
     path: Path
@@ -114,6 +121,7 @@ class SweepSpec:
     seed_mode: str = "paired"
     collect_agents: bool = False
     description: str = ""
+    design: SobolDesign | None = None
 
     @property
     def parameters(self) -> dict[str, Any]:
@@ -141,7 +149,8 @@ class SweepSpec:
             seed_mode=self.seed_mode,
             collect_agents=self.collect_agents,
             display_progress=display_progress,
-            cases=self.cases or None,
+            cases=self.cases or (self.design.cases() if self.design else None),
+            design=self.design.record() if self.design else None,
         )
 
 
@@ -161,13 +170,13 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
     except tomllib.TOMLDecodeError as exc:
         raise SweepFileError(f"{path}: invalid TOML: {exc}") from None
 
-    known = {"model", *KEYS, *SECTIONS, "cases"}
+    known = {"model", *KEYS, *SECTIONS, "cases", "design"}
     for key, value in data.items():
         if key not in known:
             kind = "section" if isinstance(value, dict) else "key"
             raise SweepFileError(
                 f"{path}: unknown {kind} {key!r}; known keys: model, {', '.join(KEYS)}; "
-                f"known sections: {', '.join(f'[{s}]' for s in SECTIONS)}, [[cases]]"
+                f"known sections: {', '.join(f'[{s}]' for s in SECTIONS)}, [[cases]], [design]"
             )
     if "model" not in data:
         inside = [s for s in SECTIONS if isinstance(data.get(s), dict) and "model" in data[s]]
@@ -202,6 +211,9 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
             _check_param(path, "sweep", name, value, table, model_cls) for value in values
         ]
     cases = _cases(path, data.get("cases", []), {**fixed, **sweep}, table, model_cls)
+    design = (
+        _design(path, data, {**fixed, **sweep}, table, model_cls) if "design" in data else None
+    )
     return SweepSpec(
         path=path,
         model=data["model"],
@@ -209,8 +221,32 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
         fixed=checked_fixed,
         sweep=checked_sweep,
         cases=cases,
+        design=design,
         **settings,
     )
+
+
+def _design(
+    path: Path,
+    data: Mapping[str, Any],
+    others: Mapping[str, Any],
+    table: Mapping[str, Param] | None,
+    model_cls: type,
+) -> SobolDesign:
+    """The ``[design]`` section, checked: alone (no [[cases]]), its parameters nowhere else."""
+    if data.get("cases"):
+        raise SweepFileError(f"{path}: a sweep file has [design] or [[cases]], not both")
+    try:
+        design = load_design(data["design"], table, model_cls.__name__)
+    except ValueError as exc:
+        raise SweepFileError(f"{path}: {exc}") from None
+    both = [name for name in design.names if name in others]
+    if both:
+        raise SweepFileError(
+            f"{path}: parameter {both[0]!r} is in [design.ranges] and in [fixed] or [sweep]; "
+            "keep one"
+        )
+    return design
 
 
 def _cases(
