@@ -511,6 +511,34 @@ def _figures(
     return {**figs, **{title: job.result() for title, job in jobs.items()}}
 
 
+def _settings_text(main: Sweep, reps: int) -> tuple[str, str, str]:
+    """What the main sweep ran, how its seeds were drawn, and epsilon's start, for Settings."""
+    d = main.definition
+    design = d.get("design")
+    if design:
+        ranges = ", ".join(f"{n} [{design['ranges'][n][0]}, {design['ranges'][n][1]}]"
+                           for n in design["names"])  # fmt: skip
+        runs = (
+            f"{len(main.per_run)} runs in `{main.name}`: the {len(design['points'])} points of "
+            f"a Sobol' design (Saltelli's sampling through SALib {design.get('salib', '?')}, "
+            f"N = {design['samples']}, design seed {design['seed']}) times "
+            f"{d.get('iterations')} replicates, over {ranges} (an int parameter takes each "
+            "whole value of its range with equal chance)"
+        )
+    elif d.get("cases"):
+        runs = f"{reps} replicates per algorithm and case in `{main.name}`"
+    else:
+        runs = f"{reps} replicates per algorithm in `{main.name}`"
+    seeds = (
+        "replicate r of every algorithm shares one seed, so the comparison is paired"
+        if d.get("seed_mode") == "paired"
+        else "every run has its own seed"
+    )
+    varied = {*(d.get("cases") or [{}])[0], *(design or {}).get("ranges", {})}
+    start = "each run's value" if "epsilon" in varied else main.parameter("epsilon")
+    return runs, seeds, f"- Epsilon starts at {start} and"
+
+
 def _markdown(
     experiment: Experiment,
     sweeps: dict[str, Sweep],
@@ -521,7 +549,11 @@ def _markdown(
 ) -> str:
     main = sweeps[experiment.main]
     d = main.definition
-    reps = int(main.per_run.groupby("algorithm").size().min())
+    reps = (
+        int(d.get("iterations", 0))
+        if d.get("cases")
+        else int(main.per_run.groupby("algorithm").size().min())
+    )
     lines = [
         f"# {experiment.title}",
         "",
@@ -535,21 +567,21 @@ def _markdown(
             "anything.",
         ]
     lines += ["", f"## {experiment.claims_title}", "", md_table(claim_table), ""]
+    runs, seeds, epsilon = _settings_text(main, reps)
     lines += [
         "## Settings",
         "",
-        f"- Sweeps: {', '.join(sweeps)}; {reps} replicates per algorithm in `{main.name}`.",
+        f"- Sweeps: {', '.join(sweeps)}; {runs}.",
         f"- Seeds: derived from base seed {d.get('base_seed')} ({d.get('seed_mode')} mode: "
-        "replicate r of every algorithm shares one seed, so the comparison is paired); every "
-        "run's seed is in `tables/replicates_*.csv`.",
+        f"{seeds}); every run's seed is in `tables/replicates_*.csv`.",
         f"- Wall time: {meta.get('wall_seconds', float('nan')):.0f} s "
         f"({meta.get('executor', 'unknown executor')}); per stage: "
         + ", ".join(f"{k} {v:.0f} s" for k, v in meta.get("stage_seconds", {}).items())
         + "".join(
             f"; {k} {v:.0f} s alongside them" for k, v in meta.get("side_seconds", {}).items()
         ),
-        f"- Epsilon starts at {main.parameter('epsilon')} and is multiplied by "
-        "`epsilon_decay` after every trial, with a floor of `epsilon_min`.",
+        f"{epsilon} is multiplied by `epsilon_decay` after every trial, with a floor of "
+        "`epsilon_min`.",
         "- Time is counted in steps: one step activates every robot once. A trial's execution "
         f"time is its number of steps until {experiment.trial_end}. A trial that reaches "
         f"the limit of {main.max_trial_steps} steps is censored: it counts at the limit, so "
