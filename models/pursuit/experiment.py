@@ -534,12 +534,17 @@ EXPERIMENT = Experiment(
         ),
         Figure(
             "Team size",
-            "Team size, the abstract's motivation. Top: 5 to 160 predators (preys 1:5) at the "
-            "paper's density, in an arena of side 10 sqrt(n / 20); bottom: the paper's 20 "
-            "predators at other densities. Median over replicates of the mean execution time "
-            "per trial, the share of trials completed, and each algorithm's ratio of medians "
-            "to conventional with its bootstrap 95% interval (numbers in "
-            "`tables/scaling.csv`; the verdict in the claims table).",
+            "Team size, the abstract's motivation (a small version: trials of at most 1,000 "
+            "steps; `seqq reproduce --experiment scaling` runs them long enough to finish, "
+            "and guide_limit 8). Top: 5 to 160 predators (preys 1:5) at the paper's density, "
+            "in an arena of side 10 sqrt(n / 20); bottom: the paper's 20 predators at other "
+            "densities. The Kaplan-Meier median execution time of each cell's trials (a "
+            "trial cut off at the limit counts as longer, not as the limit; a triangle where "
+            "fewer than half completed, so the median is beyond the limit), the share of "
+            "trials completed, and each algorithm's ratio of medians to conventional with "
+            "its bootstrap 95% interval over runs (a downward triangle: only a bound, as "
+            "conventional's median is beyond the limit). Numbers in `tables/scaling.csv`; "
+            "the verdict, and the sizes it cannot speak for, in the claims table.",
             figure_scaling,
         ),
         Figure(

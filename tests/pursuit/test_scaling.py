@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from importlib import resources
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -14,7 +13,6 @@ import pytest
 
 from models.pursuit.scaling import PAPER_DENSITY, scaling_claim, scaling_table, trend
 from seqq.experiments.report import read_sweep
-from seqq.experiments.stats import bootstrap_median_ratio
 from seqq.experiments.sweepfile import load_sweep
 
 
@@ -39,50 +37,86 @@ def sweep(tmp_path_factory: pytest.TempPathFactory):
         spec,
         cases=small,
         sweep={"algorithm": ["conventional", "improved"]},
-        fixed={**spec.fixed, "n_trials": 2, "max_trial_steps": 60},
+        fixed={**spec.fixed, "n_trials": 2, "max_trial_steps": 150},
         replicates=4,
-        max_steps=121,
+        max_steps=301,
     )
     out = tmp_path_factory.mktemp("results") / "scaling"
     spec.run(out, number_processes=1, display_progress=False)
     return read_sweep(out)
 
 
-def _exec_means(folder: Path) -> pd.DataFrame:
-    trials = pd.read_parquet(next((folder / "trials").glob("*.parquet")).parent)
-    keys = ["run_id", "algorithm", "n_predators", "width"]
-    return trials.groupby(keys)["steps"].mean().rename("exec").reset_index()
+def _km_median(steps: np.ndarray, completed: np.ndarray) -> float:
+    """By hand: every cut-off trial is at the limit, after every completed one, so the
+    Kaplan-Meier median is the ceil(n/2)-th smallest time if that trial completed."""
+    order = np.lexsort((~completed, steps))
+    k = math.ceil(len(steps) / 2) - 1
+    return float(steps[order][k]) if completed[order][k] else math.inf
 
 
-def test_verdict_row_is_recomputed_from_the_trials(sweep) -> None:
-    runs = _exec_means(sweep.scan.folder)
-    team = runs[np.isclose(runs["n_predators"] * 1.2 / runs["width"] ** 2, PAPER_DENSITY)]
-    sizes, logs = [], []
+def test_verdict_rows_are_recomputed_from_the_trials(sweep) -> None:
+    trials = pd.read_parquet(sweep.scan.folder / "trials")
+    team = trials[np.isclose(trials["n_predators"] * 1.2 / trials["width"] ** 2, PAPER_DENSITY)]
+    table = scaling_table({"scaling": sweep})
+    sizes, logs, unknown = [], [], []
     for n, case in team.groupby("n_predators"):
-        a = case.loc[case["algorithm"] == "improved", "exec"].to_numpy()
-        b = case.loc[case["algorithm"] == "conventional", "exec"].to_numpy()
-        sizes.append(math.log(n))
-        logs.append(math.log(np.median(a) / np.median(b)))
-        row = scaling_table(sweep).query("series == 'team' and algorithm == 'improved'")
-        row = row[row["n_predators"] == n].iloc[0]
-        ratio, low, high = bootstrap_median_ratio(a, b)
-        assert (row.ratio_to_conventional, row.ratio_low, row.ratio_high) == pytest.approx(
-            (ratio, low, high)
-        )
-    slope = np.polyfit(sizes, logs, 1)[0]
-    t = trend(sweep)
-    assert t["slope"] == pytest.approx(slope)
-    assert t["low"] <= t["high"]
-    expected = "grows" if t["high"] < 0 else "shrinks" if t["low"] > 0 else "holds"
-    assert t["verdict"] == expected
+        medians = {}
+        for algorithm in ("improved", "conventional"):
+            cell = case[case["algorithm"] == algorithm]
+            medians[algorithm] = _km_median(cell["steps"].to_numpy(), cell["completed"].to_numpy())
+            row = table.query("series == 'team' and variant == @algorithm and n_predators == @n")
+            assert row["km_median"].iloc[0] == medians[algorithm]
+            assert row["completion"].iloc[0] == pytest.approx(cell["completed"].mean())
+            means = cell.groupby("run_id")["steps"].mean()
+            assert row["censored_mean"].iloc[0] == pytest.approx(means.median())
+        a, b = medians["improved"], medians["conventional"]
+        row = table.query("series == 'team' and variant == 'improved' and n_predators == @n")
+        if math.isfinite(a) and math.isfinite(b):
+            sizes.append(math.log(n))
+            logs.append(math.log(a / b))
+            assert row["km_ratio_to_conventional"].iloc[0] == pytest.approx(a / b)
+        else:
+            unknown.append(int(n))
+            assert math.isnan(row["km_ratio_to_conventional"].iloc[0])
+    t = trend({"scaling": sweep})
+    assert t["unknown"] == unknown
     (claim,) = scaling_claim({"scaling": sweep})
-    assert claim["verdict"] == f"the advantage {expected} with team size"
-    assert f"slope of log ratio on log team size {slope:.3f}" in claim["measured"]
+    if len(sizes) >= 2:
+        slope = np.polyfit(sizes, logs, 1)[0]
+        assert t["slope"] == pytest.approx(slope)
+        assert t["low"] <= t["high"]
+        expected = "grows" if t["high"] < 0 else "shrinks" if t["low"] > 0 else "holds"
+        assert t["verdict"] == expected
+        assert claim["verdict"].startswith(f"the advantage {expected} with team size")
+        assert "on log team size over" in claim["measured"]
+        assert f" {slope:.3f} (95% CI" in claim["measured"]
+    else:
+        assert claim["verdict"].startswith("cannot say")
+    if unknown:
+        assert "beyond the" in claim["verdict"] or claim["verdict"].startswith("cannot say")
 
 
 def test_density_series_is_the_papers_team(sweep) -> None:
-    table = scaling_table(sweep)
+    table = scaling_table({"scaling": sweep})
     density = table[table["series"] == "density"]
     assert set(density["n_predators"]) == {20}
     assert sorted(density["density"].unique())[-1] == pytest.approx(100 * 2 * PAPER_DENSITY)
-    assert (table["replicates"] == 4).all()
+    assert (table["runs"] == 4).all()
+
+
+def test_the_fair_study_keeps_the_sizes_and_adds_guide_limit_8() -> None:
+    from models.pursuit.experiment_scaling import EXPERIMENT
+
+    specs = {}
+    for name, file in EXPERIMENT.sweeps.items():
+        with resources.as_file(resources.files("batch") / file) as path:
+            specs[name] = load_sweep(path)
+    main, guided = specs["scaling"], specs["scaling_guide"]
+    with resources.as_file(resources.files("batch") / "scaling.toml") as path:
+        small = load_sweep(path)
+    assert main.cases == guided.cases == small.cases
+    assert main.replicates >= 30 and guided.replicates == main.replicates
+    assert main.base_seed == guided.base_seed and main.seed_mode == guided.seed_mode == "paired"
+    assert guided.sweep == {"algorithm": ["improved"], "guide_limit": [8]}
+    assert main.fixed["max_trial_steps"] > small.fixed["max_trial_steps"]
+    assert main.max_steps == main.fixed["n_trials"] * main.fixed["max_trial_steps"] + 1
