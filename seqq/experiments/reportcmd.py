@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from seqq.experiments.batch import MissingExtraError
 from seqq.experiments.experiment import experiment_names, load_experiment
 from seqq.experiments.report import build_report
 from seqq.experiments.sweep_report import build_sweep_report
@@ -38,7 +39,7 @@ def report_command(argv: list[str]) -> int:
             path = build_sweep_report(args.folder, experiment)
         else:
             path = build_report(args.folder, experiment, side_process=True)
-    except (FileNotFoundError, ValueError) as exc:
+    except (FileNotFoundError, ValueError, MissingExtraError) as exc:
         raise UsageError(str(exc)) from None
     print(f"wrote {path} and {path.with_suffix('.html')}")
     return 0

@@ -169,7 +169,10 @@ def test_the_experiment_is_found_by_name() -> None:
 
 
 def test_without_salib_the_command_names_the_extra(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+    results: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     import builtins
 
@@ -187,4 +190,10 @@ def test_without_salib_the_command_names_the_extra(
     assert re.fullmatch(
         r"seqq reproduce: error: Sobol' designs need SALib: pip install 'seqq\[sensitivity\]'\n",
         err,
+    )
+    # a folder swept elsewhere: its report needs SALib too, and says so in one line
+    assert main(["report", str(results)]) == 2
+    err = capsys.readouterr().err
+    assert (
+        err == "seqq report: error: Sobol' designs need SALib: pip install 'seqq[sensitivity]'\n"
     )
