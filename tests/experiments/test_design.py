@@ -124,9 +124,8 @@ def test_bad_design_sections_are_one_line_naming_the_value(
     assert "\n" not in str(info.value) and str(info.value).startswith(str(tmp_path))
 
 
-def test_seqq_sweep_without_salib_names_the_extra(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-) -> None:
+def hide_salib(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Make every ``import SALib...`` fail, as on a machine without the extra."""
     import builtins
 
     real = builtins.__import__
@@ -137,6 +136,12 @@ def test_seqq_sweep_without_salib_names_the_extra(
         return real(name, *args, **kwargs)
 
     monkeypatch.setattr(builtins, "__import__", no_salib)
+
+
+def test_seqq_sweep_without_salib_names_the_extra(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    hide_salib(monkeypatch)
     with pytest.raises(MissingExtraError, match=re.escape("pip install 'seqq[sensitivity]'")):
         load_sweep(write(tmp_path, DESIGNED))
     path = write(tmp_path, DESIGNED)

@@ -28,6 +28,7 @@ from seqq.experiments.sensitivity import (
     noise_share,
     sobol_table,
 )
+from tests.experiments.test_design import hide_salib
 
 
 @pytest.fixture(scope="module")
@@ -174,16 +175,7 @@ def test_without_salib_the_command_names_the_extra(
     monkeypatch: pytest.MonkeyPatch,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    import builtins
-
-    real = builtins.__import__
-
-    def no_salib(name: str, *args, **kwargs):
-        if name == "SALib" or name.startswith("SALib."):
-            raise ImportError("No module named 'SALib'")
-        return real(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", no_salib)
+    hide_salib(monkeypatch)
     argv = ["reproduce", "--experiment", "sensitivity", "--quick", "--out", str(tmp_path)]
     assert main([*argv, "--no-progress"]) == 2
     err = capsys.readouterr().err
