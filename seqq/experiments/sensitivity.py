@@ -142,8 +142,7 @@ def sobol_table(
     """
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 1:
         raise ValueError(
-            "seed must be an integer >= 1 (SALib draws unseeded with 0), actual value: "
-            f"{seed!r}"
+            f"seed must be an integer >= 1 (SALib draws unseeded with 0), actual value: {seed!r}"
         )
     require_salib()
     from SALib.analyze import sobol
@@ -192,7 +191,9 @@ def dominance(table: pd.DataFrame, output: str, subject: str = "") -> str:
 
     Parameters are ranked by their total index. Those whose interval's lower end is above
     :data:`MATTERS` matter; the first of them *dominates* when its interval lies wholly above
-    every other's.
+    every other's. When the first-order indices sum to less than 1/2, the sentence says that
+    most of the variance is in interactions or the seeds' noise (with one run per point the
+    two cannot be told apart; :func:`noise_share` measures the noise with more).
     """
     rows = table[table["output"] == output].sort_values("ST", ascending=False)
     what = f"{subject}{output}"
@@ -214,6 +215,12 @@ def dominance(table: pd.DataFrame, output: str, subject: str = "") -> str:
             text += "; also matter: " + ", ".join(f"{r.parameter} {_index(r)}" for r in matter[1:])
     else:
         text = f"{what} depends most on {listed} (total Sobol' indices)"
+    first = float(rows["S1"].sum())
+    if first < 0.5:
+        text += (
+            f"; the first-order indices sum to {first:.2f}, so most of the variance is in "
+            "interactions or the seeds' noise"
+        )
     if len(rest) == 1:
         text += (
             f"; {rest[0]} matters little (its total index's interval reaches down to "

@@ -100,7 +100,13 @@ def test_team_size_verdict_is_computed_from_the_data(results) -> None:
     row = claims[claims["claim"].str.contains("number of robots")].iloc[0]
     (want,) = scaling_claim({"scaling": read_sweep(results / "sweeps" / "scaling")})
     assert (row["measured"], row["verdict"]) == (want["measured"], want["verdict"])
-    assert re.fullmatch(r"the advantage (grows|holds|shrinks) with team size", row["verdict"])
+    # quick trials cut off most of the large teams': the verdict says where it cannot speak
+    assert re.fullmatch(
+        r"the advantage (grows|holds|shrinks) with team size( from \d+ to \d+ predators; at "
+        r".* a median is beyond the \d+-step limit, so the ratio there is unknown \(`seqq "
+        r"reproduce --experiment scaling` runs longer trials\))?|cannot say: .*",
+        row["verdict"],
+    )
     table = pd.read_csv(results / "tables" / "scaling.csv")
     assert set(table["series"]) == {"team", "density"}
 

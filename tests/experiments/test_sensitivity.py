@@ -154,8 +154,13 @@ def test_dominance_by_hand() -> None:
         f"{MATTERS:.2f})"
     )
     two = _table({"a": (0.5, 0.3, 0.7), "b": (0.4, 0.2, 0.6)})
-    assert dominance(two, "t").startswith(
-        "t depends most on a 0.50 [0.30, 0.70], b 0.40 [0.20, 0.60]"
+    assert dominance(two, "t") == (
+        "t depends most on a 0.50 [0.30, 0.70], b 0.40 [0.20, 0.60] (total Sobol' indices)"
+    )
+    noisy = _table({"a": (0.2, 0.1, 0.3), "b": (0.2, 0.1, 0.3)})
+    assert dominance(noisy, "t").endswith(
+        "; the first-order indices sum to 0.40, so most of the variance is in interactions "
+        "or the seeds' noise"
     )
     none = _table({"a": (0.04, -0.1, 0.2)})
     assert dominance(none, "t").startswith("no parameter's total index is surely above 0.05")
