@@ -40,13 +40,7 @@ import pandas as pd
 
 from seqq.experiments.figures import algorithm_color, algorithm_label, pyplot, save_figure
 from seqq.experiments.report import Sweep
-from seqq.experiments.stats import bootstrap_median_ratio
-from seqq.experiments.survival import (
-    km_median_boot,
-    km_median_interval,
-    km_median_of_runs,
-    km_median_ratio,
-)
+from seqq.experiments.survival import interval, km_median_boot, km_median_of_runs
 
 __all__ = [
     "PAPER_DENSITY",
@@ -113,11 +107,34 @@ def _variants(sweeps: Mapping[str, Sweep], trials: pd.DataFrame) -> list[str]:
 
 
 def _runs(cell: pd.DataFrame) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Each run's ``(steps, completed)`` of its trials."""
-    return [
-        (g["steps"].to_numpy(dtype=float), g["completed"].to_numpy(dtype=bool))
-        for _, g in cell.groupby("run_id", sort=True)
-    ]
+    """Each run's ``(steps, completed)`` of its trials (the cell sorted by run)."""
+    cell = cell.sort_values(["run_id", "trial"], kind="stable")
+    cuts = np.flatnonzero(cell["run_id"].to_numpy()[1:] != cell["run_id"].to_numpy()[:-1]) + 1
+    steps = np.split(cell["steps"].to_numpy(dtype=float), cuts)
+    done = np.split(cell["completed"].to_numpy(dtype=bool), cuts)
+    return list(zip(steps, done, strict=True))
+
+
+def _cells(sweeps: Mapping[str, Sweep]) -> dict[tuple[int, float, str], tuple]:
+    """Per cell ``(n_predators, width, variant)``: its runs, median and resampled medians.
+
+    The Kaplan-Meier median and those of :data:`N_BOOT` resamples of the cell's runs, computed
+    once for the table, the ratios and the trend (and kept with the sweep). Each cell's
+    resamples have their own seed, from its position in the sorted cells.
+    """
+    key = ("km_cells", tuple(n for n in SWEEPS if n in sweeps))
+    store = sweeps[SWEEP]._reduced
+    if key not in store:
+        trials = _trials(sweeps)
+        cells = {}
+        groups = trials.groupby(["n_predators", "width", "variant"], sort=True)
+        for k, ((n, width, variant), cell) in enumerate(groups):
+            runs = _runs(cell)
+            rng = np.random.default_rng([k, 27])
+            boots = km_median_boot(runs, n_boot=N_BOOT, rng=rng)
+            cells[(int(n), float(width), str(variant))] = (runs, km_median_of_runs(runs), boots)
+        store[key] = cells
+    return store[key]
 
 
 def _limit(sweeps: Mapping[str, Sweep]) -> int:
@@ -147,24 +164,26 @@ def scaling_table(sweeps: Mapping[str, Sweep]) -> pd.DataFrame:
     trials = _trials(sweeps)
     variants = _variants(sweeps, trials)
     limit = _limit(sweeps)
+    cells = _cells(sweeps)
     rows = []
     for name, part in _series(trials):
         for (n, width), case in part.groupby(["n_predators", "width"], sort=True):
-            base_cell = case[case["variant"] == BASELINE]
-            base_runs = _runs(base_cell)
-            base_means = base_cell.groupby("run_id")["steps"].mean().to_numpy()
+            _, base_median, base_boots = cells[(int(n), float(width), BASELINE)]
+            base_means = case[case["variant"] == BASELINE].groupby("run_id")["steps"].mean()
             for variant in variants:
                 cell = case[case["variant"] == variant]
                 if cell.empty:
                     continue
-                runs = _runs(cell)
+                runs, median, boots = cells[(int(n), float(width), variant)]
                 means = cell.groupby("run_id")["steps"].mean().to_numpy()
-                median, low, high = km_median_interval(runs, n_boot=N_BOOT)
-                ratio, r_low, r_high = km_median_ratio(runs, base_runs, n_boot=N_BOOT)
+                low, high = interval(boots)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    ratio = median / base_median
+                    r_low, r_high = interval(boots / base_boots)
                 below = math.nan
                 if not math.isfinite(ratio) or ratio == 0:
                     # a median beyond the limit: the ratio is unknown, or only bounded
-                    if math.isfinite(median) and math.isfinite(r_low):
+                    if math.isfinite(median):
                         below = median / limit
                     ratio = r_low = r_high = math.nan
                 rows.append(
@@ -186,21 +205,21 @@ def scaling_table(sweeps: Mapping[str, Sweep]) -> pd.DataFrame:
                         "km_ratio_high": r_high,
                         "km_ratio_below": below,
                         "censored_mean": float(np.median(means)),
-                        "censored_ratio": bootstrap_median_ratio(means, base_means)[0],
+                        "censored_ratio": float(np.median(means) / np.median(base_means)),
                     }
                 )
     return pd.DataFrame(rows)
 
 
 def trend(
-    sweeps: Mapping[str, Sweep], variant: str = IMPROVED, *, n_boot: int = N_BOOT, seed: int = 0
+    sweeps: Mapping[str, Sweep], variant: str = IMPROVED
 ) -> dict[str, float | str | list[int]]:
     """The slope of ``log(KM median of variant / KM median of conventional)`` on ``log n``.
 
     Over the team sizes at the paper's density where both medians are known (below the
     limit), by least squares, with a percentile bootstrap 95% interval: each resample draws
-    every cell's runs with replacement (resamples whose median goes beyond the limit drop
-    out). A slope below 0 means the ratio falls as teams grow: the advantage grows.
+    every cell's runs with replacement (:func:`_cells`; resamples whose median goes beyond
+    the limit drop out). A slope below 0 means the ratio falls as teams grow: the advantage grows.
 
     Returns:
         ``slope``, ``low``, ``high``, ``verdict`` ("grows" when the interval is below 0,
@@ -208,22 +227,21 @@ def trend(
         ``unknown`` (the sizes left out, a median beyond the limit).
     """
     trials = _trials(sweeps)
-    team = trials[trials["paper_density"]]
-    rng = np.random.default_rng(seed)
+    team = trials[trials["paper_density"]].drop_duplicates(["n_predators", "width"])
+    team = team.sort_values("n_predators")
+    cells = _cells(sweeps)
     sizes, unknown, point, boots = [], [], [], []
-    for n, case in team.groupby("n_predators", sort=True):
-        a = _runs(case[case["variant"] == variant])
-        b = _runs(case[case["variant"] == BASELINE])
-        if not a or not b:
+    for n, width in zip(team["n_predators"], team["width"], strict=True):
+        a = cells.get((int(n), float(width), variant))
+        b = cells.get((int(n), float(width), BASELINE))
+        if a is None or b is None:
             continue
-        ma, mb = km_median_of_runs(a), km_median_of_runs(b)
+        (_, ma, ba), (_, mb, bb) = a, b
         if not (math.isfinite(ma) and math.isfinite(mb)):
             unknown.append(int(n))
             continue
         sizes.append(int(n))
         point.append(math.log(ma / mb))
-        ba = km_median_boot(a, n_boot=n_boot, rng=rng)
-        bb = km_median_boot(b, n_boot=n_boot, rng=rng)
         with np.errstate(invalid="ignore", divide="ignore"):
             boots.append(np.log(ba / bb))
     out: dict[str, float | str | list[int]] = {"sizes": sizes, "unknown": unknown}

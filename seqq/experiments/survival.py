@@ -28,6 +28,7 @@ from collections.abc import Sequence
 import numpy as np
 
 __all__ = [
+    "interval",
     "kaplan_meier",
     "km_median",
     "km_median_boot",
@@ -136,8 +137,11 @@ def km_median_boot(
     return np.where(hit.any(axis=1), t[first], math.inf)
 
 
-def _interval(values: np.ndarray, level: float) -> tuple[float, float]:
-    """Percentile interval of resampled values that may be infinite (order statistics)."""
+def interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Percentile interval of resampled values that may be infinite (order statistics).
+
+    nan values (a resample without an answer) drop out.
+    """
     values = values[~np.isnan(values)]
     if values.size == 0:
         return math.nan, math.nan
@@ -162,7 +166,7 @@ def km_median_interval(
     if not runs:
         return math.nan, math.nan, math.nan
     boots = km_median_boot(runs, n_boot=n_boot, rng=np.random.default_rng(seed))
-    return (km_median_of_runs(runs), *_interval(boots, level))
+    return (km_median_of_runs(runs), *interval(boots, level))
 
 
 def km_median_ratio(
@@ -189,7 +193,7 @@ def km_median_ratio(
     with np.errstate(invalid="ignore", divide="ignore"):
         ratios = ma / mb
         point = km_median_of_runs(a) / km_median_of_runs(b)
-    return (float(point), *_interval(ratios, level))
+    return (float(point), *interval(ratios, level))
 
 
 def km_median_of_runs(runs: Sequence[tuple[np.ndarray, np.ndarray]]) -> float:
