@@ -7,7 +7,8 @@ nearly all of them at every team size (``batch/scaling-long.toml``), and improve
 ``guide_limit`` 8 at every size (``batch/scaling-long-guide.toml``, on the same seeds). Its
 verdict is read from Kaplan-Meier medians (:mod:`models.pursuit.scaling`); the table beside
 the figure shows each cell's completion, so a reader sees that no median is near the limit.
-It takes about 10 minutes on 2 cores (docs/performance.md).
+Its runs and report need about 360 CPU seconds, about 4 minutes of two free cores
+(docs/performance.md has the measurement).
 """
 
 from __future__ import annotations

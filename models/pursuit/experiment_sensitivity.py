@@ -9,8 +9,9 @@ improved's execution time and completion, with their 95% intervals, a figure, an
 per output on what dominates, computed from the indices
 (:func:`seqq.experiments.sensitivity.dominance`).
 
-It needs SALib (``pip install 'seqq[sensitivity]'``); it takes about 10-15 minutes on 2 cores
-(docs/performance.md), ``--quick`` under a minute.
+It needs SALib (``pip install 'seqq[sensitivity]'``). Its runs and report need about 410 CPU
+seconds, about 4 minutes of two free cores (its budget: 20; docs/performance.md has the
+measurement); ``--quick`` a few seconds.
 """
 
 from __future__ import annotations
