@@ -522,7 +522,8 @@ def _settings_text(main: Sweep, reps: int) -> tuple[str, str, str]:
             f"{len(main.per_run)} runs in `{main.name}`: the {len(design['points'])} points of "
             f"a Sobol' design (Saltelli's sampling through SALib {design.get('salib', '?')}, "
             f"N = {design['samples']}, design seed {design['seed']}) times "
-            f"{d.get('iterations')} replicates, over {ranges} (an int parameter takes each "
+            f"{d.get('iterations')} replicate{'' if d.get('iterations') == 1 else 's'}, over "
+            f"{ranges} (an int parameter takes each "
             "whole value of its range with equal chance)"
         )
     elif d.get("cases"):
