@@ -146,8 +146,10 @@ def _differences(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[str]:
     return diffs
 
 
-def _show(value: Any) -> str:
-    return "absent" if value is None else json.dumps(value)
+def _show(value: Any, limit: int = 200) -> str:
+    text = "absent" if value is None else json.dumps(value)
+    # a design's points or many cases would fill the screen: their start says enough
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
 def _prepare_folder(out: Path, definition: dict[str, Any]) -> None:
