@@ -48,8 +48,10 @@ test: test-newest test-mesa33
 test-newest: $(STAMP)
 	@if [ -x scripts/solara-assets ]; then scripts/solara-assets $(ASSETS); fi
 	$(PY) -m ruff check .
-	$(PY) -m pytest --slow $(ARGS)
-	$(PY) -m pytest -q --engine mesa $(ARGS)
+	@start=$$(date +%s); \
+	  $(PY) -m pytest --slow $(ARGS) && $(PY) -m pytest -q --engine mesa $(ARGS); status=$$?; \
+	  echo "make test: the suite on $$($(PY) -c 'import mesa, platform; print(f"Mesa {mesa.__version__}, Python {platform.python_version()}")') took $$(( $$(date +%s) - start )) s"; \
+	  exit $$status
 
 # Mesa 3.3.1 on the oldest Python here: the whole suite but the browser checks, which the
 # newest leg runs (the golden runs, the same digests, and the slow checks run on both)
@@ -57,8 +59,10 @@ test-mesa33:
 	@if [ "$$($(PY) -c 'import sys; print(sys.version_info >= (3, 12))')" != True ]; then \
 	  echo "make test: the suite above ran on Mesa 3.3 already (Python 3.11)"; \
 	else \
-	  $(MAKE) --no-print-directory $(STAMP_MESA33) && \
-	  $(PY_MESA33) -m pytest -q --slow -m "not browser" $(ARGS); \
+	  $(MAKE) --no-print-directory $(STAMP_MESA33) && start=$$(date +%s) && \
+	  { $(PY_MESA33) -m pytest -q --slow -m "not browser" $(ARGS); status=$$?; \
+	    echo "make test: the suite on Mesa 3.3.1, Python $$($(PY_MESA33) -c 'import platform; print(platform.python_version())') took $$(( $$(date +%s) - start )) s"; \
+	    exit $$status; }; \
 	fi
 
 test-fast: $(STAMP)
