@@ -26,7 +26,8 @@ from typing import Any
 
 from mesa.discrete_space import CellAgent, OrthogonalMooreGrid
 
-from benchmarks.bench import BASELINE, SEED, boid_flockers_class
+from benchmarks import bench
+from benchmarks.bench import BASELINE, SEED
 from seqq.toolkit import LEARNING_PARAMETERS, LearningModel, LearningRobot
 
 __all__ = ["IMPLEMENTATIONS", "build", "main", "measure"]
@@ -85,9 +86,8 @@ class IdleModel(LearningModel):
 
 def build(implementation: str, seed: int = SEED) -> Any:
     """One model of :data:`IMPLEMENTATIONS`."""
-    if implementation == BASELINE:
-        cls = boid_flockers_class()
-        return cls(population_size=N_AGENTS, width=10.0, height=10.0, vision=1.0, seed=seed)
+    if implementation == BASELINE:  # 24 boids in 10 x 10, vision 1, on every Mesa version
+        return bench.build(BASELINE, N_AGENTS, seed)
     algorithm, _, empty = implementation.partition("-")
     return IdleModel(
         algorithm=algorithm, bits=0 if empty else 8, n_trials=10**6, max_trial_steps=500, seed=seed

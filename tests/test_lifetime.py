@@ -18,6 +18,11 @@ class _Counted(mesa.Model):
         mesa.Agent.create_agents(self, 3)
 
 
+def _models_alive() -> int:
+    # type(), not isinstance(): Mesa 3.5 keeps weak proxies, and a dead one raises there
+    return sum(issubclass(type(o), mesa.Model) for o in gc.get_objects())
+
+
 def test_a_released_model_is_collected() -> None:
     model = _Counted()
     alive = weakref.ref(model)
@@ -39,7 +44,7 @@ def test_sweep_runs_and_environment_episodes_leave_no_model_alive() -> None:
     from tests.experiments.toy_model import ToyModel
 
     gc.collect()
-    before = sum(isinstance(o, mesa.Model) for o in gc.get_objects())
+    before = _models_alive()
     for run in plan_runs(ToyModel, {"rate": [0.5]}, iterations=5):
         assert _run_task(_Task(ToyModel, run, 20, 1, True)).record["status"] == "ok"
     env = parallel_env(max_trial_steps=5)
@@ -47,7 +52,7 @@ def test_sweep_runs_and_environment_episodes_leave_no_model_alive() -> None:
         env.reset(seed=seed)
     env.close()
     gc.collect()
-    assert sum(isinstance(o, mesa.Model) for o in gc.get_objects()) == before
+    assert _models_alive() == before
 
 
 def _short_foraging_run(seed: int) -> None:
