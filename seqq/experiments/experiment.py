@@ -34,10 +34,12 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_EXPERIMENT",
+    "STANDALONE",
     "Experiment",
     "Figure",
     "Quick",
     "Recording",
+    "Standalone",
     "Table",
     "experiment_names",
     "experiment_of_model",
@@ -206,6 +208,42 @@ class Experiment:
         return tuple(n for n in self.sweeps if n not in self.optional)
 
 
+@dataclass(frozen=True)
+class Standalone:
+    """An experiment with a pipeline of its own, not sweeps of one model.
+
+    ``seqq reproduce --experiment NAME`` runs it (never ``--all``); it needs modules that seqq
+    does not depend on, which an extra brings.
+    """
+
+    name: str
+    """``seqq reproduce --experiment NAME``."""
+    run: str
+    """``"module:function"``, called as ``function(out, quick=..., number_processes=...,
+    display_progress=...)``; it returns the report's path. Imported only when it runs."""
+    needs: tuple[str, ...] = ()
+    """The modules it imports beyond seqq's dependencies."""
+    extra: str = ""
+    """The extra of seqq that brings them (``pip install "seqq[EXTRA]"``)."""
+    budget: str = ""
+    """How long it takes, for ``--help``."""
+
+
+#: The standalone experiments, by name.
+STANDALONE: dict[str, Standalone] = {
+    s.name: s
+    for s in [
+        Standalone(
+            "baselines",
+            "models.pursuit.baselines:reproduce_baselines",
+            needs=("torch", "stable_baselines3", "supersuit"),
+            extra="deep",
+            budget="about 45 minutes on 2 cores",
+        ),
+    ]
+}
+
+
 #: A model's further experiment: ``models/<model>/experiment_<name>.py``.
 _FURTHER = re.compile(r"^experiment_([a-z][a-z0-9_]*)\.py$")
 
@@ -230,8 +268,9 @@ def experiment_names() -> list[str]:
 
     They are the folders of ``models`` with an ``experiment.py`` (the model's experiment) and
     the ``<name>`` of every ``models/<model>/experiment_<name>.py`` (its further ones).
+    The standalone experiments (:data:`STANDALONE`) are listed too.
     """
-    return sorted(_modules())
+    return sorted([*_modules(), *STANDALONE])
 
 
 def load_experiment(name: str) -> Experiment:
@@ -244,6 +283,11 @@ def load_experiment(name: str) -> Experiment:
     Raises:
         ValueError: When there is no such experiment; the message lists the short names.
     """
+    if name in STANDALONE:
+        raise ValueError(
+            f"experiment {name!r} runs on its own (seqq reproduce --experiment {name}); its "
+            "folder has its report already"
+        )
     if ":" in name:
         module, _, attr = name.partition(":")
     else:

@@ -19,6 +19,8 @@ the command again into the same folder skips the runs already done.
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import json
 import os
 import sys
@@ -29,12 +31,15 @@ from contextlib import contextmanager
 from dataclasses import replace
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from seqq.experiments.batch import MissingExtraError, local_processes
 from seqq.experiments.experiment import (
     DEFAULT_EXPERIMENT,
+    STANDALONE,
     Experiment,
     Recording,
+    Standalone,
     experiment_names,
     load_experiment,
 )
@@ -225,7 +230,11 @@ def reproduce_command(argv: list[str]) -> int:
         "--experiment",
         default=None,
         help="the experiment: a model folder with an experiment.py "
-        f"({', '.join(experiment_names())}) or module:NAME (default: pursuit, the paper's)",
+        f"({', '.join(experiment_names())}) or module:NAME (default: pursuit, the paper's); "
+        + "; ".join(
+            f"{s.name} runs on its own, {s.budget}, with the {s.extra} extra"
+            for s in STANDALONE.values()
+        ),
     )
     parser.add_argument("--out", type=Path, default=None,
                         help="results folder (default: results/<main sweep>, results/paper "
@@ -243,6 +252,9 @@ def reproduce_command(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     if args.processes is not None and args.processes < 1:
         raise UsageError(f"--processes must be an integer >= 1, actual value: {args.processes}")
+    standalone = STANDALONE.get(args.experiment or "")
+    if standalone is not None:
+        return run_standalone(standalone, args)
     try:
         experiment = load_experiment(args.experiment or DEFAULT_EXPERIMENT)
     except ValueError as exc:
@@ -260,5 +272,36 @@ def reproduce_command(argv: list[str]) -> int:
         print(f"seqq reproduce: {exc}", file=sys.stderr)
         return 1
     except MissingExtraError as exc:
+        raise UsageError(str(exc)) from None
+    return 0
+
+
+def run_standalone(experiment: Standalone, args: Any) -> int:
+    """Run a standalone experiment from ``seqq reproduce``'s parsed arguments.
+
+    Without the modules it needs, one line names the extra to install, exit status 2.
+    """
+    from seqq.experiments.usage import EXIT_BAD_INPUT, UsageError
+
+    missing = [name for name in experiment.needs if importlib.util.find_spec(name) is None]
+    if missing:
+        print(f"seqq reproduce --experiment {experiment.name}: error: needs "
+              f"{', '.join(missing)}, which are not installed; install them with: "
+              f'pip install "seqq[{experiment.extra}]"', file=sys.stderr)  # fmt: skip
+        return EXIT_BAD_INPUT
+    if args.all:
+        raise UsageError(
+            f"--all: experiment {experiment.name} has no optional parts; leave it out"
+        )
+    module, _, function = experiment.run.partition(":")
+    run = getattr(importlib.import_module(module), function)
+    try:
+        run(
+            args.out,
+            quick=args.quick,
+            number_processes=args.processes,
+            display_progress=not args.no_progress,
+        )
+    except ValueError as exc:
         raise UsageError(str(exc)) from None
     return 0

@@ -74,7 +74,7 @@ def test_a_bad_definition_is_refused_at_construction(changes: dict, match: str) 
 
 def test_names_find_the_experiments_beside_the_models() -> None:
     names = experiment_names()
-    assert names == sorted(names) and {"foraging", "pursuit", "scaling", "sensitivity"} <= set(
+    assert names == sorted(names) and {"baselines", "foraging", "pursuit", "scaling", "sensitivity"} <= set(
         names
     )
     from models.pursuit.experiment_scaling import EXPERIMENT as SCALING
@@ -94,7 +94,7 @@ def test_names_find_the_experiments_beside_the_models() -> None:
 @pytest.mark.parametrize(
     ("name", "match"),
     [
-        ("nope", r"experiment must be one of foraging, pursuit, (\w+, )*sensitivity or "
+        ("nope", r"experiment must be one of baselines, foraging, pursuit, (\w+, )*sensitivity or "
                  r"'module:NAME', actual value: 'nope'$"),
         ("seqq_no_such_module:X", r"actual value: 'seqq_no_such_module:X'$"),
         ("models.pursuit.experiment:MOST", r"is not an Experiment, actual value: 0.8$"),
