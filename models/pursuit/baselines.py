@@ -178,7 +178,9 @@ FULL = Budget(
     search_seeds=(100,),
     search_steps=51200,
     search_eval_seeds=tuple(range(20_000, 20_010)),
-    planned="about 45 minutes of wall time on 2 cores (2 worker processes)",
+    planned="1 to 10 hours of wall time on 2 cores: IPPO's runs dominate, 50 rollouts of "
+    "2,048 steps each, which cost 5 to 50 s of CPU a rollout (a quiet machine or a shared one; "
+    "docs/baselines.md)",
 )
 #: What fitted in the time at hand on 2 cores shared with other work, where PPO's default
 #: rollout (2,048 steps, 10 epochs of minibatches of 64) cost about 50 s of CPU: seqq's
@@ -610,17 +612,19 @@ def run_experiment(
 ) -> dict[str, pd.DataFrame]:
     """Run (or resume) every training run into ``out/runs``; the search's and the main rows.
 
-    The search runs first, beside the methods that do not need its answer; IPPO with the
-    chosen learning rate follows (nothing more when SB3's default was chosen).
+    seqq's learners and random run first (they are cheap), then the search, IPPO with SB3's
+    defaults, and IPPO with the chosen learning rate (nothing more when SB3's default was
+    chosen).
     """
     runs = out / "runs"
     pool = _pool(processes)
     try:
+        # the cheap runs first, so that a run stopped for time has them
+        cheap = [m for m in METHODS.values() if m.kind != "ippo"]
+        main = _run_all(_tasks(budget, cheap), runs, pool, progress)
         search = _run_all(_tasks(budget, [ippo_method(lr) for lr in budget.search_lrs],
                                  "search"), runs, pool, progress)  # fmt: skip
-        methods = [m for m in METHODS.values() if m.kind != "ippo"]
-        main = _run_all(_tasks(budget, [*methods, ippo_method(DEFAULT_LR)]), runs, pool,
-                        progress)  # fmt: skip
+        main += _run_all(_tasks(budget, [ippo_method(DEFAULT_LR)]), runs, pool, progress)
         searched = _frames(search)
         chosen = float(search_table(searched).query("chosen")["learning_rate"].iloc[0])
         if chosen != DEFAULT_LR:
@@ -771,6 +775,9 @@ def report_markdown(
             f"{names.get(r.runner_up, r.runner_up)} | {r.runner_up_steps:.1f} | "
             f"{r.runner_up_completion:.0%} | {r.mwu_p:.2g} | {'yes' if r.clear else 'no'} |"
         )
+    if meta.get("unfinished"):
+        lines += ["", "Not finished when this report was built (stopped for time): "
+                  + ", ".join(f"`{k}`" for k in meta["unfinished"]) + "."]  # fmt: skip
     lines += ["", verdict_sentence(verdict, names), "", "![baselines](figures/baselines.png)",
               ""]  # fmt: skip
     return "\n".join(lines)
@@ -809,6 +816,54 @@ def write_report(out: Path, data: dict[str, pd.DataFrame], budget: Budget,
     path = out / "report.md"
     path.write_text(report_markdown(curve, levels, verdict, searched, names, budget, meta))
     return path
+
+
+def budget_of(out: Path) -> Budget:
+    """The budget a results folder was run with (its ``budget.json``)."""
+    given = json.loads((out / "budget.json").read_text())
+    for name, value in given.items():
+        if isinstance(value, list):
+            given[name] = tuple(tuple(x) if isinstance(x, list) else x for x in value)
+    return Budget(**given)
+
+
+def report_from_runs(out: Path, *, command: str) -> Path:
+    """The report of the training runs finished in ``out/runs``, the others named as missing.
+
+    For a run stopped before its end: the wall time is from the start (``budget.json``
+    written) to the last run's file.
+    """
+    budget = budget_of(out)
+    found = {p.stem: p for p in sorted((out / "runs").glob("*.csv"))}
+    frames = {stage: [pd.read_csv(p) for k, p in found.items() if k.startswith(f"{stage}-")]
+              for stage in ("search", "main")}  # fmt: skip
+    search = pd.concat(frames["search"], ignore_index=True)
+    methods = [m for m in METHODS.values() if m.kind != "ippo"] + [ippo_method(DEFAULT_LR)]
+    expected = _tasks(budget, [ippo_method(lr) for lr in budget.search_lrs], "search")
+    expected += _tasks(budget, methods)
+    if len(frames["search"]) == len(budget.search_lrs) * len(budget.search_seeds):
+        chosen = float(search_table(search).query("chosen")["learning_rate"].iloc[0])
+        if chosen != DEFAULT_LR:
+            expected += _tasks(budget, [ippo_method(chosen, searched=True)])
+    start = (out / "budget.json").stat().st_mtime
+    data = {"search": search, "evaluations": pd.concat(frames["main"], ignore_index=True)}
+    started = out / "started.json"
+    meta = {
+        "command": command,
+        "wall_seconds": max(p.stat().st_mtime for p in found.values()) - start,
+        "cpu_seconds": _cpu_seconds(data),
+        "processes": json.loads(started.read_text())["processes"] if started.is_file() else 2,
+        "unfinished": [t.key for t in expected if t.key not in found],
+    }
+    return write_report(out, data, budget, meta)
+
+
+def _cpu_seconds(data: dict[str, pd.DataFrame]) -> float:
+    """The CPU seconds of every run in ``data`` (search and main), evaluations included."""
+    return sum(
+        float(frame.groupby(["method", "seed"])["run_cpu_seconds"].first().sum())
+        for frame in data.values()
+    )
 
 
 #: The budgets by name, for ``python -m models.pursuit.baselines --budget NAME``.
@@ -851,11 +906,11 @@ def reproduce_baselines(
                          f"{out} holds a run of another budget ({stamp})")  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     stamp.write_text(json.dumps(given, indent=2))
+    (out / "started.json").write_text(json.dumps({"processes": processes}))
     started = time.time()
     data = run_experiment(out, budget, processes=processes, progress=display_progress)
     wall = time.time() - started
-    cpu = sum(float(frame.groupby(["method", "seed"])["run_cpu_seconds"].first().sum())
-              for frame in data.values())  # fmt: skip
+    cpu = _cpu_seconds(data)
     if command is None:
         command = "seqq reproduce --experiment baselines" + (" --quick" if quick else "")
     meta = {"command": command, "wall_seconds": wall, "cpu_seconds": cpu, "processes": processes,
@@ -881,6 +936,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="results folder")
     parser.add_argument("--processes", type=int, default=2, help="worker processes (default 2)")
     parser.add_argument("--no-progress", action="store_true", help="no progress lines")
+    parser.add_argument("--report-only", action="store_true",
+                        help="the report of the runs finished in --out, run no more")  # fmt: skip
     args = parser.parse_args(argv)
     missing = missing_deep()
     if missing:
@@ -894,6 +951,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         command += f" --out {args.out}"
     # this module's own functions, not __main__'s, so that the tasks pickle by their module
     from models.pursuit import baselines
+
+    if args.report_only:
+        out = Path("results/baselines" if args.out is None else args.out)
+        if not (out / "budget.json").is_file():
+            parser.error(f"--report-only needs a results folder, actual value: {out}")
+        baselines.report_from_runs(out, command=command)
+        return 0
 
     try:
         baselines.reproduce_baselines(

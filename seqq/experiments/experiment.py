@@ -238,7 +238,7 @@ STANDALONE: dict[str, Standalone] = {
             "models.pursuit.baselines:reproduce_baselines",
             needs=("torch", "stable_baselines3", "supersuit"),
             extra="deep",
-            budget="about 45 minutes on 2 cores",
+            budget="1 to 10 hours on 2 cores (docs/baselines.md)",
         ),
     ]
 }

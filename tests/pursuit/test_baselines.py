@@ -308,3 +308,32 @@ def test_the_module_names_the_extra_without_torch(monkeypatch, capsys) -> None:
     assert bl.main(["--budget", "quick"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.endswith('install them with: pip install "seqq[deep]"\n')
+
+
+def test_a_stopped_run_is_reported_with_its_unfinished_runs(evaluations, tmp_path) -> None:
+    import json
+
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    (tmp_path / "budget.json").write_text(json.dumps(dataclasses.asdict(TINY)))
+    for (method, seed), frame in evaluations.groupby(["method", "seed"]):
+        frame.to_csv(runs / f"main-{method}-seed{seed}.csv", index=False)
+    for lr, steps in zip(TINY.search_lrs, (40, 30, 35), strict=True):
+        name = bl.ippo_method(lr).name
+        rows = pd.DataFrame({
+            "stage": "search", "method": name, "learning_rate": lr, "seed": 100,
+            "checkpoint": [0, 64], "env_steps": [0, 64], "agent_steps": [0, 1280],
+            "cpu_seconds": [0.0, 1.0], "eval_seed": 20_000, "steps": [40, steps],
+            "completed": [False, True], "surrounded": [2, 4], "run_cpu_seconds": 2.0,
+        })  # fmt: skip
+        rows.to_csv(runs / f"search-{name}-seed100.csv", index=False)
+    assert bl.budget_of(tmp_path) == TINY
+    text = bl.report_from_runs(tmp_path, command="python -m models.pursuit.baselines").read_text()
+    # the search chose 3e-3 (30 steps): the default's and the searched rate's main runs are due
+    missing = [f"`main-ippo-seed{s}`" for s in TINY.seeds]
+    missing += [f"`main-ippo_tuned-seed{s}`" for s in TINY.seeds]
+    assert (
+        "Not finished when this report was built (stopped for time): " + ", ".join(missing) + "."
+        in text
+    )
+    assert "| 0.003 | 30.0 | 100% | 1 | yes |" in text
