@@ -74,9 +74,13 @@ def test_a_bad_definition_is_refused_at_construction(changes: dict, match: str) 
 
 def test_names_find_the_experiments_beside_the_models() -> None:
     names = experiment_names()
-    assert names == sorted(names) and {"baselines", "foraging", "pursuit", "scaling", "sensitivity"} <= set(
-        names
-    )
+    assert names == sorted(names) and {
+        "baselines",
+        "foraging",
+        "pursuit",
+        "scaling",
+        "sensitivity",
+    } <= set(names)
     from models.pursuit.experiment_scaling import EXPERIMENT as SCALING
 
     assert load_experiment("scaling") is SCALING and SCALING.name == "scaling"
