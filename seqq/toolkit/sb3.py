@@ -10,7 +10,7 @@ episode's last observation (``"terminal_observation"``) and, for a truncation,
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,7 +21,8 @@ except ImportError:  # pragma: no cover - depends on the environment
         "seqq.toolkit.sb3 needs stable-baselines3: pip install stable-baselines3"
     ) from None
 
-from seqq.toolkit.vector import ModelVectorEnv
+if TYPE_CHECKING:
+    from seqq.toolkit.vector import ModelVectorEnv
 
 __all__ = ["SB3VecEnv"]
 
