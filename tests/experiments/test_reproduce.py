@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+from importlib.metadata import version
 
 import pandas as pd
 import pytest
@@ -134,7 +135,7 @@ def test_settings_and_seeds_are_in_the_report(results) -> None:
     md = (results / "report.md").read_text()
     spec = sweep_spec(PURSUIT, "paper")
     assert f"base seed {spec.base_seed}" in md
-    assert "Package versions: " in md and "mesa 3.3" in md
+    assert "Package versions: " in md and f"mesa {version('mesa')}" in md
     assert "Wall time:" in md
     replicates = pd.read_csv(results / "tables" / "replicates_paper.csv")
     assert replicates["seed"].nunique() == QUICK.replicates  # paired across algorithms
