@@ -153,7 +153,8 @@ def _fresh_arrays(env: PursuitParallelEnv) -> dict[str, np.ndarray]:
     (``FastEngine.push``); only the positions of its robots, which every episode places
     anew, are its own.
     """
-    model = PursuitModel(**env.params, n_trials=1, seed=0)
+    # compiled unless the caller chose an engine (the table's default may be another one)
+    model = PursuitModel(**{"engine": "fast", **env.params}, n_trials=1, seed=0)
     fast = model._fast
     if fast is None:
         release_model(model)

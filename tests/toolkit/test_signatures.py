@@ -47,6 +47,13 @@ def _jedi_defaults(code: str, path: Path | None = None) -> dict[str, str]:
     return shown
 
 
+def _as_written(table: dict, pytestconfig: pytest.Config) -> dict:
+    """The table as the source declares it: ``--engine`` replaces the engine's default."""
+    if pytestconfig.getoption("--engine") == "auto":
+        return table
+    return {name: param for name, param in table.items() if name != "engine"}
+
+
 def _as_source(value: object) -> str:
     return f'"{value}"' if isinstance(value, str) else repr(value)
 
@@ -58,9 +65,11 @@ def _as_source(value: object) -> str:
         ("from models.foraging import ForagingModel\nForagingModel(", ForagingModel.PARAMETERS),
     ],
 )
-def test_editors_see_every_parameter_and_its_default(code: str, table: dict) -> None:
+def test_editors_see_every_parameter_and_its_default(
+    code: str, table: dict, pytestconfig: pytest.Config
+) -> None:
     shown = _jedi_defaults(code)
-    for name, param in table.items():
+    for name, param in _as_written(table, pytestconfig).items():
         assert shown.get(name) == _as_source(param.default), name
 
 
@@ -116,10 +125,12 @@ def _shown(value: object) -> str:
         (LearningModel, LEARNING_PARAMETERS),
     ],
 )
-def test_the_docstring_names_every_parameter_with_the_tables_default(cls, table) -> None:
+def test_the_docstring_names_every_parameter_with_the_tables_default(
+    cls, table, pytestconfig: pytest.Config
+) -> None:
     entries = _args(cls.__doc__)
     assert [n for n in entries if not n.startswith("*") and n not in table] == []
-    for name, param in table.items():
+    for name, param in _as_written(table, pytestconfig).items():
         assert f"(default {_shown(param.default)}" in entries[name], name
 
 
