@@ -156,6 +156,18 @@ def test_a_crowded_grid_is_refused_before_anything_is_built() -> None:
         ForagingModel(width=10, height=10, n_robots=50, n_patches=25)
 
 
+def built_unless_crowded(**params) -> ForagingModel:
+    """The model, or (through ``assume``) none when the build refuses a crowded grid.
+
+    A crowded grid is refused with one clear message; any other failure fails the test.
+    """
+    try:
+        return ForagingModel(**params)
+    except ValueError as exc:
+        assume(not any(w in str(exc) for w in ("cells", "must fit", "no room", "may not fit")))
+        raise
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     n_robots=st.integers(1, 25),
@@ -170,12 +182,7 @@ def test_a_crowded_grid_is_refused_before_anything_is_built() -> None:
     seed=st.integers(0, 2**32),
 )
 def test_any_valid_parameter_set_runs_with_the_invariants(**params) -> None:
-    try:
-        model = ForagingModel(n_trials=2, max_trial_steps=30, **params)
-    except ValueError as exc:
-        # a crowded grid is refused with one clear message; nothing else may fail
-        assume(not any(w in str(exc) for w in ("cells", "must fit", "no room", "may not fit")))
-        raise
+    model = built_unless_crowded(n_trials=2, max_trial_steps=30, **params)
     while model.running:
         model.step()
         check_invariants(model)
@@ -205,11 +212,7 @@ def test_patches_that_a_later_trial_could_not_place_are_refused_at_build() -> No
 )
 def test_an_accepted_grid_places_its_patches_in_every_trial(**params) -> None:
     """The room check's promise, tried on many placements rather than one run's few."""
-    try:
-        model = ForagingModel(n_robots=1, n_trials=1, **params)
-    except ValueError as exc:
-        assume(not any(w in str(exc) for w in ("cells", "must fit", "no room", "may not fit")))
-        raise
+    model = built_unless_crowded(n_robots=1, n_trials=1, **params)
     for _ in range(60):
         model.place()
         assert len(model.patch_centres) == params["n_patches"]
