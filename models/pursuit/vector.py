@@ -21,9 +21,9 @@ import numba
 import numpy as np
 
 from models.pursuit import kernel, vector_kernel
-from models.pursuit.env import PursuitParallelEnv
 from models.pursuit.fast import after_call, before_first_call
 from models.pursuit.model import PursuitModel
+from models.pursuit.parallel import PursuitParallelEnv
 from seqq.arena import PlacementError
 from seqq.lifetime import release_model
 from seqq.toolkit.vector import ModelVectorEnv, check_num_envs
