@@ -318,8 +318,7 @@ class Arena:
         Returns:
             The distance actually travelled (0 when blocked).
         """
-        ux = fpmath.cos(angle)
-        uy = fpmath.sin(angle)
+        uy, ux = fpmath.sincos(angle)
         t = self.free_travel(i, ux, uy, length)
         if t > 0.0:
             nx = min(max(self.x[i] + t * ux, 0.0), self.width)

@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-__all__ = ["MAX_ANGLE", "atan2", "cos", "ordered_sum", "sin"]
+__all__ = ["MAX_ANGLE", "atan2", "cos", "ordered_sum", "sin", "sincos"]
 
 
 def ordered_sum(values: np.ndarray) -> np.ndarray | float:
@@ -177,6 +177,31 @@ def cos(x: float) -> float:
     if quadrant == 2:
         return -_kernel_cos(y0, y1)
     return _kernel_sin(y0, y1, True)
+
+
+def sincos(x: float) -> tuple[float, float]:
+    """``(sin(x), cos(x))``, the same bits as the two calls, with one argument reduction.
+
+    For a direction's unit vector: a robot's move needs both, and the reduction is about a
+    third of each call's work.
+    """
+    if x != x:
+        return x, x
+    if abs(x) <= _PIO4:
+        if abs(x) < 7.450580596923828e-09:  # 2 ** -27: see sin and cos
+            return x, 1.0
+        return _kernel_sin(x, 0.0, False), _kernel_cos(x, 0.0)
+    n, y0, y1 = _reduce(x)
+    s = _kernel_sin(y0, y1, True)
+    c = _kernel_cos(y0, y1)
+    quadrant = n & 3
+    if quadrant == 0:
+        return s, c
+    if quadrant == 1:
+        return c, -s
+    if quadrant == 2:
+        return -s, -c
+    return -c, s
 
 
 # -- arctangent (fdlibm's s_atan.c and e_atan2.c) -------------------------------------------------

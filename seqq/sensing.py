@@ -165,7 +165,8 @@ def point_mask(dx: float, dy: float, radius: float, heading: float, n_sectors: i
 
 def _ray_distance(dx: float, dy: float, angle: float, length: float) -> float:
     """Distance from ``(dx, dy)`` to the segment from the origin along ``angle``."""
-    return _segment_distance(dx, dy, fpmath.cos(angle), fpmath.sin(angle), length)
+    sin, cos = fpmath.sincos(angle)
+    return _segment_distance(dx, dy, cos, sin, length)
 
 
 def _segment_distance(dx: float, dy: float, ux: float, uy: float, length: float) -> float:
@@ -239,12 +240,13 @@ def boundary_rays(heading: float, n_sectors: int) -> tuple[list[float], list[flo
         ``(ray_x, ray_y)``, the cosines and the sines, ``n_sectors`` each.
     """
     width = TWO_PI / n_sectors
-    ray_x = [fpmath.cos(heading)]
-    ray_y = [fpmath.sin(heading)]
+    sin, cos = fpmath.sincos(heading)
+    ray_x = [cos]
+    ray_y = [sin]
     for k in range(1, n_sectors):
-        angle = heading + k * width
-        ray_x.append(fpmath.cos(angle))
-        ray_y.append(fpmath.sin(angle))
+        sin, cos = fpmath.sincos(heading + k * width)
+        ray_x.append(cos)
+        ray_y.append(sin)
     return ray_x, ray_y
 
 

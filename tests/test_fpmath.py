@@ -38,6 +38,7 @@ def test_atan2_is_within_two_ulps_of_the_c_library(y: float, x: float) -> None:
 def test_the_compiled_functions_give_the_same_bits(x: float, y: float, z: float) -> None:
     assert kernel._sin(x) == fpmath.sin(x)
     assert kernel._cos(x) == fpmath.cos(x)
+    assert kernel._sincos(x) == fpmath.sincos(x) == (fpmath.sin(x), fpmath.cos(x))
     got, want = kernel._atan2(y, z), fpmath.atan2(y, z)
     assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want)
 
@@ -54,6 +55,21 @@ def test_atan2_special_cases_are_ieee(y: float, x: float) -> None:
         assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want)
 
 
+@pytest.mark.parametrize("x", [0.0, -0.0, 1e-9, -1e-9, 0.7853981633974483, 2.0, -2.0, 4.0, 5.0,
+                               1e5, math.pi, -math.pi, 2 * math.pi])  # fmt: skip
+def test_sincos_is_sin_and_cos_in_every_quadrant(x: float) -> None:
+    for got, want in zip(fpmath.sincos(x), (fpmath.sin(x), fpmath.cos(x)), strict=True):
+        assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want)
+    for got, want in zip(kernel._sincos(x), fpmath.sincos(x), strict=True):
+        assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want)
+
+
+def test_the_compiled_frexp_reads_the_exponent_from_the_bits() -> None:
+    values = [1.0, 0.5, 3.0, -7.25, 1e-300, 1e300, 2.2250738585072014e-308, 5e-324, 0.0, -0.0]
+    for x in values:
+        assert kernel.frexp(x) == math.frexp(x)
+
+
 def test_exact_values() -> None:
     assert fpmath.sin(0.0) == 0.0 and math.copysign(1.0, fpmath.sin(-0.0)) == -1.0
     assert fpmath.cos(0.0) == 1.0
@@ -65,6 +81,8 @@ def test_exact_values() -> None:
 
 @pytest.mark.parametrize("x", [fpmath.MAX_ANGLE, -1e7, math.inf])
 def test_arguments_out_of_range_are_refused(x: float) -> None:
+    with pytest.raises(ValueError, match=r"\|x\| below"):
+        fpmath.sincos(x)
     with pytest.raises(ValueError, match=r"\|x\| below"):
         fpmath.sin(x)
     with pytest.raises(ValueError, match=r"\|x\| below"):

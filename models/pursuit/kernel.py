@@ -51,6 +51,11 @@ TWO_PI = 2.0 * math.pi
 AXIS_TOLERANCE = 1e-12
 #: How many predators ahead :func:`rule_weights` fetches their rows.
 AHEAD = 8
+#: Up to this many robots, the searches of a step that need no order (:func:`free_travel`,
+#: :func:`neighbours`, :func:`observe` without K or ``seen``) look at every robot instead of
+#: walking the cells: the same robots pass each test (the cells hold every robot that can),
+#: and the lists' scattered heads cost more than a scan of the positions, which stay cached.
+SCAN_ALL = 64
 CONTACT_MARGIN = 1e-9
 _DBL_MIN = 2.2250738585072014e-308
 _SPLIT = 134217729.0  # 2 ** 27 + 1, Veltkamp's splitter
@@ -366,10 +371,40 @@ def _compile_from(module: pytypes.ModuleType, space: dict, names: tuple[str, ...
     return space
 
 
+@_inline
+def _frexp(x):
+    """``math.frexp(x)``, read from the bits of ``x`` when it is a normal float (exactly).
+
+    The C library's ``frexp`` is a call that the compiler cannot see through; the argument
+    reduction of :func:`seqq.fpmath.sin` and :func:`~seqq.fpmath.cos` asks for two exponents.
+    """
+    bits = _float_bits(x)
+    biased = (bits >> 52) & 0x7FF
+    if 0 < biased < 0x7FF:
+        return _bits_float((bits & ~(0x7FF << 52)) | (1022 << 52)), biased - 1022
+    mantissa, exp = math.frexp(x)
+    return mantissa, np.int64(exp)
+
+
+@_jit
+def frexp(x: float) -> tuple[float, int]:
+    """:func:`_frexp`, for callers outside the kernel (the tests)."""
+    return _frexp(x)
+
+
+def _fpmath_space() -> dict:
+    """:mod:`seqq.fpmath`'s globals, with :func:`_frexp` for its ``math.frexp``."""
+    cmath = pytypes.ModuleType("cpython_math")
+    for name in ("copysign", "inf"):
+        setattr(cmath, name, getattr(math, name))
+    cmath.frexp = _frexp
+    return {**vars(fpmath), "math": cmath}
+
+
 #: :mod:`seqq.fpmath`'s sine, cosine and arctangent, compiled from its source.
 _FPMATH = _compile_from(
     fpmath,
-    dict(vars(fpmath)),
+    _fpmath_space(),
     (
         "_rem_pio2",
         "_kernel_sin",
@@ -377,6 +412,7 @@ _FPMATH = _compile_from(
         "_reduce",
         "sin",
         "cos",
+        "sincos",
         "_atan",
         "_product_error",
         "_atan_quotient",
@@ -385,6 +421,7 @@ _FPMATH = _compile_from(
 )
 _sin = _FPMATH["sin"]
 _cos = _FPMATH["cos"]
+_sincos = _FPMATH["sincos"]
 _atan2 = _FPMATH["atan2"]
 
 
@@ -396,6 +433,7 @@ def _compile_sensing() -> dict:
     compiled_fpmath = pytypes.ModuleType("fpmath")
     compiled_fpmath.sin = _sin
     compiled_fpmath.cos = _cos
+    compiled_fpmath.sincos = _sincos
     compiled_fpmath.atan2 = _atan2
     space = dict(vars(sensing))
     space["math"] = cmath
@@ -555,9 +593,18 @@ def neighbours(world, i, reach, out):
     x = pos[i, 0]
     y = pos[i, 1]
     r2 = reach * reach
+    n = 0
+    n_robots = int_params[I_PRED] + int_params[I_PREY]
+    if n_robots <= SCAN_ALL:  # in index order, not the cells': the callers need no order
+        for j in range(n_robots):
+            dx = pos[j, 0] - x
+            dy = pos[j, 1] - y
+            if (dx * dx + dy * dy <= r2) & (j != i):
+                out[n] = j
+                n += 1
+        return n
     ny = int_params[I_NY]
     cx0, cx1, cy0, cy1 = cell_range(x, y, reach, float_params[F_CELL], int_params[I_NX], ny)
-    n = 0
     for cx in range(cx0, cx1 + 1):
         base = cx * ny
         for c in range(base + cy0, base + cy1 + 1):
@@ -593,7 +640,27 @@ def free_travel(world, i, ux, uy, length):
     elif uy < -AXIS_TOLERANCE:
         t = _min(t, -y / uy)
     d = float_params[F_MIN_DIST]
-    if d > 0.0 and t > 0.0:
+    n_robots = int_params[I_PRED] + int_params[I_PREY]
+    if d > 0.0 and t > 0.0 and n_robots <= SCAN_ALL:
+        # the least t_hit over every robot is the least over the cells' robots (below):
+        # only a robot within t + d of the start (and a margin far above rounding) can stop
+        # the move, and most are farther, a test whose outcome the CPU predicts
+        d2 = d * d
+        reach = t + d + 1e-9 * (t + d + float_params[F_WIDTH] + float_params[F_HEIGHT])
+        reach2 = reach * reach
+        for j in range(n_robots):
+            fx = x - pos[j, 0]
+            fy = y - pos[j, 1]
+            f2 = fx * fx + fy * fy
+            if f2 <= reach2 and j != i:
+                b = fx * ux + fy * uy
+                if b < 0.0:
+                    disc = b * b - (f2 - d2)
+                    if disc > 0.0:
+                        t_hit = -b - math.sqrt(disc)
+                        if t_hit < t:
+                            t = t_hit
+    elif d > 0.0 and t > 0.0:
         d2 = d * d
         reach = t + d
         size = float_params[F_CELL]
@@ -646,8 +713,7 @@ def move(world, i, angle, length):
     """:meth:`seqq.arena.Arena.move`."""
     w = _deref(world)
     pos, float_params = w.pos, w.float_params
-    ux = _cos(angle)
-    uy = _sin(angle)
+    uy, ux = _sincos(angle)
     t = free_travel(world, i, ux, uy, length)
     if t > 0.0:
         new_x = _min(_max(pos[i, 0] + t * ux, 0.0), float_params[F_WIDTH])
@@ -1034,6 +1100,22 @@ def observe(world, i, record, goal, keep):
     nearest = -1
     best = math.inf
     goal_seen = False
+    n_prey = int_params[I_PREY]
+    if not (record or keep) and first_prey + n_prey <= SCAN_ALL:
+        # nothing recorded in K nor kept in seen, whose order is the cells': every prey
+        for j in range(first_prey, first_prey + n_prey):
+            if free[j - first_prey]:
+                dx = pos[j, 0] - x
+                dy = pos[j, 1] - y
+                d2 = dx * dx + dy * dy
+                if d2 <= r2:
+                    key |= 1 << sector_of(dx, dy, heading, n)
+                    if j == goal:
+                        goal_seen = True
+                    if d2 < best:  # index order: the first of equals has the least index
+                        best = d2
+                        nearest = j
+        return key, nearest, best, goal_seen
     cx0, cx1, cy0, cy1 = cell_range(
         x, y, float_params[F_RADIUS], float_params[F_CELL], int_params[I_NX], ny
     )
@@ -1402,12 +1484,9 @@ def blocked_mask(world, j):
             k = near[a]
             if prey_cached_at[p, 3] != heading:  # seqq.sensing.boundary_rays; NaN: none yet
                 step = TWO_PI / n
-                rays[0, 0] = _cos(heading)
-                rays[1, 0] = _sin(heading)
+                rays[1, 0], rays[0, 0] = _sincos(heading)
                 for s in range(1, n):
-                    angle = heading + s * step
-                    rays[0, s] = _cos(angle)
-                    rays[1, s] = _sin(angle)
+                    rays[1, s], rays[0, s] = _sincos(heading + s * step)
                 prey_cached_at[p, 3] = heading
             mask |= disc_mask_rays(
                 pos[k, 0] - x, pos[k, 1] - y, body, radius, heading, n, rays[0], rays[1]
@@ -1664,7 +1743,7 @@ def run_steps(
 # -- the environment's step (models.pursuit.env): given actions, nothing learned -------------
 @_jit
 def act_given(world, i, action):
-    """``models.pursuit.env.act_given``: predator ``i`` moves along ``action``, as it is told."""
+    """``models.pursuit.parallel.act_given``: predator ``i`` moves along ``action`` as told."""
     w = _deref(world)
     robot_ints = w.robot_ints
     robot_ints[i, R_ACTION] = action
@@ -1677,12 +1756,13 @@ def act_given(world, i, action):
 
 
 @_jit
-def observe_all(world, obs, with_target):
-    """``models.pursuit.env.observe_all``: every predator's observation into ``obs``.
+def observe_all(world, obs, with_target, keep):
+    """``models.pursuit.parallel.observe_all``: every predator's observation into ``obs``.
 
     Row i: the sector bits of predator i's state; with ``with_target``, then the sector of
     the target of K it would head for (one bit, none when it senses a prey or K has nothing).
-    The claims start afresh, as at the start of a step.
+    The claims start afresh, as at the start of a step. With ``keep``, the preys sensed go
+    into ``seen`` (``Predator.seen``), as :func:`observe` keeps them.
     """
     w = _deref(world)
     pos, robot_floats, robot_ints = w.pos, w.robot_floats, w.robot_ints
@@ -1693,7 +1773,7 @@ def observe_all(world, obs, with_target):
     use_k = int_params[I_USE_K] != 0
     reset_claims(world)
     for i in range(first_prey):
-        key, nearest, best, _ = observe(world, i, use_k, -1, True)
+        key, nearest, best, _ = observe(world, i, use_k, -1, keep)
         robot_ints[i, R_PREY] = nearest
         robot_floats[i, R_DIST] = math.sqrt(best) if nearest >= 0 else 0.0
         for b in range(n):
@@ -1747,7 +1827,7 @@ def env_step(
     )  # fmt: skip
     if play:
         play_given(world, actions, uniforms, rewards, team_reward, SENSE_RULES)
-    observe_all(world, obs, with_target)
+    observe_all(world, obs, with_target, True)
 
 
 #: How :func:`play_given` senses: as the model (:func:`sense`, R's rule looked up), without R

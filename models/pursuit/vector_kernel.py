@@ -178,7 +178,7 @@ def observe(world, obs, with_target):
     """
     w = _deref(world)
     robot_ints, int_params = w.robot_ints, w.int_params
-    kernel.observe_all(world, obs, with_target)
+    kernel.observe_all(world, obs, with_target, False)  # no one reads the copies' seen
     n = int_params[kernel.I_SECTORS]
     for i in range(int_params[I_PRED]):
         key = 0
