@@ -53,6 +53,7 @@ from seqq.experiments.batch.store import (
     _store,
 )
 from seqq.lifetime import release_model
+from seqq.mesa_compat import reporter_columns
 from seqq.params import Param, check_value
 
 __all__ = [
@@ -159,8 +160,9 @@ def _tables(model: Any, task: _Task) -> dict[str, pd.DataFrame]:
         return {}
     frames: dict[str, pd.DataFrame] = {}
     steps: list[int] = []
-    if dc.model_vars:
-        n = len(next(iter(dc.model_vars.values())))
+    reported = reporter_columns(dc)
+    if reported:
+        n = len(next(iter(reported.values())))
         if n != model.steps + 1:
             raise ValueError(
                 f"the model collected {n} rows in {model.steps} steps; run_sweep expects "
@@ -170,7 +172,7 @@ def _tables(model: Any, task: _Task) -> dict[str, pd.DataFrame]:
         # Unlike mesa.batch_run (mesa#2514), the last collected row is always kept.
         steps = sorted(set(range(0, n, task.data_collection_period)) | {n - 1})
         frames[STEPS] = pd.DataFrame(
-            {"step": steps} | {name: _column(col, steps, n) for name, col in dc.model_vars.items()}
+            {"step": steps} | {name: _column(col, steps, n) for name, col in reported.items()}
         )
     for name, columns in dc.tables.items():
         if not _TABLE_NAME.match(name) or name in (STEPS, RUNS, AGENTS):
