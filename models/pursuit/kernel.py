@@ -1074,6 +1074,22 @@ def rule_weights(
 
 
 # -- the predators (models.pursuit.agents.Predator) --------------------------------------------
+@_inline
+def _sensed(pos, free, first_prey, j, x, y, r2, heading, n):
+    """``(d2, bit)``: prey ``j``'s squared distance from ``(x, y)`` and its sector's bit.
+
+    The bit is 0 when the prey is not free or lies beyond the sensing radius.
+    """
+    if not free[j - first_prey]:
+        return 0.0, 0
+    dx = pos[j, 0] - x
+    dy = pos[j, 1] - y
+    d2 = dx * dx + dy * dy
+    if d2 > r2:
+        return d2, 0
+    return d2, 1 << sector_of(dx, dy, heading, n)
+
+
 @_jit
 def observe(world, i, record, goal, keep):
     """``Predator.observe``: returns ``(key, nearest, best_d2, goal_seen)``.
@@ -1104,17 +1120,13 @@ def observe(world, i, record, goal, keep):
     if not (record or keep) and first_prey + n_prey <= SCAN_ALL:
         # nothing recorded in K nor kept in seen, whose order is the cells': every prey
         for j in range(first_prey, first_prey + n_prey):
-            if free[j - first_prey]:
-                dx = pos[j, 0] - x
-                dy = pos[j, 1] - y
-                d2 = dx * dx + dy * dy
-                if d2 <= r2:
-                    key |= 1 << sector_of(dx, dy, heading, n)
-                    if j == goal:
-                        goal_seen = True
-                    if d2 < best:  # index order: the first of equals has the least index
-                        best = d2
-                        nearest = j
+            d2, bit = _sensed(pos, free, first_prey, j, x, y, r2, heading, n)
+            if bit:
+                key |= bit
+                goal_seen |= j == goal
+                if d2 < best:  # index order: the first of equals has the least index
+                    best = d2
+                    nearest = j
         return key, nearest, best, goal_seen
     cx0, cx1, cy0, cy1 = cell_range(
         x, y, float_params[F_RADIUS], float_params[F_CELL], int_params[I_NX], ny
@@ -1124,26 +1136,22 @@ def observe(world, i, record, goal, keep):
         for c in range(base + cy0, base + cy1 + 1):
             j = cell_lists[c, 2]
             while j >= 0:
-                if free[j - first_prey]:
-                    dx = pos[j, 0] - x
-                    dy = pos[j, 1] - y
-                    d2 = dx * dx + dy * dy
-                    if d2 <= r2:
-                        key |= 1 << sector_of(dx, dy, heading, n)
-                        if j == goal:
-                            goal_seen = True
-                        if keep:
-                            if kept < seen.shape[1]:  # room: see models.pursuit.fast.seen_width
-                                seen[i, kept] = j
-                            kept += 1
-                        if d2 < best or (d2 == best and j < nearest):
-                            best = d2
-                            nearest = j
-                        if record:
-                            k_observe(
-                                target_xy, target_fields, target_index, claims, cnt, float_params,
-                                int_params, j - first_prey, pos[j, 0], pos[j, 1], cnt[C_STEPS],
-                            )  # fmt: skip
+                d2, bit = _sensed(pos, free, first_prey, j, x, y, r2, heading, n)
+                if bit:
+                    key |= bit
+                    goal_seen |= j == goal
+                    if keep:
+                        if kept < seen.shape[1]:  # room: see models.pursuit.fast.seen_width
+                            seen[i, kept] = j
+                        kept += 1
+                    if d2 < best or (d2 == best and j < nearest):
+                        best = d2
+                        nearest = j
+                    if record:
+                        k_observe(
+                            target_xy, target_fields, target_index, claims, cnt, float_params,
+                            int_params, j - first_prey, pos[j, 0], pos[j, 1], cnt[C_STEPS],
+                        )  # fmt: skip
                 j = robot_links[j, 2]
     if keep:
         w.robot_ints[i, R_SEEN] = kept
