@@ -36,14 +36,13 @@ import numpy as np
 
 from seqq.fpmath import ordered_sum
 from seqq.knowledge import RulesRepository
+from seqq.lazy import moved_names
 from seqq.learning import epsilon_at, q_update, sample_action
 from seqq.sharing import expertise as expertise_values
 from seqq.sharing import team_weights, wss_mix
 
 __all__ = [
-    "ABLATION",
     "ALGORITHMS",
-    "LABELS",
     "DictTables",
     "LearnerSettings",
     "TeamLearner",
@@ -91,23 +90,6 @@ ALGORITHMS: dict[str, dict] = {
     "shared_kb": dict(table="shared", knowledge_base=True, wss=False, sequential=False),
     "shared_kb_wss": dict(table="team", knowledge_base=True, wss=True, sequential=False),
 }
-#: What each algorithm is, in a few words (the reports' legends).
-LABELS: dict[str, str] = {
-    "improved": "improved (sequential, K, WSS)",
-    "conventional": "conventional (independent)",
-    "shared_table": "shared table (Tan 1993)",
-    "shared_kb": "shared table + K",
-    "shared_kb_wss": "team table + K + WSS",
-}
-#: The comparisons the ablation makes: (variant, reference, the question the pair answers).
-#: The first pair sets the paper's two algorithms side by side; each later one adds one step.
-ABLATION: tuple[tuple[str, str, str], ...] = (
-    ("improved", "conventional", "Is the improved algorithm faster than conventional?"),
-    ("shared_table", "conventional", "Does one shared table help?"),
-    ("shared_kb", "shared_table", "Does the knowledge base K help (on a shared table)?"),
-    ("shared_kb_wss", "shared_kb", "Does weighted strategy sharing add to K?"),
-    ("improved", "shared_kb_wss", "Does the sequential order add to K and WSS?"),
-)
 
 
 def settings_for(algorithm: str, **values: float | int | str) -> LearnerSettings:
@@ -351,3 +333,11 @@ class DictTables:
     def set_values(self, rule: int, values: np.ndarray) -> None:
         """The shared rule ``rule``'s action values in R."""
         self.learner.rules.q[rule] = values.tolist()
+
+
+#: Names that moved to the report layer (report content, not the learners'), for one release.
+_MOVED = {
+    "LABELS": "seqq.experiments.labels.LABELS",
+    "ABLATION": "seqq.experiments.labels.ABLATION",
+}
+__getattr__ = moved_names(__name__, _MOVED)

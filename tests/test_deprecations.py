@@ -29,6 +29,8 @@ MOVED = [
     ("seqq.toolkit.viz", "knowledge_bytes", "seqq.toolkit.viz.inspector", "knowledge_bytes"),
     ("seqq.toolkit.viz", "TrialsChart", "seqq.toolkit.viz.charts", "TrialsChart"),
     ("seqq.toolkit.viz", "world_frame", "seqq.toolkit.viz.world", "world_frame"),
+    ("seqq.learners", "LABELS", "seqq.experiments.labels", "LABELS"),
+    ("seqq.learners", "ABLATION", "seqq.experiments.labels", "ABLATION"),
 ]
 
 
@@ -62,7 +64,8 @@ def test_every_moved_name_of_the_viz_package_still_imports() -> None:
 
 
 def test_names_that_never_were_raise_attribute_error() -> None:
-    for module in ("seqq.batch", "seqq.sweepfile", "seqq.persist", "seqq.toolkit.viz"):
+    for module in ("seqq.batch", "seqq.sweepfile", "seqq.persist", "seqq.toolkit.viz",
+                   "seqq.learners"):  # fmt: skip
         with pytest.raises(AttributeError, match=f"module '{module}' has no attribute 'nope'"):
             importlib.import_module(module).nope  # noqa: B018
 

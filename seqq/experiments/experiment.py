@@ -24,7 +24,7 @@ from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from seqq.learners import ABLATION
+from seqq.experiments.labels import ABLATION
 
 if TYPE_CHECKING:
     import pandas as pd

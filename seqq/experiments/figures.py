@@ -17,9 +17,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from seqq.experiments.labels import LABELS
 from seqq.experiments.report import Sweep
 from seqq.experiments.stats import mean_band
-from seqq.learners import ALGORITHMS, LABELS
+from seqq.learners import ALGORITHMS
 
 __all__ = [
     "algorithm_color",

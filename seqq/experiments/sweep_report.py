@@ -14,7 +14,7 @@ and per-step tables and writes, into the folder,
 Every number comes from the data. The model's experiment (``models/<name>/experiment.py``,
 :class:`seqq.experiments.experiment.Experiment`), when it has one, gives the baseline, the
 comparisons and the curves; otherwise they are the library's ablation
-(:data:`seqq.learners.ABLATION`). The verdicts compare each pair by the ratio of median
+(:data:`seqq.experiments.labels.ABLATION`). The verdicts compare each pair by the ratio of median
 execution times (a bootstrap 95% interval) and a Mann-Whitney U test
 (:func:`seqq.experiments.report.verdicts`).
 """
@@ -35,6 +35,7 @@ from seqq.experiments.figures import (
     figure_learning,
     figure_reporters,
 )
+from seqq.experiments.labels import ABLATION
 from seqq.experiments.report import (
     Sweep,
     execution_table,
@@ -43,7 +44,6 @@ from seqq.experiments.report import (
     read_sweep,
     verdicts,
 )
-from seqq.learners import ABLATION
 
 __all__ = ["build_sweep_report"]
 
