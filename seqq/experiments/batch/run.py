@@ -53,7 +53,6 @@ from seqq.experiments.batch.store import (
     _store,
 )
 from seqq.lifetime import release_model
-from seqq.mesa_compat import reporter_columns
 from seqq.params import Param, check_value
 
 __all__ = [
@@ -160,6 +159,9 @@ def _tables(model: Any, task: _Task) -> dict[str, pd.DataFrame]:
         return {}
     frames: dict[str, pd.DataFrame] = {}
     steps: list[int] = []
+    # here, not at the top: reading a sweep's results (the report) imports no Mesa
+    from seqq.mesa_compat import reporter_columns
+
     reported = reporter_columns(dc)
     if reported:
         n = len(next(iter(reported.values())))
