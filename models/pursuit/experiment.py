@@ -534,9 +534,10 @@ EXPERIMENT = Experiment(
         ),
         Figure(
             "Team size",
-            "Team size, the abstract's motivation (a small version: trials of at most 1,000 "
-            "steps; `seqq reproduce --experiment scaling` runs them long enough to finish, "
-            "and guide_limit 8). Top: 5 to 160 predators (preys 1:5) at the paper's density, "
+            "Team size, the abstract's motivation (a small version: up to 40 predators and "
+            "trials of at most 1,000 steps; `seqq reproduce --experiment scaling` runs 5 to "
+            "160 predators with trials long enough to finish, and guide_limit 8). Top: 5 to "
+            "40 predators (preys 1:5) at the paper's density, "
             "in an arena of side 10 sqrt(n / 20); bottom: the paper's 20 predators at other "
             "densities. The Kaplan-Meier median execution time of each cell's trials (a "
             "trial cut off at the limit counts as longer, not as the limit; a triangle where "

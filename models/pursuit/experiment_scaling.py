@@ -1,7 +1,8 @@
 """Team size without the cut-off: ``seqq reproduce --experiment scaling``.
 
-The team-size section of the paper's report (``seqq reproduce --all``) runs trials of at most
-1,000 steps, which cut off most of conventional's trials at 80 and 160 predators. This
+The team-size section of the paper's report (``seqq reproduce --all``) runs 5 to 40 predators
+with trials of at most 1,000 steps, which would cut off most of conventional's trials at 80
+and 160 predators. This
 experiment runs the same question with trials long enough that every variant completes
 nearly all of them at every team size (``batch/scaling-long.toml``), and improved with
 ``guide_limit`` 8 at every size (``batch/scaling-long-guide.toml``, on the same seeds). Its

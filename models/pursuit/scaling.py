@@ -11,7 +11,9 @@ paper's team in arenas of other densities:
   (``batch/scaling-long.toml``), and improved with ``guide_limit`` 8 at every size
   (``batch/scaling-long-guide.toml``);
 - ``seqq reproduce --all`` (the paper's report): a smaller version, ``batch/scaling.toml``,
-  whose 1,000-step limit cuts off most of conventional's trials at 80 and 160 predators.
+  with 5 to 40 predators and trials of at most 1,000 steps (at 80 and 160 predators that limit
+  cuts off most of conventional's trials, and those teams were half of ``--all``'s sweep
+  time); its verdict says which sizes it covers.
 
 A trial cut off at the limit has an execution time that is only known to be longer
 (right-censored); a mean that counts it at the limit pulls conventional's time down, and the
@@ -330,8 +332,14 @@ def scaling_claim(sweeps: Mapping[str, Sweep]) -> list[dict[str, str]]:
                 f"{_names(t['unknown'])} a median is beyond the {limit}-step limit, so the "
                 "ratio there is unknown"
             )
-            if GUIDED not in sweeps:  # the small version of seqq reproduce --all
-                verdict += " (`seqq reproduce --experiment scaling` runs longer trials)"
+        elif GUIDED not in sweeps:
+            verdict += f" from {min(t['sizes'])} to {max(t['sizes'])} predators"
+        if GUIDED not in sweeps and len(t["sizes"]) >= 2:  # the small version, --all's
+            verdict += (
+                f" (`--all`'s small version, which stops at {max(team['n_predators'])} "
+                "predators; `seqq reproduce --experiment scaling` runs 5 to 160 with trials "
+                "long enough for all of them)"
+            )
         rows.append(
             {
                 "claim": f"the improved algorithm's advantage over conventional Q-learning "

@@ -103,9 +103,10 @@ def test_team_size_verdict_is_computed_from_the_data(results) -> None:
     assert (row["measured"], row["verdict"]) == (want["measured"], want["verdict"])
     # quick trials cut off most of the large teams': the verdict says where it cannot speak
     assert re.fullmatch(
-        r"the advantage (grows|holds|shrinks) with team size( from \d+ to \d+ predators; at "
-        r".* a median is beyond the \d+-step limit, so the ratio there is unknown \(`seqq "
-        r"reproduce --experiment scaling` runs longer trials\))?|cannot say: .*",
+        r"the advantage (grows|holds|shrinks) with team size from \d+ to \d+ predators(; at "
+        r".* a median is beyond the \d+-step limit, so the ratio there is unknown)? \(`--all`'s "
+        r"small version, which stops at 40 predators; `seqq reproduce --experiment scaling` "
+        r"runs 5 to 160 with trials long enough for all of them\)|cannot say: .*",
         row["verdict"],
     )
     table = pd.read_csv(results / "tables" / "scaling.csv")

@@ -16,12 +16,16 @@ from seqq.experiments.report import read_sweep
 from seqq.experiments.sweepfile import load_sweep
 
 
-def test_the_sweep_file_keeps_the_papers_density_and_ratio() -> None:
-    with resources.as_file(resources.files("batch") / "scaling.toml") as path:
+@pytest.mark.parametrize(
+    ("file", "sizes"),
+    [("scaling-long.toml", [5, 10, 20, 40, 80, 160]), ("scaling.toml", [5, 10, 20, 40])],
+)
+def test_the_sweep_files_keep_the_papers_density_and_ratio(file: str, sizes: list[int]) -> None:
+    with resources.as_file(resources.files("batch") / file) as path:
         spec = load_sweep(path)
     team = [c for c in spec.cases if math.isclose(c["n_predators"] * 1.2 / c["width"] ** 2,
                                                   PAPER_DENSITY, rel_tol=1e-4)]  # fmt: skip
-    assert [c["n_predators"] for c in team] == [5, 10, 20, 40, 80, 160]
+    assert [c["n_predators"] for c in team] == sizes
     assert all(c["n_predators"] == 5 * c["n_preys"] and c["width"] == c["height"] for c in team)
     density = [c for c in spec.cases if c["n_predators"] == 20]
     assert len(density) >= 3 and spec.replicates >= 30
@@ -114,7 +118,9 @@ def test_the_fair_study_keeps_the_sizes_and_adds_guide_limit_8() -> None:
     main, guided = specs["scaling"], specs["scaling_guide"]
     with resources.as_file(resources.files("batch") / "scaling.toml") as path:
         small = load_sweep(path)
-    assert main.cases == guided.cases == small.cases
+    assert main.cases == guided.cases
+    # --all's small version: the same cases up to 40 predators
+    assert small.cases == [c for c in main.cases if c["n_predators"] <= 40]
     assert main.replicates >= 30 and guided.replicates == main.replicates
     assert main.base_seed == guided.base_seed and main.seed_mode == guided.seed_mode == "paired"
     assert guided.sweep == {"algorithm": ["improved"], "guide_limit": [8]}
