@@ -43,6 +43,7 @@ if TYPE_CHECKING:
 __all__ = [
     "FORMAT",
     "FORMAT_VERSION",
+    "RUN_FIELDS",
     "FileContents",
     "KnowledgeFileError",
     "RobotRecord",
@@ -90,26 +91,36 @@ class RobotRecord:
     expertise: float = 0.0
 
 
-@dataclass
+#: The fields of every run state, in the order a file writes them; a model's own fields
+#: (:attr:`RunState.task`) come after ``epsilon``.
+RUN_FIELDS = (
+    "trial", "trial_step", "trials_done", "trials_completed", "last_trial_steps", "steps",
+    "epsilon", "counts", "rng", "random", "trials",
+)  # fmt: skip
+
+
+@dataclass(init=False)
 class RunState:
     """Where a run stood at a trial boundary: what it takes to continue it exactly.
+
+    The fields are the toolkit's; what the task itself must restore (where its robots stood,
+    which of its targets were done) is the model's, in :attr:`task`, which the model checks
+    when it resumes.
 
     Attributes:
         trial: The trial just finished (1-based); the next step starts trial ``trial + 1``.
         trial_step: Steps of the finished trial.
         trials_done: Trials finished (equals ``trial`` at a boundary).
-        trials_completed: Trials that caught every prey.
+        trials_completed: Trials that completed the task.
         last_trial_steps: Steps of the last finished trial.
         steps: The model's step counter at the end of that trial.
         epsilon: Exploration probability of the next trial.
-        x: Every robot's x.
-        y: Every robot's y.
-        heading: Every robot's heading.
-        surrounded: Whether each prey was surrounded.
         counts: The per-step counters of the last step, by name.
         rng: ``numpy`` bit generator state (``Generator.bit_generator.state``).
         random: The state of the model's :class:`random.Random` (``getstate()``), or None.
         trials: The trials table so far, column -> values.
+        task: The model's own state, name -> a list of JSON values (pursuit's: every robot's
+            ``x``, ``y`` and ``heading``, and each prey's ``surrounded``).
     """
 
     trial: int
@@ -119,14 +130,70 @@ class RunState:
     last_trial_steps: int
     steps: int
     epsilon: float
-    x: list[float]
-    y: list[float]
-    heading: list[float]
-    surrounded: list[bool]
     counts: dict[str, int]
     rng: dict[str, Any]
     random: list[Any] | None
     trials: dict[str, list[Any]]
+    task: dict[str, list[Any]]
+
+    def __init__(
+        self,
+        trial: int,
+        trial_step: int,
+        trials_done: int,
+        trials_completed: int,
+        last_trial_steps: int,
+        steps: int,
+        epsilon: float,
+        counts: dict[str, int],
+        rng: dict[str, Any],
+        random: list[Any] | None,
+        trials: dict[str, list[Any]],
+        task: Mapping[str, list[Any]] | None = None,
+        **moved: list[Any],
+    ) -> None:
+        self.trial, self.trial_step, self.trials_done = trial, trial_step, trials_done
+        self.trials_completed, self.last_trial_steps, self.steps = (
+            trials_completed,
+            last_trial_steps,
+            steps,
+        )
+        self.epsilon, self.counts, self.rng, self.random = epsilon, counts, rng, random
+        self.trials = trials
+        self.task = dict(task or {})
+        unknown = [k for k in moved if k not in _MOVED_TO_TASK]
+        if unknown:
+            raise TypeError(f"RunState() got an unexpected keyword argument {unknown[0]!r}")
+        if moved:
+            _warn_moved(next(iter(moved)))
+            self.task.update(moved)
+        clash = [k for k in self.task if k in RUN_FIELDS or k == "task"]
+        if clash:
+            raise ValueError(
+                f"RunState.task may not use the name {clash[0]!r}, a field of every run state"
+            )
+
+    def __getattr__(self, name: str) -> Any:
+        task = self.__dict__.get("task")
+        if name in _MOVED_TO_TASK and task is not None and name in task:
+            _warn_moved(name)
+            return task[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+
+#: Pursuit's fields, which were RunState's own until the task's state moved to ``task``.
+_MOVED_TO_TASK = ("x", "y", "heading", "surrounded")
+
+
+def _warn_moved(name: str) -> None:
+    import warnings
+
+    warnings.warn(
+        f"RunState.{name} is deprecated and will be removed in the next release; it is the "
+        f"task's state now: use RunState.task[{name!r}]",
+        DeprecationWarning,
+        stacklevel=3,
+    )
 
 
 @dataclass
@@ -270,7 +337,13 @@ def _robots_of(learner: TeamLearner) -> list[RobotRecord]:
 
 
 def _encode_run(run: RunState) -> dict[str, Any]:
-    out = asdict(run)
+    fields = asdict(run)
+    task = fields.pop("task")
+    out: dict[str, Any] = {}
+    for name in RUN_FIELDS:
+        out[name] = fields[name]
+        if name == "epsilon":
+            out.update(task)
     out["rng"] = _big_ints_to_str(out["rng"])
     return out
 
@@ -503,23 +576,15 @@ def _robot(c: _Checker, w: str, value: Any, n: int, known: set[int]) -> RobotRec
 
 def _run(c: _Checker, value: Any) -> RunState:
     ints = ("trial", "trial_step", "trials_done", "trials_completed", "last_trial_steps", "steps")
-    lists = ("x", "y", "heading", "surrounded")
-    c.keys("run", value, required=(*ints, "epsilon", *lists, "counts", "rng", "random", "trials"))
+    c.keys("run", value, required=RUN_FIELDS)
     got = {name: c.int(f"run.{name}", value[name], 0) for name in ints}
-    floats = {
-        name: [
-            c.number(f"run.{name}[{i}]", v)
-            for i, v in enumerate(c.list(f"run.{name}", value[name]))
-        ]
-        for name in ("x", "y", "heading")
-    }
-    if not len(floats["x"]) == len(floats["y"]) == len(floats["heading"]):
-        lengths = ", ".join(str(len(floats[k])) for k in ("x", "y", "heading"))
-        c.fail("run.x, run.y and run.heading", "lists of one length", actual=f"lengths {lengths}")
-    surrounded = c.list("run.surrounded", value["surrounded"])
-    for i, s in enumerate(surrounded):
-        if not isinstance(s, bool):
-            c.fail(f"run.surrounded[{i}]", "true or false", s)
+    # the model's own fields: lists of plain JSON values, which the model checks on resume
+    task = {}
+    for name in (k for k in value if k not in RUN_FIELDS):
+        task[name] = c.list(f"run.{name}", value[name])
+        for i, v in enumerate(task[name]):
+            if not isinstance(v, bool | int | float | str) or v != v:
+                c.fail(f"run.{name}[{i}]", "a number, string or true/false", v)
     counts = c.dict("run.counts", value["counts"])
     for name, v in counts.items():
         c.int(f"run.counts.{name}", v, 0)
@@ -535,12 +600,11 @@ def _run(c: _Checker, value: Any) -> RunState:
     return RunState(
         **got,
         epsilon=c.number("run.epsilon", value["epsilon"], 0.0, 1.0),
-        **floats,
-        surrounded=surrounded,
         counts=counts,
         rng=_rng_state(c, value["rng"]),
         random=_random_state(c, value["random"]),
         trials=trials,
+        task=task,
     )
 
 

@@ -434,6 +434,12 @@ BAD_FILES = [
         r"robots\[0\]\.table\.keys\[0\] must be a distinct state key of rules\.keys",
     ),
     ("bad rng", lambda t: edit(t, "run.rng.state", {"x": 1}), r"run\.rng must be a valid PCG64"),
+    ("task not a list", lambda t: edit(t, "run.x", 2.5), r"run\.x must be a list, actual value"),
+    (
+        "task not plain",
+        lambda t: edit(t, "run.y.2", {"a": 1}),
+        r"run\.y\[2\] must be a number, string or true/false",
+    ),
     (
         "mid-trial",
         lambda t: edit(t, "run.trial", 3),
@@ -458,6 +464,52 @@ def test_a_bad_file_gives_one_clear_error(tmp_path, good_text, name, make, patte
     error = exc.value
     assert error.__cause__ is None and (error.__context__ is None or error.__suppress_context__)
     assert "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "pattern"),
+    [
+        ("run.x.0", "left", r"run\.x\[0\] must be a number, actual value: 'left'"),
+        ("run.heading.1", True, r"run\.heading\[1\] must be a number, actual value: True"),
+        ("run.surrounded.0", 1, r"run\.surrounded\[0\] must be true or false, actual value: 1"),
+        ("run.y", [1.0], r"run\.y has 1 entries, this model needs 24"),
+        ("run.heading", DELETE, r"field run\.heading is missing"),
+    ],
+)
+def test_resume_checks_the_tasks_own_state(tmp_path, field: str, value, pattern: str) -> None:
+    """The file's run keeps pursuit's state (RunState.task); the model checks it on resume."""
+    good = trained().knowledge.save(tmp_path / "k.json").read_text()
+    path = tmp_path / "bad.json"
+    path.write_text(edit(good, field, value))
+    with pytest.raises(ValueError, match=pattern) as exc:
+        PursuitModel.from_checkpoint(path)
+    assert "\n" not in str(exc.value)
+
+
+def test_the_run_state_is_the_toolkits_and_the_tasks_is_apart(tmp_path) -> None:
+    from seqq.knowledge_file import RUN_FIELDS, RunState
+
+    model = trained()
+    run = model.run_state()
+    assert set(run.task) == {"x", "y", "heading", "surrounded"}
+    # the file writes the task's fields beside the toolkit's, after epsilon, as before
+    doc = json.loads(model.knowledge.save(tmp_path / "k.json").read_text())
+    keys = list(doc["run"])
+    assert keys[: keys.index("epsilon") + 1] == list(RUN_FIELDS[: RUN_FIELDS.index("epsilon") + 1])
+    assert keys[keys.index("epsilon") + 1 : keys.index("epsilon") + 5] == list(run.task)
+    assert SharedKnowledge.load(tmp_path / "k.json").saved.run == run
+    with pytest.raises(ValueError, match=r"RunState\.task may not use the name 'trials'"):
+        RunState(**{f: getattr(run, f) for f in RUN_FIELDS}, task={"trials": []})
+    # the fields that moved into task still read, and warn for one release
+    with pytest.warns(
+        DeprecationWarning, match=r"RunState\.x is deprecated.*RunState\.task\['x'\]"
+    ):
+        assert run.x == run.task["x"]
+    with pytest.warns(DeprecationWarning, match=r"RunState\.x is deprecated"):
+        old = RunState(**{f: getattr(run, f) for f in RUN_FIELDS}, **run.task)
+    assert old == run
+    with pytest.raises(AttributeError, match="no attribute 'speed'"):
+        run.speed  # noqa: B018
 
 
 @pytest.mark.parametrize(

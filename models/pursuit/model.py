@@ -578,19 +578,33 @@ class PursuitModel(CompiledSteps, LearningModel):
                 f"{', '.join(TRIAL_COLUMNS)}, actual columns: {', '.join(run.trials)}"
             )
         n = p["n_predators"] + p["n_preys"]
-        sizes = {
-            "run.x": (len(run.x), n),
-            "run.surrounded": (len(run.surrounded), p["n_preys"]),
-            "robots": (len(saved.robots), p["n_predators"]),
-        }
+        task = run.task
+        missing = [name for name in _TASK_STATE if name not in task]
+        if missing:
+            raise ValueError(f"knowledge {source!r}: field run.{missing[0]} is missing")
+        sizes = {f"run.{name}": (len(task[name]), n) for name in ("x", "y", "heading")}
+        sizes["run.surrounded"] = (len(task["surrounded"]), p["n_preys"])
+        sizes["robots"] = (len(saved.robots), p["n_predators"])
         for name, (got, want) in sizes.items():
             if got != want:
                 raise ValueError(
                     f"knowledge {source!r}: {name} has {got} entries, this model needs {want}"
                 )
+        for name, kind, allowed in (
+            ("x", (int, float), "a number"),
+            ("y", (int, float), "a number"),
+            ("heading", (int, float), "a number"),
+            ("surrounded", (bool,), "true or false"),
+        ):
+            for i, v in enumerate(task[name]):
+                if not isinstance(v, kind) or (kind != (bool,) and isinstance(v, bool)):
+                    raise ValueError(
+                        f"knowledge {source!r}: run.{name}[{i}] must be {allowed}, "
+                        f"actual value: {v!r}"
+                    )
         inside = all(
             0.0 <= x <= p["width"] and 0.0 <= y <= p["height"]
-            for x, y in zip(run.x, run.y, strict=True)
+            for x, y in zip(task["x"], task["y"], strict=True)
         )
         if not inside:
             raise ValueError(
@@ -612,32 +626,35 @@ class PursuitModel(CompiledSteps, LearningModel):
             last_trial_steps=self.last_trial_steps,
             steps=int(trials["end_step"][-1]),
             epsilon=float(self.learner.epsilon),
-            x=[float(v) for v in self.arena.x],
-            y=[float(v) for v in self.arena.y],
-            heading=[float(r.heading) for r in (*self.predators, *self.preys)],
-            surrounded=[bool(prey.surrounded) for prey in self.preys],
             counts={name: int(getattr(self, f"count_{name}")) for name in _COUNTS},
             rng=self.rng.bit_generator.state,
             random=[version, list(internal), gauss],
             trials={c: [_plain(v) for v in trials[c]] for c in TRIAL_COLUMNS},
+            task={
+                "x": [float(v) for v in self.arena.x],
+                "y": [float(v) for v in self.arena.y],
+                "heading": [float(r.heading) for r in (*self.predators, *self.preys)],
+                "surrounded": [bool(prey.surrounded) for prey in self.preys],
+            },
         )
 
     def _resume(self, run: knowledge_file.RunState) -> None:
         """Put the model where ``run`` stood, at the end of trial ``run.trial``."""
         arena = self.arena
+        task = run.task
         arena.clear()
         for i in range(arena.n):
-            arena.set_position(i, run.x[i], run.y[i])
+            arena.set_position(i, task["x"][i], task["y"][i])
         if arena.n > 1 and arena.min_pair_distance() < arena.min_distance - 1e-9:
             raise ValueError(
                 f"knowledge file: run.x and run.y put two robots closer than min_distance "
                 f"{arena.min_distance}"
             )
         for robot in (*self.predators, *self.preys):
-            robot.heading = run.heading[robot.index]
-        for prey, caught in zip(self.preys, run.surrounded, strict=True):
+            robot.heading = task["heading"][robot.index]
+        for prey, caught in zip(self.preys, task["surrounded"], strict=True):
             prey.surrounded = caught
-        self.free_prey[:] = [not caught for caught in run.surrounded]
+        self.free_prey[:] = [not caught for caught in task["surrounded"]]
         self.trial = run.trial
         self.trial_step = run.trial_step
         self.trials_done = run.trials_done
@@ -682,6 +699,9 @@ def _check_room(n: int, width: float, height: float, min_distance: float) -> Non
 
 #: The per-step counters that the first row of a resumed run shows again.
 _COUNTS = ("s0", "searching", "sector1", "sector4")
+#: What a saved run keeps of the task itself (RunState.task): every robot's place and
+#: heading, and which preys are surrounded.
+_TASK_STATE = ("x", "y", "heading", "surrounded")
 
 
 #: The Python methods whose work ``engine="fast"`` does compiled (:mod:`models.pursuit.kernel`): a
