@@ -9,8 +9,9 @@ improved's execution time and completion, with their 95% intervals, a figure, an
 per output on what dominates, computed from the indices
 (:func:`seqq.experiments.sensitivity.dominance`).
 
-It needs SALib (``pip install 'seqq[sensitivity]'``). Its runs and report need about 410 CPU
-seconds, about 4 minutes of two free cores (its budget: 20; docs/performance.md has the
+Each point runs twice (two seeds), so the report also gives the seeds' share of the variance.
+It needs SALib (``pip install 'seqq[sensitivity]'``). Its runs and report need about 480 CPU
+seconds, about 6 minutes of two cores (its budget: 20; docs/performance.md has the
 measurement); ``--quick`` a few seconds.
 """
 
@@ -86,7 +87,7 @@ def claims(sweeps: Mapping[str, Sweep]) -> pd.DataFrame:
                 f"{what}, first-order (S1) and total (ST) Sobol' indices with 95% intervals",
                 "surround": str(sweep.parameter("surround")),
                 "measured": measured,
-                "verdict": dominance(table, label, SUBJECT),
+                "verdict": dominance(table, label, SUBJECT, noise),
             }
         )
     return pd.DataFrame(rows)

@@ -240,7 +240,7 @@ def _own_text(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def read_sweep(
-    folder: Path, *, curves: tuple[str, ...] = (), trial_means: tuple[str, ...] = ()
+    folder: str | Path, *, curves: tuple[str, ...] = (), trial_means: tuple[str, ...] = ()
 ) -> Sweep:
     """Read a sweep folder and compute each run's metrics.
 
@@ -253,6 +253,7 @@ def read_sweep(
             (``<name>_trial1``, ``<name>_run``, the name in lower case).
         trial_means: Columns of the ``trials`` table whose mean each run gets (``<name>_mean``).
     """
+    folder = Path(folder)
     results = load_results(folder)
     trials = results.trials
     group = trials.groupby("run_id")

@@ -186,14 +186,14 @@ def _index(row: Any) -> str:
     return f"{row.ST:.2f} [{row.ST_low:.2f}, {row.ST_high:.2f}]"
 
 
-def dominance(table: pd.DataFrame, output: str, subject: str = "") -> str:
+def dominance(table: pd.DataFrame, output: str, subject: str = "", noise: float = math.nan) -> str:
     """The sentence on what dominates ``output``, from its rows of :func:`sobol_table`.
 
     Parameters are ranked by their total index. Those whose interval's lower end is above
     :data:`MATTERS` matter; the first of them *dominates* when its interval lies wholly above
     every other's. When the first-order indices sum to less than 1/2, the sentence says that
-    most of the variance is in interactions or the seeds' noise (with one run per point the
-    two cannot be told apart; :func:`noise_share` measures the noise with more).
+    most of the variance is in interactions or the seeds' noise; given ``noise``
+    (:func:`noise_share`, measured with two or more runs per point) it tells them apart.
     """
     rows = table[table["output"] == output].sort_values("ST", ascending=False)
     what = f"{subject}{output}"
@@ -216,7 +216,14 @@ def dominance(table: pd.DataFrame, output: str, subject: str = "") -> str:
     else:
         text = f"{what} depends most on {listed} (total Sobol' indices)"
     first = float(rows["S1"].sum())
-    if first < 0.5:
+    if first < 0.5 and noise == noise:  # the noise measured
+        rest_share = 1.0 - first - noise
+        where = "interactions" if rest_share > noise else "the seeds' noise"
+        text += (
+            f"; the first-order indices sum to {first:.2f} and the seeds' noise is "
+            f"{noise:.0%} of the variance, so most of the rest is in {where}"
+        )
+    elif first < 0.5:
         text += (
             f"; the first-order indices sum to {first:.2f}, so most of the variance is in "
             "interactions or the seeds' noise"

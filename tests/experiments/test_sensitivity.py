@@ -21,6 +21,7 @@ from seqq.experiments.report import read_sweep
 from seqq.experiments.sensitivity import (
     LEVEL,
     MATTERS,
+    OUTPUTS,
     RESAMPLES,
     SEED,
     design_outputs,
@@ -125,7 +126,8 @@ def test_the_verdicts_are_the_sentences_computed_from_the_table(results: Path) -
     table = sobol_table(sweep)
     claims = pd.read_csv(results / "tables" / "claims.csv")
     for label, row in zip(("execution time", "completion"), claims.itertuples(), strict=True):
-        assert row.verdict == dominance(table, label, "improved's ")
+        output = {v: k for k, v in OUTPUTS.items()}[label]
+        assert row.verdict == dominance(table, label, "improved's ", noise_share(sweep, output))
         part = table[table["output"] == label]
         for r in part.itertuples():
             assert (
@@ -162,6 +164,11 @@ def test_dominance_by_hand() -> None:
         "; the first-order indices sum to 0.40, so most of the variance is in interactions "
         "or the seeds' noise"
     )
+    assert dominance(noisy, "t", noise=0.1).endswith(
+        "; the first-order indices sum to 0.40 and the seeds' noise is 10% of the variance, so "
+        "most of the rest is in interactions"
+    )
+    assert dominance(noisy, "t", noise=0.4).endswith("so most of the rest is in the seeds' noise")
     none = _table({"a": (0.04, -0.1, 0.2)})
     assert dominance(none, "t").startswith("no parameter's total index is surely above 0.05")
 
