@@ -317,12 +317,7 @@ class PursuitModel(CompiledSteps, LearningModel):
         self.count_sector1 = 0
         self.count_sector4 = 0
         self.before_robots()
-        run = self._run
-        trials = () if run is None else [
-            dict(zip(TRIAL_COLUMNS, values, strict=True))
-            for values in zip(*(run.trials[c] for c in TRIAL_COLUMNS), strict=True)
-        ]  # fmt: skip
-        self.begin(self.predators, trials)
+        self.start(self.predators)
 
     @property
     def engine(self) -> str:
@@ -330,13 +325,17 @@ class PursuitModel(CompiledSteps, LearningModel):
         return self._engine
 
     # -- trials ------------------------------------------------------------------------------
-    def first_trial(self) -> None:
+    def _first_trial(self) -> None:
         """Start trial 1, or put back the run that ``resume=True`` continues."""
         run, self._run = self._run, None
         if run is None:
-            super().first_trial()
-        else:
-            self._resume(run)
+            super()._first_trial()
+            return
+        for values in zip(*(run.trials[c] for c in TRIAL_COLUMNS), strict=True):
+            self.datacollector.add_table_row(
+                "trials", dict(zip(TRIAL_COLUMNS, values, strict=True))
+            )
+        self._resume(run)
 
     def place(self) -> None:
         """Place every robot at random again; the rules carry over (algorithm.md gap 10)."""

@@ -30,8 +30,8 @@ The base class supplies the rest, as the paper's section 4.3 runs it:
   stays bounded) and ``closing_step`` (see :data:`LEARNING_PARAMETERS`).
 
 A model whose robots need the team's knowledge while they are built (the pursuit model's
-compiled engine does) calls the two halves of :meth:`LearningModel.start` itself:
-:meth:`~LearningModel.build_learning`, then :meth:`~LearningModel.begin`.
+compiled engine does) calls :meth:`~LearningModel.build_learning` first, and then
+``start(robots)``.
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 import numbers
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -213,6 +214,14 @@ class LastRowCollector(mesa.DataCollector):
             del column[:-1]
 
 
+def _deprecated(old: str, new: str, stacklevel: int = 3) -> None:
+    warnings.warn(
+        f"{old} is deprecated and will be removed in the next release; use {new}",
+        DeprecationWarning,
+        stacklevel=stacklevel,
+    )
+
+
 def _in_order(base: Sequence[str], own: Sequence[str]) -> list[str]:
     """The base names then the model's, or the model's order when it lists every base name."""
     if all(name in own for name in base):
@@ -303,6 +312,14 @@ class LearningModel(mesa.Model, metaclass=_Started):
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
+        if "first_trial" in cls.__dict__:  # the hook's old name: still called, for a release
+            _deprecated(
+                f"overriding {cls.__name__}.first_trial()",
+                "start_counts() for the counters, or run_state() and resume= to continue a run",
+                stacklevel=3,
+            )
+            old = cls.__dict__["first_trial"]
+            cls._first_trial = old  # type: ignore[method-assign]
         cls.PARAMETERS = honoured(cls, LearningModel, LEARNING_PARAMETERS)
         cls.__signature__ = signature(cls, LearningModel)
 
@@ -395,19 +412,48 @@ class LearningModel(mesa.Model, metaclass=_Started):
         return len(self.robots)
 
     # -- set-up ------------------------------------------------------------------------------
-    def start(self, robots: Sequence[LearningRobot], n_state_bits: int, n_actions: int) -> None:
+    def start(
+        self,
+        robots: Sequence[LearningRobot],
+        n_state_bits: int | None = None,
+        n_actions: int | None = None,
+    ) -> None:
         """Build the behaviours database and the learner, start trial 1 and collect row 0.
 
-        The same as :meth:`build_learning` then :meth:`begin`.
+        A model whose robots need the learner while they are built calls
+        :meth:`build_learning` first; ``start(robots)`` then only starts trial 1.
 
         Args:
             robots: The learning robots, in the order they act; robot ``i`` learns into
                 table ``i`` of the learner.
-            n_state_bits: How many bits a robot's state has (keys ``0 .. 2 ** bits - 1``).
-            n_actions: How many actions a robot chooses from.
+            n_state_bits: How many bits a robot's state has (keys ``0 .. 2 ** bits - 1``);
+                may be left out after :meth:`build_learning`.
+            n_actions: How many actions a robot chooses from; likewise.
         """
-        self.build_learning(n_state_bits, n_actions, len(robots))
-        self.begin(robots)
+        name = type(self).__name__
+        # built by build_learning() and not started yet; else (re)build it here
+        if getattr(self, "learner", None) is None or hasattr(self, "datacollector"):
+            if n_state_bits is None or n_actions is None:
+                raise TypeError(
+                    f"{name}.start(robots, n_state_bits=..., n_actions=...) needs both numbers "
+                    "(or call self.build_learning(...) before it)"
+                )
+            self.build_learning(n_state_bits, n_actions, len(robots))
+        else:
+            rules = self.knowledge.rules
+            built = {"n_state_bits": rules.n_sectors, "n_actions": rules.n_actions}
+            for key, value in (("n_state_bits", n_state_bits), ("n_actions", n_actions)):
+                if value is not None and value != built[key]:
+                    raise ValueError(
+                        f"{key} must be {built[key]}, as build_learning() was given, "
+                        f"actual value: {value}"
+                    )
+            if len(robots) != self.learner.n:
+                raise ValueError(
+                    f"{name}.start: build_learning() was given {self.learner.n} "
+                    f"robots, start() got {len(robots)}"
+                )
+        self._start(robots)
 
     def build_learning(
         self,
@@ -478,17 +524,14 @@ class LearningModel(mesa.Model, metaclass=_Started):
         """The state an exact resume needs (None: the model saves the team, not the run)."""
         return None
 
-    def begin(self, robots: Sequence[LearningRobot], trials: Sequence[dict] = ()) -> None:
-        """Start the first trial (:meth:`first_trial`), build the DataCollector, collect row 0.
+    def _start(self, robots: Sequence[LearningRobot], trials: Sequence[dict] = ()) -> None:
+        """Number the robots, build the DataCollector, start trial 1, collect row 0.
 
-        Args:
-            robots: The learning robots, in the order they act.
-            trials: Rows to put in the ``trials`` table first (a resumed run's).
+        ``trials``: rows to put in the ``trials`` table first (a resumed run's).
         """
         self.robots = list(robots)
         for i, robot in enumerate(self.robots):
             robot.learner_index = i
-        self.first_trial()
         cls = type(self)
         collector = mesa.DataCollector if self.params["step_data"] == "all" else LastRowCollector
         reporters = {**REPORTERS, **cls.MODEL_REPORTERS}
@@ -498,12 +541,23 @@ class LearningModel(mesa.Model, metaclass=_Started):
         )
         for row in trials:
             self.datacollector.add_table_row("trials", row)
+        self._first_trial()
         self.datacollector.collect(self)
 
-    def first_trial(self) -> None:
+    def _first_trial(self) -> None:
         """Start trial 1 (a model that resumes a saved run puts it back here instead)."""
         self._start_trial()
         self.start_counts()
+
+    def begin(self, robots: Sequence[LearningRobot], trials: Sequence[dict] = ()) -> None:
+        """Deprecated: call ``start(robots)`` after :meth:`build_learning`."""
+        _deprecated("LearningModel.begin(robots)", "LearningModel.start(robots)")
+        self._start(robots, trials)
+
+    def first_trial(self) -> None:
+        """Deprecated: the framework starts trial 1 itself."""
+        _deprecated("LearningModel.first_trial()", "LearningModel.start(robots)")
+        LearningModel._first_trial(self)
 
     # -- the loop ----------------------------------------------------------------------------
     def step(self) -> None:

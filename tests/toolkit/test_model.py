@@ -202,3 +202,75 @@ def test_a_model_that_leaves_out_its_task_says_which_method() -> None:
 
     with pytest.raises(NotImplementedError, match="Bare must define place"):
         Bare()
+
+
+class _Early(_Toy):
+    """Builds the learner before its robots, then ``start(robots)``."""
+
+    def __init__(self, bits: tuple = (), n_robots: int = 2, **kwargs) -> None:
+        LearningModel.__init__(self, **kwargs)
+        self.log = []
+        self.build_learning(4, 3, 2)
+        self.tables_seen = len(self.learner.tables)  # the robots may read the learner now
+        self.start([_Recorder(self, self.log) for _ in range(n_robots)], *bits)
+
+
+def test_start_after_build_learning_needs_only_the_robots() -> None:
+    early = _Early(seed=5, n_trials=2, max_trial_steps=4)
+    early.run_model()
+    toy = _Toy(seed=5, n_trials=2, max_trial_steps=4)
+    toy.run_model()
+    assert early.tables_seen == 2
+    assert early.log == toy.log
+    assert early.trials_frame().equals(toy.trials_frame())
+    _Early(bits=(4, 3))  # the same numbers again are fine
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "pattern"),
+    [
+        (dict(bits=(5,)), ValueError, r"n_state_bits must be 4, .* actual value: 5"),
+        (dict(bits=(4, 2)), ValueError, r"n_actions must be 3, .* actual value: 2"),
+        (dict(n_robots=3), ValueError, r"build_learning\(\) was given 2 robots, start\(\) got 3"),
+    ],
+)
+def test_start_checks_what_build_learning_was_given(kwargs, error, pattern) -> None:
+    with pytest.raises(error, match=pattern):
+        _Early(**kwargs)
+
+
+def test_start_without_the_numbers_says_what_it_needs() -> None:
+    class NoBits(_Toy):
+        def __init__(self, **kwargs) -> None:
+            LearningModel.__init__(self, **kwargs)
+            self.start([_Recorder(self, []) for _ in range(2)])
+
+    with pytest.raises(TypeError, match=r"NoBits\.start\(robots, n_state_bits=\.\.\., n_actions"):
+        NoBits()
+
+
+def test_the_old_names_of_the_start_warn_and_still_work() -> None:
+    class OldBegin(_Toy):
+        def __init__(self, **kwargs) -> None:
+            LearningModel.__init__(self, **kwargs)
+            self.log = []
+            self.build_learning(4, 3, 2)
+            with pytest.warns(DeprecationWarning, match=r"LearningModel\.begin\(robots\) is dep"):
+                self.begin([_Recorder(self, self.log) for _ in range(2)])
+
+    old = OldBegin(seed=5, n_trials=2, max_trial_steps=4)
+    old.run_model()
+    toy = _Toy(seed=5, n_trials=2, max_trial_steps=4)
+    toy.run_model()
+    assert old.log == toy.log
+
+    with pytest.warns(DeprecationWarning, match=r"overriding OldFirst\.first_trial\(\) is dep"):
+
+        class OldFirst(_Toy):
+            def first_trial(self) -> None:
+                self.firsts = getattr(self, "firsts", 0) + 1
+                super().first_trial()
+
+    with pytest.warns(DeprecationWarning, match=r"LearningModel\.first_trial\(\) is deprecated"):
+        model = OldFirst(seed=5, n_trials=2, max_trial_steps=4)
+    assert model.firsts == 1 and model.trial == 1  # the override still runs, once
