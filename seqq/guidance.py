@@ -24,6 +24,7 @@ of predators the scan would make a step O(N^2).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 from seqq import fpmath
 from seqq.arena import Arena
@@ -184,6 +185,11 @@ class TargetPicker:
             self._remove(prey)
             self._add(prey, level, cell)
 
+    def record(self, sightings: Iterable[tuple[int, float, float]], step: int) -> None:
+        """Record a robot's sightings ``(key, x, y)`` of this step in K (:meth:`observe`)."""
+        for prey, x, y in sightings:
+            self.observe(prey, x, y, step)
+
     def forget(self, prey: int) -> None:
         """Drop ``prey`` from K (:meth:`KnowledgeBase.forget`) and from the index."""
         self.knowledge.forget(prey)
@@ -231,6 +237,17 @@ class TargetPicker:
         limit = self.limit
         if target is not None and limit is not None and self.claims.get(target.key, 0) >= limit:
             return None
+        return target
+
+    def guide(self, x: float, y: float) -> Target | None:
+        """The target a robot at ``(x, y)`` that senses nothing heads for, claimed; or None.
+
+        The paper's guidance (:meth:`pick`, then :meth:`claim`), shared by the toolkit's
+        robots and the environments' observations.
+        """
+        target = self.pick(x, y)
+        if target is not None:
+            self.claim(target.key)
         return target
 
     def _least(self, x: float, y: float) -> Target | None:

@@ -179,8 +179,7 @@ def observe_python(model: PursuitModel, obs: np.ndarray, with_target: bool) -> N
         key = predator.observe()
         predator._keep_scan()
         if use_k:
-            for j, x, y in predator.sight():
-                picker.observe(j, x, y, step)
+            picker.record(predator.sight(), step)
         keys.append(key)
         if not with_target:
             continue
@@ -190,9 +189,8 @@ def observe_python(model: PursuitModel, obs: np.ndarray, with_target: bool) -> N
             picker.claim(predator.prey)
         elif use_k:
             x, y = arena.x[predator.index], arena.y[predator.index]
-            target = picker.pick(x, y)
+            target = picker.guide(x, y)
             if target is not None:
-                picker.claim(target.key)
                 goal = target.key
                 sector = sector_of(target.x - x, target.y - y, predator.heading, n)
         predator.goal = goal

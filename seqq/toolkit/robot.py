@@ -92,9 +92,8 @@ def choose(
     if learner.settings.knowledge_base and len(picker.knowledge):
         position = where()
         if position is not None:
-            target = picker.pick(*position)
+            target = picker.guide(*position)
             if target is not None:
-                picker.claim(target.key)
                 action = head_for(target)
                 if action.__class__ is not int or not 0 <= action < learner.n_actions:
                     _bad_action(head_for, action, learner.n_actions)
@@ -265,9 +264,7 @@ class LearningRobot:
             knowledge = picker.knowledge
             sighted = self.sight()
             if sighted:
-                step = model.steps
-                for key, x, y in sighted:
-                    picker.observe(key, x, y, step)
+                picker.record(sighted, model.steps)
             goal = self.goal
             if (
                 goal >= 0
