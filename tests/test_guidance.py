@@ -293,12 +293,12 @@ def test_guide_picks_claims_and_spreads_robots_over_the_targets():
     kb = KnowledgeBase()
     picker = TargetPicker(kb, limit=2)
     picker.record([(7, 1.0, 1.0), (9, 5.0, 5.0)], step=3)
-    assert [(t.prey, t.x, t.seen_at) for t in kb.targets.values()] == [(7, 1.0, 3), (9, 5.0, 3)]
+    assert [(t.key, t.x, t.seen_at) for t in kb.targets.values()] == [(7, 1.0, 3), (9, 5.0, 3)]
     first = picker.guide(0.0, 0.0)
-    assert first.prey == 7 and picker.claims == {7: 1}
+    assert first.key == 7 and picker.claims == {7: 1}
     # the next robot prefers the unclaimed target, although it is farther
-    assert picker.guide(0.0, 0.0).prey == 9 and picker.claims == {7: 1, 9: 1}
-    assert picker.guide(0.0, 0.0).prey == 7
-    assert picker.guide(0.0, 0.0).prey == 9
+    assert picker.guide(0.0, 0.0).key == 9 and picker.claims == {7: 1, 9: 1}
+    assert picker.guide(0.0, 0.0).key == 7
+    assert picker.guide(0.0, 0.0).key == 9
     # every target has its limit of 2 claims: the next robot searches
     assert picker.guide(0.0, 0.0) is None and picker.claims == {7: 2, 9: 2}
