@@ -24,7 +24,7 @@ from seqq.mesa_compat import (
     relink_positions,
     reporter_columns,
 )
-from seqq.toolkit.model import mesa_arguments
+from seqq.toolkit.signature import mesa_arguments
 
 
 class _Counted(mesa.Model):

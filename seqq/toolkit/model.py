@@ -40,7 +40,7 @@ import math
 import numbers
 import os
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import mesa
@@ -54,7 +54,7 @@ from seqq.learning import action_weights, mean_action_weights
 from seqq.mesa_compat import drop_cell_pickles, reporter_columns
 from seqq.params import Param, check_values
 from seqq.sharing import EXPERTISE_MEASURES
-from seqq.toolkit.signature import arguments, honoured, signature
+from seqq.toolkit.signature import arguments, honoured, mesa_arguments, signature
 
 if TYPE_CHECKING:
     from seqq.toolkit.robot import LearningRobot
@@ -149,51 +149,6 @@ _SETTINGS = (
 )  # fmt: skip
 
 
-def mesa_arguments(
-    kwargs: dict[str, Any], table: Mapping[str, Param] | None = None
-) -> dict[str, Any]:
-    """A model's keyword arguments with Mesa's names for its settings turned into seqq's.
-
-    - ``rng=`` (Mesa's name, the only one in Mesa 4) is the model's ``seed``; seqq takes an
-      integer, which it records, so that the run can be repeated.
-    - ``scenario=`` (a :class:`mesa.experimental.scenarios.Scenario`, Mesa 3.5; its page's
-      Reset passes an empty one): its parameters are the model's, and its ``rng`` the seed.
-      A parameter also given at its default in ``table`` (as an explicit signature passes
-      every one) takes the scenario's value; given with another value, it is refused.
-
-    Raises:
-        TypeError: ``rng`` that is not an integer seed.
-        ValueError: The same parameter given twice with two values.
-    """
-    given = dict(kwargs)
-    scenario = given.pop("scenario", None)
-    if scenario is not None:
-        for name, value in vars(scenario).items():
-            if name == "rng" and value is None:
-                continue
-            at_default = (
-                table is not None and name in table and given.get(name) == (table[name].default)
-            )
-            if name in given and given[name] != value and not at_default:
-                raise ValueError(
-                    f"{name} is given twice, {given[name]!r} and the scenario's {value!r}"
-                )
-            given[name] = value
-    if "rng" in given:
-        rng = given.pop("rng")
-        if rng is not None:
-            if isinstance(rng, bool) or not isinstance(rng, numbers.Integral):
-                raise TypeError(
-                    "rng must be an integer seed (seqq records it, to repeat the run) or "
-                    f"None, actual value: {rng!r}"
-                )
-            seed = given.get("seed")
-            if seed is not None and seed != rng:
-                raise ValueError(f"give seed or rng, not both; actual values: {seed}, {rng}")
-            given["seed"] = int(rng)
-    return given
-
-
 class LastRowCollector(mesa.DataCollector):
     """A DataCollector that keeps only the latest row of the model reporters.
 
@@ -283,7 +238,7 @@ class LearningModel(mesa.Model, metaclass=_Started):
         seed: Integer seed, or None for a random one (default None).
         **kwargs: The model's own parameters (its ``PARAMETERS`` table). Mesa's ``rng=``
             (an integer) stands for ``seed``, and a Mesa ``scenario=`` for its parameters
-            (:func:`mesa_arguments`).
+            (:func:`~seqq.toolkit.signature.mesa_arguments`).
 
     Attributes:
         params: Every parameter, checked, defaults filled in.

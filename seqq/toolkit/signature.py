@@ -5,18 +5,21 @@
 ``**kwargs`` from a model's own ``__init__`` to the toolkit's), so a default written in a
 model's ``__init__`` becomes the table's default for that class: the build,
 ``inspect.signature`` and ``--help`` then agree with what editors show.
+:func:`mesa_arguments` turns Mesa's names for a model's settings (``rng=``, ``scenario=``)
+into the table's.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import inspect
+import numbers
 from collections.abc import Mapping
 from typing import Any
 
 from seqq.params import Param, check_value, keyword_signature
 
-__all__ = ["arguments", "honoured", "signature"]
+__all__ = ["arguments", "honoured", "mesa_arguments", "signature"]
 
 
 def arguments(values: dict[str, Any]) -> dict[str, Any]:
@@ -103,3 +106,48 @@ def signature(cls: type, base: type) -> inspect.Signature:
         extra = [p for p in params if p.kind not in _VARIADIC and p.name not in table]
     keywords = list(keyword_signature(table).parameters.values())
     return inspect.Signature([*extra, *keywords])
+
+
+def mesa_arguments(
+    kwargs: dict[str, Any], table: Mapping[str, Param] | None = None
+) -> dict[str, Any]:
+    """A model's keyword arguments with Mesa's names for its settings turned into seqq's.
+
+    - ``rng=`` (Mesa's name, the only one in Mesa 4) is the model's ``seed``; seqq takes an
+      integer, which it records, so that the run can be repeated.
+    - ``scenario=`` (a :class:`mesa.experimental.scenarios.Scenario`, Mesa 3.5; its page's
+      Reset passes an empty one): its parameters are the model's, and its ``rng`` the seed.
+      A parameter also given at its default in ``table`` (as an explicit signature passes
+      every one) takes the scenario's value; given with another value, it is refused.
+
+    Raises:
+        TypeError: ``rng`` that is not an integer seed.
+        ValueError: The same parameter given twice with two values.
+    """
+    given = dict(kwargs)
+    scenario = given.pop("scenario", None)
+    if scenario is not None:
+        for name, value in vars(scenario).items():
+            if name == "rng" and value is None:
+                continue
+            at_default = (
+                table is not None and name in table and given.get(name) == (table[name].default)
+            )
+            if name in given and given[name] != value and not at_default:
+                raise ValueError(
+                    f"{name} is given twice, {given[name]!r} and the scenario's {value!r}"
+                )
+            given[name] = value
+    if "rng" in given:
+        rng = given.pop("rng")
+        if rng is not None:
+            if isinstance(rng, bool) or not isinstance(rng, numbers.Integral):
+                raise TypeError(
+                    "rng must be an integer seed (seqq records it, to repeat the run) or "
+                    f"None, actual value: {rng!r}"
+                )
+            seed = given.get("seed")
+            if seed is not None and seed != rng:
+                raise ValueError(f"give seed or rng, not both; actual values: {seed}, {rng}")
+            given["seed"] = int(rng)
+    return given
