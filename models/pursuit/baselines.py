@@ -694,11 +694,14 @@ def report_markdown(
     """The report (``report.md``), every number from the tables."""
     n = budget.params["n_predators"]
     points = sorted(curve["checkpoint"].unique())
+    paused = " (from its start to its last run's file, any pauses included)"
     lines = [
         "# Baselines: the paper's method against IPPO on the pursuit task",
         "",
         f"Command: `{meta['command']}`. Planned: {budget.planned}; measured: "
-        f"{meta['wall_seconds'] / 60:.1f} minutes of wall time, {meta['cpu_seconds'] / 60:.1f} "
+        f"{meta['wall_seconds'] / 60:.1f} minutes of wall time"
+        + (paused if meta.get("from_files") else "")
+        + f", {meta['cpu_seconds'] / 60:.1f} "
         f"minutes of CPU time in the runs (training and evaluation, the search included), "
         f"{meta['processes']} worker process(es).",
         "",
@@ -851,6 +854,7 @@ def report_from_runs(out: Path, *, command: str) -> Path:
     meta = {
         "command": command,
         "wall_seconds": max(p.stat().st_mtime for p in found.values()) - start,
+        "from_files": True,
         "cpu_seconds": _cpu_seconds(data),
         "processes": json.loads(started.read_text())["processes"] if started.is_file() else 2,
         "unfinished": [t.key for t in expected if t.key not in found],

@@ -270,7 +270,8 @@ class LearningModel(mesa.Model, metaclass=_Started):
         if "first_trial" in cls.__dict__:  # the hook's old name: still called, for a release
             _deprecated(
                 f"overriding {cls.__name__}.first_trial()",
-                "start_counts() for the counters, or run_state() and resume= to continue a run",
+                "place() for where a trial starts and start_counts() for row 0's counters; "
+                "the framework starts trial 1 itself",
                 stacklevel=3,
             )
             old = cls.__dict__["first_trial"]
