@@ -694,7 +694,8 @@ def report_markdown(
     """The report (``report.md``), every number from the tables."""
     n = budget.params["n_predators"]
     points = sorted(curve["checkpoint"].unique())
-    paused = " (from its start to its last run's file, any pauses included)"
+    paused = (" (from the last start of the command to its last run's file; the runs of an "
+              "earlier, stopped start are not counted)")  # fmt: skip
     lines = [
         "# Baselines: the paper's method against IPPO on the pursuit task",
         "",

@@ -337,3 +337,5 @@ def test_a_stopped_run_is_reported_with_its_unfinished_runs(evaluations, tmp_pat
         in text
     )
     assert "| 0.003 | 30.0 | 100% | 1 | yes |" in text
+    # its wall time is read from the files, and says so
+    assert "minutes of wall time (from the last start of the command to its last run's" in text
