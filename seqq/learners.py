@@ -136,6 +136,7 @@ class TeamLearner:
         self.rules = rules
         self.n_actions = rules.n_actions
         self.own = settings.table in ("private", "team")
+        self._private = settings.table == "private"
         self.tables: list[dict[int, list[float]]] = [{} for _ in range(n)]
         self.omega = np.full(n, 1.0 / n) if n else np.zeros(0)
         self._omega = self.omega.tolist()
@@ -152,7 +153,7 @@ class TeamLearner:
     # -- acting ------------------------------------------------------------------------------
     def values(self, i: int, rule: int) -> list[float]:
         """The action values robot ``i`` acts on in state ``rule``."""
-        if self.settings.table == "private":
+        if self._private:
             row = self.tables[i].get(rule)
             return row if row is not None else self.rules.q[0]
         return self.rules.q[rule]

@@ -100,12 +100,17 @@ def sample_action(q: Sequence[float], epsilon: float, u: float) -> int:
     n = len(q)
     if u < epsilon and epsilon / n > 0.0:  # a subnormal epsilon gives no action a weight
         return min(int(u / epsilon * n), n - 1)
+    if q.__class__ is not list:  # count and index of a list run at C speed
+        q = list(q)
     best = max(q)
-    ties = [k for k in range(n) if q[k] == best]
-    if len(ties) == 1:
-        return ties[0]
+    ties = q.count(best)
+    action = q.index(best)
+    if ties == 1:
+        return action
     v = (u - epsilon) / (1.0 - epsilon)
-    return ties[min(int(v * len(ties)), len(ties) - 1)]
+    for _ in range(min(int(v * ties), ties - 1)):  # the chosen tie, in action order
+        action = q.index(best, action + 1)
+    return action
 
 
 def epsilon_at(trial: int, epsilon: float, decay: float, minimum: float) -> float:

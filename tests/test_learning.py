@@ -247,3 +247,27 @@ def test_epsilon_is_non_increasing_and_within_floor_and_start(epsilon, decay, fr
     now = epsilon_at(trial, epsilon, decay, minimum)
     later = epsilon_at(trial + 1, epsilon, decay, minimum)
     assert minimum <= later <= now <= epsilon
+
+
+def _sample_by_ties(q, epsilon, u):
+    """sample_action as first written: the list of the best actions, then the u-th of them."""
+    n = len(q)
+    if u < epsilon and epsilon / n > 0.0:
+        return min(int(u / epsilon * n), n - 1)
+    best = max(q)
+    ties = [k for k in range(n) if q[k] == best]
+    if len(ties) == 1:
+        return ties[0]
+    v = (u - epsilon) / (1.0 - epsilon)
+    return ties[min(int(v * len(ties)), len(ties) - 1)]
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    q=st.lists(st.sampled_from([0.0, -0.0, 0.2, -0.2, 0.3, 1e-300]), min_size=1, max_size=9),
+    epsilon=st.floats(0, 1),
+    u=st.floats(0, 1, exclude_max=True),
+)
+def test_sample_action_picks_the_tie_the_list_of_ties_picks(q, epsilon, u):
+    assert sample_action(q, epsilon, u) == _sample_by_ties(q, epsilon, u)
+    assert sample_action(tuple(q), epsilon, u) == _sample_by_ties(q, epsilon, u)

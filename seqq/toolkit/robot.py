@@ -286,17 +286,22 @@ class LearningRobot:
     def _act(self, u: float) -> None:
         """Step (3.4): choose an action (:func:`choose`) from the uniform ``u``; perform it."""
         model = self.model
-        action, self.mode, target = choose(
-            model.learner,
-            model.picker,
-            self.learner_index,
-            self.rule,
-            self.state,
-            u,
-            self.where,
-            self.head_for,
-        )
-        self.goal = -1 if target is None else target.key
+        if self.state != 0:  # choose()'s first case, without its call
+            action = model.learner.choose(self.learner_index, self.rule, u)
+            self.mode = TRACKING
+            self.goal = -1
+        else:
+            action, self.mode, target = choose(
+                model.learner,
+                model.picker,
+                self.learner_index,
+                self.rule,
+                0,
+                u,
+                self.where,
+                self.head_for,
+            )
+            self.goal = -1 if target is None else target.key
         self.action = action
         self.perform(action)
 
