@@ -31,6 +31,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
+from itertools import chain
 
 import numpy as np
 
@@ -301,35 +302,42 @@ class DictTables:
         One pass over the tables, however many blocks.
         """
         learner = self.learner
-        where = {rule: divmod(k, size) for k, rule in enumerate(rules)}
-        found: list[tuple[list[int], list[int], list[list[float]]]] = [
-            ([], [], []) for _ in range(0, len(rules), size)
-        ]
-        for i, table in enumerate(learner.tables):
-            for rule, row in table.items():
-                at = where.get(rule)
-                if at is not None:
-                    robots, columns, rows = found[at[0]]
-                    robots.append(i)
-                    columns.append(at[1])
-                    rows.append(row)
-        for b, (robots, columns, rows) in enumerate(found):
-            block = rules[b * size : (b + 1) * size]
-            stack = np.zeros((learner.n, len(block), learner.n_actions))
+        n_actions = learner.n_actions
+        tables = learner.tables
+        top = max([*rules, *(max(t) for t in tables if t)], default=0) + 1
+        position = np.full(top, -1, dtype=np.int64)  # rule -> its place in rules, or -1
+        position[rules] = np.arange(len(rules))
+        robots, places, values = [], [], []
+        for i, table in enumerate(tables):
+            if not table:
+                continue
+            at = position[np.fromiter(table.keys(), np.int64, len(table))]
+            rows = np.fromiter(
+                chain.from_iterable(table.values()), float, len(table) * n_actions
+            ).reshape(len(table), n_actions)
+            keep = at >= 0
+            robots.append(np.full(int(keep.sum()), i))
+            places.append(at[keep])
+            values.append(rows[keep])
+        if robots:
+            robot, place, value = (np.concatenate(a) for a in (robots, places, values))
+        for start in range(0, len(rules), size):
+            block = rules[start : start + size]
+            stack = np.zeros((learner.n, len(block), n_actions))
             has = np.zeros((learner.n, len(block)), dtype=bool)
-            if rows:
-                stack[robots, columns] = rows
-                has[robots, columns] = True
+            if robots:
+                sel = (place >= start) & (place < start + size)
+                stack[robot[sel], place[sel] - start] = value[sel]
+                has[robot[sel], place[sel] - start] = True
             yield block, stack, has
 
     def put(self, block: list[int], mixed: np.ndarray, gets: np.ndarray) -> None:
         """Robot i's row of rule ``block[k]`` becomes ``mixed[i, k]`` where ``gets[i, k]``."""
-        columns, robots = np.nonzero(gets.T)
         tables = self.learner.tables
-        for k, i, row in zip(
-            columns.tolist(), robots.tolist(), mixed[robots, columns].tolist(), strict=True
-        ):
-            tables[i][block[k]] = row
+        keys = np.asarray(block)
+        for i in np.flatnonzero(gets.any(axis=1)).tolist():
+            ks = np.flatnonzero(gets[i])  # in block order, as a new rule joins a table
+            tables[i].update(zip(keys[ks].tolist(), mixed[i, ks].tolist(), strict=True))
 
     def set_values(self, rule: int, values: np.ndarray) -> None:
         """The shared rule ``rule``'s action values in R."""
