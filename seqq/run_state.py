@@ -8,22 +8,15 @@ stood and which preys were surrounded). A knowledge file writes it as its ``run`
 
 from __future__ import annotations
 
+import inspect
 import warnings
-from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 __all__ = ["RUN_FIELDS", "RunState"]
 
-#: The fields of every run state, in the order a file writes them; a model's own fields
-#: (:attr:`RunState.task`) come after ``epsilon``.
-RUN_FIELDS = (
-    "trial", "trial_step", "trials_done", "trials_completed", "last_trial_steps", "steps",
-    "epsilon", "counts", "rng", "random", "trials",
-)  # fmt: skip
 
-
-@dataclass(init=False)
+@dataclass
 class RunState:
     """Where a run stood at a trial boundary: what it takes to continue it exactly.
 
@@ -58,39 +51,10 @@ class RunState:
     rng: dict[str, Any]
     random: list[Any] | None
     trials: dict[str, list[Any]]
-    task: dict[str, list[Any]]
+    task: dict[str, list[Any]] = field(default_factory=dict)
 
-    def __init__(
-        self,
-        trial: int,
-        trial_step: int,
-        trials_done: int,
-        trials_completed: int,
-        last_trial_steps: int,
-        steps: int,
-        epsilon: float,
-        counts: dict[str, int],
-        rng: dict[str, Any],
-        random: list[Any] | None,
-        trials: dict[str, list[Any]],
-        task: Mapping[str, list[Any]] | None = None,
-        **moved: list[Any],
-    ) -> None:
-        self.trial, self.trial_step, self.trials_done = trial, trial_step, trials_done
-        self.trials_completed, self.last_trial_steps, self.steps = (
-            trials_completed,
-            last_trial_steps,
-            steps,
-        )
-        self.epsilon, self.counts, self.rng, self.random = epsilon, counts, rng, random
-        self.trials = trials
-        self.task = dict(task or {})
-        unknown = [k for k in moved if k not in _MOVED_TO_TASK]
-        if unknown:
-            raise TypeError(f"RunState() got an unexpected keyword argument {unknown[0]!r}")
-        if moved:
-            _warn_moved(next(iter(moved)))
-            self.task.update(moved)
+    def __post_init__(self) -> None:
+        self.task = dict(self.task)
         clash = [k for k in self.task if k in RUN_FIELDS or k == "task"]
         if clash:
             raise ValueError(
@@ -103,6 +67,25 @@ class RunState:
             _warn_moved(name)
             return task[name]
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+
+#: The fields of every run state, in the order a file writes them; a model's own fields
+#: (:attr:`RunState.task`) come after ``epsilon``.
+RUN_FIELDS = tuple(f.name for f in fields(RunState) if f.name != "task")
+_generated_init = RunState.__init__
+
+
+def _init(self: RunState, *args: Any, **kwargs: Any) -> None:
+    """The dataclass's ``__init__``; pursuit's old keywords (``x=`` ...) go to ``task``."""
+    moved = {k: kwargs.pop(k) for k in _MOVED_TO_TASK if k in kwargs}
+    if moved:
+        _warn_moved(next(iter(moved)))
+        kwargs["task"] = {**kwargs.get("task", {}), **moved}
+    _generated_init(self, *args, **kwargs)
+
+
+_init.__signature__ = inspect.signature(_generated_init)  # type: ignore[attr-defined]
+RunState.__init__ = _init  # type: ignore[method-assign]
 
 
 #: Pursuit's fields, which were RunState's own until the task's state moved to ``task``.

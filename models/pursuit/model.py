@@ -581,22 +581,20 @@ class PursuitModel(CompiledSteps, LearningModel):
         missing = [name for name in _TASK_STATE if name not in task]
         if missing:
             raise ValueError(f"knowledge {source!r}: field run.{missing[0]} is missing")
-        sizes = {f"run.{name}": (len(task[name]), n) for name in ("x", "y", "heading")}
-        sizes["run.surrounded"] = (len(task["surrounded"]), p["n_preys"])
+        sizes = {
+            f"run.{name}": (len(task[name]), p["n_preys"] if flags else n)
+            for name, flags in _TASK_STATE.items()
+        }
         sizes["robots"] = (len(saved.robots), p["n_predators"])
         for name, (got, want) in sizes.items():
             if got != want:
                 raise ValueError(
                     f"knowledge {source!r}: {name} has {got} entries, this model needs {want}"
                 )
-        for name, kind, allowed in (
-            ("x", (int, float), "a number"),
-            ("y", (int, float), "a number"),
-            ("heading", (int, float), "a number"),
-            ("surrounded", (bool,), "true or false"),
-        ):
+        for name, flags in _TASK_STATE.items():
             for i, v in enumerate(task[name]):
-                if not isinstance(v, kind) or (kind != (bool,) and isinstance(v, bool)):
+                if not isinstance(v, int | float) or isinstance(v, bool) != flags:
+                    allowed = "true or false" if flags else "a number"
                     raise ValueError(
                         f"knowledge {source!r}: run.{name}[{i}] must be {allowed}, "
                         f"actual value: {v!r}"
@@ -698,9 +696,9 @@ def _check_room(n: int, width: float, height: float, min_distance: float) -> Non
 
 #: The per-step counters that the first row of a resumed run shows again.
 _COUNTS = ("s0", "searching", "sector1", "sector4")
-#: What a saved run keeps of the task itself (RunState.task): every robot's place and
-#: heading, and which preys are surrounded.
-_TASK_STATE = ("x", "y", "heading", "surrounded")
+#: What a saved run keeps of the task itself (RunState.task), each entry a number per robot
+#: or (True) a flag per prey: every robot's place and heading, and which preys are surrounded.
+_TASK_STATE = {"x": False, "y": False, "heading": False, "surrounded": True}
 
 
 #: The Python methods whose work ``engine="fast"`` does compiled (:mod:`models.pursuit.kernel`): a
