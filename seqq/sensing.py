@@ -33,11 +33,12 @@ Two layers:
   arguments and raises ``ValueError``/``TypeError`` with helpful messages.
 * The scalar primitives (:func:`sector_of_angle`, :func:`sector_of`, :func:`point_mask`,
   :func:`disc_mask`, :func:`disc_mask_rays`, :func:`boundary_rays`, :func:`wall_mask`,
-  :func:`count_bits`, :func:`nth_free_sector`) are hot-loop helpers. They do **not**
-  validate: their callers do. They use only floats, ints,
+  :func:`wall_mask_rays`, :func:`count_bits`, :func:`nth_free_sector`) are hot-loop
+  helpers. They do **not** validate: their callers do. They use only floats, ints,
   ``math`` functions and simple loops (no numpy, no Python objects, no exceptions), so they,
   together with the private helpers they call (:func:`_ray_distance`,
-  :func:`_segment_distance`, :func:`_ray_cosine`, :func:`_wall_sectors`), compile with
+  :func:`_segment_distance`, :func:`_disc_mask_by_sectors`, :func:`_ray_cosine`,
+  :func:`_wall_sectors`, :func:`_wall_sectors_rays`), compile with
   ``numba.njit`` unchanged (the rays of :func:`boundary_rays` are lists here; a compiled
   caller passes arrays).
 """
@@ -70,6 +71,7 @@ __all__ = [
     "sector_of",
     "sector_of_angle",
     "wall_mask",
+    "wall_mask_rays",
 ]
 
 TWO_PI = 2.0 * math.pi
@@ -263,12 +265,85 @@ def disc_mask_rays(
     """:func:`disc_mask`, given the boundary rays of :func:`boundary_rays` (no validation).
 
     Same arguments as :func:`disc_mask`, plus ``ray_x`` and ``ray_y``, the rays' unit vectors
-    for this ``heading`` and ``n_sectors``; same result.
+    for this ``heading`` and ``n_sectors``; same result, computed with fewer operations:
+
+    - A sector is marked when one of its two boundary segments lies within ``body_radius``
+      of the centre, so each segment near the disc marks the two sectors beside it. A
+      segment pointing away from the centre (``t <= 0`` in :func:`_segment_distance`) lies
+      at distance ``d >= body_radius`` and marks nothing.
+    - The centre's own sector is always marked: its distance ``max(d - radius, 0)`` is below
+      ``body_radius`` whenever the mask is not trivial (and ``body_radius > 0``). Its index
+      comes from the signs of the centre's cross products with the rays when the centre is
+      clearly inside a wedge (by :data:`_MARGIN`, a billion times the rounding errors of
+      both ways), else from :func:`sector_of`. Near a boundary the two ways may differ, but
+      there the disc lies within ``body_radius`` of that boundary's segment, which marks
+      both of its sectors anyway.
+    - A distance is compared with ``body_radius`` through its square, and ``math.hypot`` is
+      called only when the square is within :data:`_MARGIN` of ``body_radius ** 2``.
     """
     d = math.hypot(dx, dy)
     trivial = _trivial_disc_mask(d, body_radius, radius, n_sectors)
     if trivial >= 0:
         return trivial
+    if not body_radius > _TINY:  # no shortcut: each sector by its definition
+        return _disc_mask_by_sectors(
+            dx, dy, d, body_radius, radius, heading, n_sectors, ray_x, ray_y
+        )
+    b2 = body_radius * body_radius
+    inside = b2 * (1.0 - _MARGIN)
+    outside = b2 * (1.0 + _MARGIN)
+    tolerance = _MARGIN * d
+    mask = 0
+    own = -1
+    first = 0.0
+    before = 0.0
+    for k in range(n_sectors):
+        ux = ray_x[k]
+        uy = ray_y[k]
+        t = dx * ux + dy * uy
+        cross = ux * dy - uy * dx  # > 0: the centre lies counter-clockwise of ray k
+        if t > 0.0:
+            if t >= radius:
+                ex = dx - radius * ux
+                ey = dy - radius * uy
+                e2 = ex * ex + ey * ey
+                near = e2 < inside or (e2 <= outside and math.hypot(ex, ey) < body_radius)
+            else:
+                near = abs(cross) < body_radius  # abs(dx * uy - dy * ux), the same float
+            if near:
+                mask |= 1 << k
+                mask |= 1 << (k - 1 if k > 0 else n_sectors - 1)
+        if k == 0:
+            first = cross
+        elif before > tolerance and cross < -tolerance:
+            own = k - 1
+        before = cross
+    if before > tolerance and first < -tolerance:
+        own = n_sectors - 1
+    if own < 0:
+        own = sector_of(dx, dy, heading, n_sectors)
+    return mask | (1 << own)
+
+
+#: Relative margin of :func:`disc_mask_rays`' shortcuts: far above the rounding errors of
+#: the floats compared (a few parts in 10 ** 16), far below any distance that matters.
+_MARGIN = 1e-9
+#: Below this ``body_radius`` its square could be subnormal: no shortcut.
+_TINY = 1e-100
+
+
+def _disc_mask_by_sectors(
+    dx: float,
+    dy: float,
+    d: float,
+    body_radius: float,
+    radius: float,
+    heading: float,
+    n_sectors: int,
+    ray_x: Sequence[float],
+    ray_y: Sequence[float],
+) -> int:
+    """:func:`disc_mask`'s definition, sector by sector (``d = math.hypot(dx, dy)``)."""
     own = sector_of(dx, dy, heading, n_sectors)
     own_gap = d - radius if d > radius else 0.0
     first = _segment_distance(dx, dy, ray_x[0], ray_y[0], radius)
@@ -354,6 +429,78 @@ def wall_mask(
     mask |= _wall_sectors(x_max - x, 0.0, radius, heading, n_sectors)
     mask |= _wall_sectors(y - y_min, -half_pi, radius, heading, n_sectors)
     mask |= _wall_sectors(y_max - y, half_pi, radius, heading, n_sectors)
+    return mask
+
+
+def wall_mask_rays(
+    x: float,
+    y: float,
+    x_min: float,
+    x_max: float,
+    y_min: float,
+    y_max: float,
+    radius: float,
+    heading: float,
+    n_sectors: int,
+    ray_x: Sequence[float],
+    ray_y: Sequence[float],
+) -> int:
+    """:func:`wall_mask`, given the boundary rays of :func:`boundary_rays` (no validation).
+
+    Same arguments as :func:`wall_mask`, plus the rays; same result. A ray's cosine with a
+    wall's normal is a component of the ray's unit vector (the normals are the axes), which
+    differs from :func:`_ray_cosine`'s by a few parts in 10 ** 16; it decides the comparison
+    when that is :data:`_WALL_MARGIN` away from deciding otherwise (nearly always), else
+    :func:`_ray_cosine` is computed. A caller that has the rays for its discs
+    (:func:`disc_mask_rays`) saves the wall's cosines.
+    """
+    half_pi = 0.5 * math.pi
+    mask = _wall_sectors_rays(
+        x - x_min, math.pi, -1.0, 0.0, radius, heading, n_sectors, ray_x, ray_y
+    )
+    mask |= _wall_sectors_rays(x_max - x, 0.0, 1.0, 0.0, radius, heading, n_sectors, ray_x, ray_y)
+    mask |= _wall_sectors_rays(
+        y - y_min, -half_pi, 0.0, -1.0, radius, heading, n_sectors, ray_x, ray_y
+    )
+    mask |= _wall_sectors_rays(
+        y_max - y, half_pi, 0.0, 1.0, radius, heading, n_sectors, ray_x, ray_y
+    )
+    return mask
+
+
+#: Margin of :func:`wall_mask_rays`' comparisons: far above the rounding errors of the two
+#: cosines (a few parts in 10 ** 16, 10 ** -10 for headings near fpmath.MAX_ANGLE).
+_WALL_MARGIN = 1e-8
+
+
+def _wall_sectors_rays(
+    h: float,
+    phi: float,
+    nx: float,
+    ny: float,
+    radius: float,
+    heading: float,
+    n_sectors: int,
+    ray_x: Sequence[float],
+    ray_y: Sequence[float],
+) -> int:
+    """:func:`_wall_sectors`, the cosines read from the rays (normal ``(nx, ny)`` at ``phi``).
+
+    A sector is crossed when the wall's normal is in it (``h < radius`` here) or when one of
+    its two rays is (``h < radius * cos``), so each crossing ray marks the sectors beside it.
+    """
+    if h >= radius:
+        return 0
+    mask = 1 << sector_of_angle(phi, heading, n_sectors)
+    width = TWO_PI / n_sectors
+    slack = _WALL_MARGIN * radius
+    for k in range(n_sectors):
+        c = nx * ray_x[k] + ny * ray_y[k]
+        if abs(c) <= _WALL_MARGIN or abs(h - radius * c) <= slack:
+            c = _ray_cosine(heading if k == 0 else heading + k * width, phi)
+        if h < radius * c:
+            mask |= 1 << k
+            mask |= 1 << (k - 1 if k > 0 else n_sectors - 1)
     return mask
 
 

@@ -589,3 +589,116 @@ def test_key_out_of_range(key, n):
 def test_key_of_wrong_type(key):
     with pytest.raises(TypeError, match="key must be an integer"):
         key_to_bits(key)
+
+
+def _disc_mask_by_definition(dx, dy, body_radius, radius, heading, n):
+    """disc_mask's definition, sector by sector: what disc_mask_rays computed before its
+    shortcuts (the own sector by sector_of, each other one by its nearer boundary segment)."""
+    from seqq.sensing import _segment_distance, _trivial_disc_mask, boundary_rays
+
+    d = math.hypot(dx, dy)
+    trivial = _trivial_disc_mask(d, body_radius, radius, n)
+    if trivial >= 0:
+        return trivial
+    ray_x, ray_y = boundary_rays(heading, n)
+    own = sector_of(dx, dy, heading, n)
+    distances = [_segment_distance(dx, dy, ray_x[k], ray_y[k], radius) for k in range(n)]
+    mask = 0
+    for k in range(n):
+        gap = max(d - radius, 0.0) if k == own else min(distances[k], distances[(k + 1) % n])
+        if gap < body_radius:
+            mask |= 1 << k
+    return mask
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    dx=st.floats(-2.5, 2.5),
+    dy=st.floats(-2.5, 2.5),
+    heading=headings,
+    body_radius=st.one_of(st.floats(1e-3, 1.5), st.just(0.3), st.just(0.0)),
+    radius=st.one_of(st.just(1.0), st.floats(0.05, 3.0)),
+    n=n_values,
+)
+def test_disc_mask_rays_shortcuts_give_the_definition(dx, dy, heading, body_radius, radius, n):
+    from seqq.sensing import boundary_rays, disc_mask_rays
+
+    ray_x, ray_y = boundary_rays(heading, n)
+    expected = _disc_mask_by_definition(dx, dy, body_radius, radius, heading, n)
+    assert disc_mask_rays(dx, dy, body_radius, radius, heading, n, ray_x, ray_y) == expected
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    heading=headings,
+    n=st.integers(2, 16),
+    ray=st.integers(0, 15),
+    turn=st.one_of(st.just(0.0), st.sampled_from([1e-17, -1e-17, 1e-12, -1e-12, 1e-9, -1e-9])),
+    distance=st.one_of(
+        st.sampled_from([0.3, 0.3 + 1e-16, 1.0, 1.3, 1.3 - 1e-15, 1.3 + 1e-15, 0.7]),
+        st.floats(0.3, 1.3),
+    ),
+    side=st.sampled_from([0.0, 0.3, -0.3, 0.3 - 1e-16, -0.3 + 1e-16, 0.1]),
+)
+def test_disc_mask_rays_on_and_beside_the_boundaries(heading, n, ray, turn, distance, side):
+    """Centres on a boundary ray (and a hair beside it), or at body_radius from its line, at
+    the distances where a sector's mark changes: where the shortcuts could go wrong."""
+    from seqq.sensing import boundary_rays, disc_mask_rays
+
+    ray_x, ray_y = boundary_rays(heading, n)
+    k = ray % n
+    angle = heading + k * (TWO_PI / n) + turn
+    ux, uy = math.cos(angle), math.sin(angle)
+    dx = distance * ux - side * uy
+    dy = distance * uy + side * ux
+    for dx_, dy_ in ((dx, dy), (ray_x[k] * distance, ray_y[k] * distance)):
+        expected = _disc_mask_by_definition(dx_, dy_, 0.3, 1.0, heading, n)
+        assert disc_mask_rays(dx_, dy_, 0.3, 1.0, heading, n, ray_x, ray_y) == expected
+
+
+@settings(max_examples=400, deadline=None)
+@given(
+    x=st.one_of(st.floats(0.0, 10.0), st.sampled_from([0.0, 10.0, 0.5, 9.5, 1.0, 9.0])),
+    y=st.one_of(st.floats(0.0, 10.0), st.sampled_from([0.0, 10.0, 0.3, 9.7, 1.0, 9.0])),
+    heading=st.one_of(
+        headings, st.sampled_from([0.0, math.pi / 4, math.pi / 2, math.pi, -math.pi / 2, 3.0])
+    ),
+    radius=st.one_of(st.just(1.0), st.floats(0.1, 6.0)),
+    n=n_values,
+)
+def test_wall_mask_rays_gives_wall_mask(x, y, heading, radius, n):
+    from seqq.sensing import boundary_rays, wall_mask_rays
+
+    ray_x, ray_y = boundary_rays(heading, n)
+    expected = wall_mask(x, y, 0.0, 10.0, 0.0, 10.0, radius, heading, n)
+    assert wall_mask_rays(x, y, 0.0, 10.0, 0.0, 10.0, radius, heading, n, ray_x, ray_y) == expected
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    heading=headings,
+    n=st.integers(1, 16),
+    ray=st.integers(0, 15),
+    wall=st.integers(0, 3),
+    nudge=st.sampled_from([0.0, 1e-16, -1e-16, 1e-13, -1e-13, 2e-9, -2e-9]),
+)
+def test_wall_mask_rays_where_a_ray_just_reaches_the_wall(heading, n, ray, wall, nudge):
+    """The wall at radius * cos from the robot along a ray: the comparison on the edge."""
+    from seqq.sensing import _ray_cosine, boundary_rays, wall_mask_rays
+
+    ray_x, ray_y = boundary_rays(heading, n)
+    k = ray % n
+    phi = (math.pi, 0.0, -0.5 * math.pi, 0.5 * math.pi)[wall]
+    c = _ray_cosine(heading + k * (TWO_PI / n) if k else heading, phi)
+    h = min(max(abs(c) + nudge, 0.0), 0.999)
+    x, y = 5.0, 5.0
+    if wall == 0:
+        x = h
+    elif wall == 1:
+        x = 10.0 - h
+    elif wall == 2:
+        y = h
+    else:
+        y = 10.0 - h
+    expected = wall_mask(x, y, 0.0, 10.0, 0.0, 10.0, 1.0, heading, n)
+    assert wall_mask_rays(x, y, 0.0, 10.0, 0.0, 10.0, 1.0, heading, n, ray_x, ray_y) == expected
