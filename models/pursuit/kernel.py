@@ -217,6 +217,37 @@ def _prefetch(typingctx, arr, index):
     return types.none(arr, index), codegen
 
 
+@intrinsic
+def _lowest_bit(typingctx, mask):
+    """The index of the lowest set bit of the int64 ``mask`` (not 0): ``llvm.cttz``."""
+    if mask != types.int64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        i64 = ir.IntType(64)
+        fnty = ir.FunctionType(i64, [i64, ir.IntType(1)])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.cttz.i64")
+        return builder.call(fn, [args[0], ir.Constant(ir.IntType(1), 1)])
+
+    return types.int64(mask), codegen
+
+
+@_inline
+def _near_mask(pos, n_robots, x, y, reach2):
+    """Bit ``j`` set for each robot ``j`` within ``sqrt(reach2)`` of ``(x, y)`` (64 robots at most).
+
+    A loop without a branch: the tests of a scan over every robot come out true for a few
+    robots in an order the CPU cannot predict, and a mispredicted branch costs more than the
+    whole test. The callers then visit the set bits in index order (:func:`_lowest_bit`).
+    """
+    mask = np.int64(0)
+    for j in range(n_robots):
+        fx = x - pos[j, 0]
+        fy = y - pos[j, 1]
+        mask |= np.int64(fx * fx + fy * fy <= reach2) << j
+    return mask
+
+
 # -- CPython's float semantics -----------------------------------------------------------------
 @numba.njit(cache=True, inline="always")
 def _two_prod(a: float, b: float) -> tuple[float, float]:
@@ -443,10 +474,13 @@ def _compile_sensing() -> dict:
         "sector_of",
         "_segment_distance",
         "_trivial_disc_mask",
+        "_disc_mask_by_sectors",
         "disc_mask_rays",
         "_ray_cosine",
         "_wall_sectors",
         "wall_mask",
+        "_wall_sectors_rays",
+        "wall_mask_rays",
         "count_bits",
         "nth_free_sector",
     )
@@ -457,6 +491,7 @@ _SENSING = _compile_sensing()
 sector_of = _SENSING["sector_of"]
 disc_mask_rays = _SENSING["disc_mask_rays"]
 wall_mask = _SENSING["wall_mask"]
+wall_mask_rays = _SENSING["wall_mask_rays"]
 count_bits = _SENSING["count_bits"]
 nth_free_sector = _SENSING["nth_free_sector"]
 
@@ -596,12 +631,11 @@ def neighbours(world, i, reach, out):
     n = 0
     n_robots = int_params[I_PRED] + int_params[I_PREY]
     if n_robots <= SCAN_ALL:  # in index order, not the cells': the callers need no order
-        for j in range(n_robots):
-            dx = pos[j, 0] - x
-            dy = pos[j, 1] - y
-            if (dx * dx + dy * dy <= r2) & (j != i):
-                out[n] = j
-                n += 1
+        mask = _near_mask(pos, n_robots, x, y, r2) & ~(np.int64(1) << i)
+        while mask != 0:
+            out[n] = _lowest_bit(mask)
+            n += 1
+            mask &= mask - 1
         return n
     ny = int_params[I_NY]
     cx0, cx1, cy0, cy1 = cell_range(x, y, reach, float_params[F_CELL], int_params[I_NX], ny)
@@ -648,18 +682,19 @@ def free_travel(world, i, ux, uy, length):
         d2 = d * d
         reach = t + d + 1e-9 * (t + d + float_params[F_WIDTH] + float_params[F_HEIGHT])
         reach2 = reach * reach
-        for j in range(n_robots):
+        near = _near_mask(pos, n_robots, x, y, reach2) & ~(np.int64(1) << i)
+        while near != 0:
+            j = _lowest_bit(near)
+            near &= near - 1
             fx = x - pos[j, 0]
             fy = y - pos[j, 1]
-            f2 = fx * fx + fy * fy
-            if f2 <= reach2 and j != i:
-                b = fx * ux + fy * uy
-                if b < 0.0:
-                    disc = b * b - (f2 - d2)
-                    if disc > 0.0:
-                        t_hit = -b - math.sqrt(disc)
-                        if t_hit < t:
-                            t = t_hit
+            b = fx * ux + fy * uy
+            if b < 0.0:
+                disc = b * b - (fx * fx + fy * fy - d2)
+                if disc > 0.0:
+                    t_hit = -b - math.sqrt(disc)
+                    if t_hit < t:
+                        t = t_hit
     elif d > 0.0 and t > 0.0:
         d2 = d * d
         reach = t + d
@@ -1475,31 +1510,33 @@ def blocked_mask(world, j):
     body = float_params[F_BODY]
     heading = robot_floats[j, R_HEADING]
     n = int_params[I_SECTORS]
-    if x >= radius and width - x >= radius and y >= radius and height - y >= radius:
-        mask = 0
-    else:
-        mask = wall_mask(x, y, 0.0, width, 0.0, height, radius, heading, n)
+    # every wall at least the radius away: the wall's mask is 0
+    walls = not (x >= radius and width - x >= radius and y >= radius and height - y >= radius)
     full = (1 << n) - 1
     if body > 0.0:
         count = neighbours(world, j, radius + body, near)
         p = j - int_params[I_PRED]
-        rays = prey_rays[
-            p
-        ]  # this prey's boundary rays, kept while its heading stays (prey_cached_at[p, 3])
+        rays = prey_rays[p]  # this prey's boundary rays, kept while its heading stays
+        if (walls or count > 0) and prey_cached_at[p, 3] != heading:  # NaN: none yet
+            step = TWO_PI / n  # seqq.sensing.boundary_rays
+            rays[1, 0], rays[0, 0] = _sincos(heading)
+            for s in range(1, n):
+                rays[1, s], rays[0, s] = _sincos(heading + s * step)
+            prey_cached_at[p, 3] = heading
+        mask = 0
+        if walls:
+            mask = wall_mask_rays(
+                x, y, 0.0, width, 0.0, height, radius, heading, n, rays[0], rays[1]
+            )
         for a in range(count):
             if mask == full:
                 break
             k = near[a]
-            if prey_cached_at[p, 3] != heading:  # seqq.sensing.boundary_rays; NaN: none yet
-                step = TWO_PI / n
-                rays[1, 0], rays[0, 0] = _sincos(heading)
-                for s in range(1, n):
-                    rays[1, s], rays[0, s] = _sincos(heading + s * step)
-                prey_cached_at[p, 3] = heading
             mask |= disc_mask_rays(
                 pos[k, 0] - x, pos[k, 1] - y, body, radius, heading, n, rays[0], rays[1]
             )
     else:
+        mask = wall_mask(x, y, 0.0, width, 0.0, height, radius, heading, n) if walls else 0
         count = neighbours(world, j, radius, near)
         for a in range(count):
             k = near[a]
