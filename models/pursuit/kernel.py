@@ -57,6 +57,8 @@ AHEAD = 8
 #: and the lists' scattered heads cost more than a scan of the positions, which stay cached.
 SCAN_ALL = 64
 CONTACT_MARGIN = 1e-9
+#: See :func:`free_travel`: a divide skipped where its quotient is surely above the move.
+WALL_SLACK = 1.0 + 1e-9
 _DBL_MIN = 2.2250738585072014e-308
 _SPLIT = 134217729.0  # 2 ** 27 + 1, Veltkamp's splitter
 
@@ -234,7 +236,7 @@ def _lowest_bit(typingctx, mask):
 
 @_inline
 def _near_mask(pos, n_robots, x, y, reach2):
-    """Bit ``j`` set for each robot ``j`` within ``sqrt(reach2)`` of ``(x, y)`` (64 robots at most).
+    """Bit ``j`` set for each robot ``j`` within ``sqrt(reach2)`` of ``(x, y)`` (64 at most).
 
     A loop without a branch: the tests of a scan over every robot come out true for a few
     robots in an order the CPU cannot predict, and a mispredicted branch costs more than the
@@ -665,13 +667,15 @@ def free_travel(world, i, ux, uy, length):
     width = float_params[F_WIDTH]
     height = float_params[F_HEIGHT]
     t = length
-    if ux > AXIS_TOLERANCE:
+    # a wall's quotient only when the wall may lie within the move: a room beyond t * |u| by
+    # WALL_SLACK (far above rounding) makes the quotient above t, which _min leaves out
+    if ux > AXIS_TOLERANCE and not width - x > t * ux * WALL_SLACK:
         t = _min(t, (width - x) / ux)
-    elif ux < -AXIS_TOLERANCE:
+    elif ux < -AXIS_TOLERANCE and not x > t * -ux * WALL_SLACK:
         t = _min(t, -x / ux)
-    if uy > AXIS_TOLERANCE:
+    if uy > AXIS_TOLERANCE and not height - y > t * uy * WALL_SLACK:
         t = _min(t, (height - y) / uy)
-    elif uy < -AXIS_TOLERANCE:
+    elif uy < -AXIS_TOLERANCE and not y > t * -uy * WALL_SLACK:
         t = _min(t, -y / uy)
     d = float_params[F_MIN_DIST]
     n_robots = int_params[I_PRED] + int_params[I_PREY]
