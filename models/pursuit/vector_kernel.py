@@ -93,41 +93,6 @@ def _pcg64_next(typingctx, state):
     return types.uint64(state), codegen
 
 
-@intrinsic
-def _prefetch_copy(typingctx, arr, c):
-    """Ask the CPU to bring ``arr[c]``, every cache line of it, into the cache (a hint).
-
-    ``arr`` has the copies along its first axis (an array that is not C-contiguous is left
-    alone). A copy's arrays, some 10 kB at the paper's size, are read all over during its
-    step, and a thousand copies' lie beyond the CPU's second-level cache: fetched ahead while
-    the copy before is stepped, their reads hit the cache.
-    """
-    if not isinstance(arr, types.Array):
-        return None
-
-    def codegen(context, builder, signature, args):
-        if arr.layout != "C":
-            return context.get_dummy_value()
-        ary = context.make_array(arr)(context, builder, value=args[0])
-        i64 = ir.IntType(64)
-        i32 = ir.IntType(32)
-        byte_ptr = ir.IntType(8).as_pointer()
-        stride = cgutils.unpack_tuple(builder, ary.strides, arr.ndim)[0]
-        start = builder.add(builder.ptrtoint(ary.data, i64), builder.mul(args[1], stride))
-        fnty = ir.FunctionType(ir.VoidType(), [byte_ptr, i32, i32, i32])
-        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
-        line = ir.Constant(i64, 64)
-        with cgutils.for_range_slice(builder, ir.Constant(i64, 0), stride, line, intp=i64) as (
-            offset,
-            _,
-        ):
-            address = builder.inttoptr(builder.add(start, offset), byte_ptr)
-            builder.call(fn, [address, i32(0), i32(3), i32(1)])  # a read, kept in every level
-        return context.get_dummy_value()
-
-    return types.none(arr, c), codegen
-
-
 @_jit
 def next_double(state):
     """``Generator.random()`` of numpy's PCG64: 53 random bits, in ``[0, 1)``."""
@@ -268,27 +233,7 @@ def vector_step(
     ``float_params`` and ``int_params``). ``status[c]`` gets the copy's status (:data:`OK`,
     :data:`TERMINATED`, :data:`TRUNCATED` or :data:`UNPLACED`).
     """
-    n_copies = pos.shape[0]
-    for c in numba.prange(n_copies):
-        if c + 1 < n_copies:  # the next copy's arrays, those its step reads and writes
-            d = c + 1
-            _prefetch_copy(pos, d)
-            _prefetch_copy(robot_floats, d)
-            _prefetch_copy(robot_ints, d)
-            _prefetch_copy(cell_lists, d)
-            _prefetch_copy(robot_links, d)
-            _prefetch_copy(target_xy, d)
-            _prefetch_copy(target_fields, d)
-            _prefetch_copy(target_index, d)
-            _prefetch_copy(cnt, d)
-            _prefetch_copy(prey_rays, d)
-            _prefetch_copy(prey_cached_at, d)
-            _prefetch_copy(prey_masks, d)
-            _prefetch_copy(actions, d)
-            _prefetch_copy(rewards, d)
-            _prefetch_copy(obs, d)
-            _prefetch_copy(rng, d)
-            _prefetch_copy(uniforms, d)
+    for c in numba.prange(pos.shape[0]):
         world = _by_ref(
             World(
                 pos[c], robot_floats[c], robot_ints[c], cell_lists[c], robot_links[c],
