@@ -656,6 +656,24 @@ def neighbours(world, i, reach, out):
     return n
 
 
+@_inline
+def _hit(pos, j, x, y, ux, uy, d2, t):
+    """``t``, or the travel along ``(ux, uy)`` from ``(x, y)`` that meets robot ``j`` if shorter.
+
+    The mover meets ``j`` when their centres come ``sqrt(d2)`` apart, moving towards it.
+    """
+    fx = x - pos[j, 0]
+    fy = y - pos[j, 1]
+    b = fx * ux + fy * uy
+    if b < 0.0:
+        disc = b * b - (fx * fx + fy * fy - d2)
+        if disc > 0.0:
+            t_hit = -b - math.sqrt(disc)
+            if t_hit < t:
+                return t_hit
+    return t
+
+
 @_jit
 def free_travel(world, i, ux, uy, length):
     """:meth:`seqq.arena.Arena.free_travel`."""
@@ -688,17 +706,8 @@ def free_travel(world, i, ux, uy, length):
         reach2 = reach * reach
         near = _near_mask(pos, n_robots, x, y, reach2) & ~(np.int64(1) << i)
         while near != 0:
-            j = _lowest_bit(near)
+            t = _hit(pos, _lowest_bit(near), x, y, ux, uy, d2, t)
             near &= near - 1
-            fx = x - pos[j, 0]
-            fy = y - pos[j, 1]
-            b = fx * ux + fy * uy
-            if b < 0.0:
-                disc = b * b - (fx * fx + fy * fy - d2)
-                if disc > 0.0:
-                    t_hit = -b - math.sqrt(disc)
-                    if t_hit < t:
-                        t = t_hit
     elif d > 0.0 and t > 0.0:
         d2 = d * d
         reach = t + d
@@ -732,15 +741,7 @@ def free_travel(world, i, ux, uy, length):
                 j = cell_lists[c, 0]
                 while j >= 0:
                     if j != i:
-                        fx = x - pos[j, 0]
-                        fy = y - pos[j, 1]
-                        b = fx * ux + fy * uy
-                        if b < 0.0:
-                            disc = b * b - (fx * fx + fy * fy - d2)
-                            if disc > 0.0:
-                                t_hit = -b - math.sqrt(disc)
-                                if t_hit < t:
-                                    t = t_hit
+                        t = _hit(pos, j, x, y, ux, uy, d2, t)
                     j = robot_links[j, 0]
     if t < length:
         return _max(0.0, t - CONTACT_MARGIN)
