@@ -274,8 +274,8 @@ def disc_mask_rays(
     - The centre's own sector is always marked: its distance ``max(d - radius, 0)`` is below
       ``body_radius`` whenever the mask is not trivial (and ``body_radius > 0``). Its index
       comes from the signs of the centre's cross products with the rays when the centre is
-      clearly inside a wedge (by :data:`_MARGIN`, a billion times the rounding errors of
-      both ways), else from :func:`sector_of`. Near a boundary the two ways may differ, but
+      clearly inside a wedge (by :data:`_MARGIN`, ten million times the rounding errors
+      of both ways), else from :func:`sector_of`. Near a boundary the two ways may differ, but
       there the disc lies within ``body_radius`` of that boundary's segment, which marks
       both of its sectors anyway.
     - A distance is compared with ``body_radius`` through its square, and ``math.hypot`` is
