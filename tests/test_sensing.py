@@ -12,9 +12,14 @@ from hypothesis import strategies as st
 from seqq.sensing import (
     MAX_SECTORS,
     TWO_PI,
+    _ray_cosine,
+    _segment_distance,
+    _trivial_disc_mask,
     bits_to_key,
+    boundary_rays,
     count_bits,
     disc_mask,
+    disc_mask_rays,
     key_to_bits,
     nth_free_sector,
     point_mask,
@@ -22,6 +27,7 @@ from seqq.sensing import (
     sector_of,
     sector_of_angle,
     wall_mask,
+    wall_mask_rays,
 )
 
 WIDTH_8 = TWO_PI / 8
@@ -594,8 +600,6 @@ def test_key_of_wrong_type(key):
 def _disc_mask_by_definition(dx, dy, body_radius, radius, heading, n):
     """disc_mask's definition, sector by sector: what disc_mask_rays computed before its
     shortcuts (the own sector by sector_of, each other one by its nearer boundary segment)."""
-    from seqq.sensing import _segment_distance, _trivial_disc_mask, boundary_rays
-
     d = math.hypot(dx, dy)
     trivial = _trivial_disc_mask(d, body_radius, radius, n)
     if trivial >= 0:
@@ -621,8 +625,6 @@ def _disc_mask_by_definition(dx, dy, body_radius, radius, heading, n):
     n=n_values,
 )
 def test_disc_mask_rays_shortcuts_give_the_definition(dx, dy, heading, body_radius, radius, n):
-    from seqq.sensing import boundary_rays, disc_mask_rays
-
     ray_x, ray_y = boundary_rays(heading, n)
     expected = _disc_mask_by_definition(dx, dy, body_radius, radius, heading, n)
     assert disc_mask_rays(dx, dy, body_radius, radius, heading, n, ray_x, ray_y) == expected
@@ -643,8 +645,6 @@ def test_disc_mask_rays_shortcuts_give_the_definition(dx, dy, heading, body_radi
 def test_disc_mask_rays_on_and_beside_the_boundaries(heading, n, ray, turn, distance, side):
     """Centres on a boundary ray (and a hair beside it), or at body_radius from its line, at
     the distances where a sector's mark changes: where the shortcuts could go wrong."""
-    from seqq.sensing import boundary_rays, disc_mask_rays
-
     ray_x, ray_y = boundary_rays(heading, n)
     k = ray % n
     angle = heading + k * (TWO_PI / n) + turn
@@ -667,8 +667,6 @@ def test_disc_mask_rays_on_and_beside_the_boundaries(heading, n, ray, turn, dist
     n=n_values,
 )
 def test_wall_mask_rays_gives_wall_mask(x, y, heading, radius, n):
-    from seqq.sensing import boundary_rays, wall_mask_rays
-
     ray_x, ray_y = boundary_rays(heading, n)
     expected = wall_mask(x, y, 0.0, 10.0, 0.0, 10.0, radius, heading, n)
     assert wall_mask_rays(x, y, 0.0, 10.0, 0.0, 10.0, radius, heading, n, ray_x, ray_y) == expected
@@ -684,8 +682,6 @@ def test_wall_mask_rays_gives_wall_mask(x, y, heading, radius, n):
 )
 def test_wall_mask_rays_where_a_ray_just_reaches_the_wall(heading, n, ray, wall, nudge):
     """The wall at radius * cos from the robot along a ray: the comparison on the edge."""
-    from seqq.sensing import _ray_cosine, boundary_rays, wall_mask_rays
-
     ray_x, ray_y = boundary_rays(heading, n)
     k = ray % n
     phi = (math.pi, 0.0, -0.5 * math.pi, 0.5 * math.pi)[wall]
