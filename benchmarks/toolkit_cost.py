@@ -14,6 +14,10 @@ DataCollector's reporters. Mesa's ``BoidFlockers`` runs at the same 24 agents, i
 space (``benchmarks.bench``), in the same process, blocks rotated from repeat to repeat; the
 figure is the median of the repeats, and the ratio says how many of the toolkit's agent-steps
 fit in one of boid_flockers'.
+
+The row ``task-calls`` is the floor under the others: the same robots' own methods, called as
+an improved step calls them (``observe`` twice, ``sight``, ``tracked``, ``perform``,
+``reward``), with nothing of the toolkit between them.
 """
 
 from __future__ import annotations
@@ -30,11 +34,11 @@ from benchmarks import bench
 from benchmarks.bench import BASELINE, SEED
 from seqq.toolkit import LEARNING_PARAMETERS, LearningModel, LearningRobot
 
-__all__ = ["IMPLEMENTATIONS", "build", "main", "measure"]
+__all__ = ["IMPLEMENTATIONS", "TaskCalls", "build", "main", "measure"]
 
-#: The rows: the task under two algorithms, with random states or always ``S_0``; and
-#: Mesa's boid_flockers.
-IMPLEMENTATIONS = ("improved", "conventional", "improved-empty", BASELINE)
+#: The rows: the task under two algorithms, with random states or always ``S_0``; the task's
+#: own calls alone; and Mesa's boid_flockers.
+IMPLEMENTATIONS = ("improved", "conventional", "improved-empty", "task-calls", BASELINE)
 N_AGENTS = 24
 
 
@@ -84,10 +88,29 @@ class IdleModel(LearningModel):
         return False
 
 
+class TaskCalls:
+    """The calls an improved step makes into the task's robots, and nothing else."""
+
+    def __init__(self, model: IdleModel) -> None:
+        self.robots = model.robots
+
+    def step(self) -> None:
+        """Each robot's methods, in the order the toolkit calls them in one step."""
+        for robot in self.robots:
+            robot.observe()
+            robot.sight()
+            robot.tracked()
+            robot.perform(0)
+            robot.reward()
+            robot.observe()
+
+
 def build(implementation: str, seed: int = SEED) -> Any:
-    """One model of :data:`IMPLEMENTATIONS`."""
+    """One model of :data:`IMPLEMENTATIONS` (``task-calls``: a :class:`TaskCalls`)."""
     if implementation == BASELINE:  # 24 boids in 10 x 10, vision 1, on every Mesa version
         return bench.build(BASELINE, N_AGENTS, seed)
+    if implementation == "task-calls":
+        return TaskCalls(build("improved", seed))
     algorithm, _, empty = implementation.partition("-")
     return IdleModel(
         algorithm=algorithm, bits=0 if empty else 8, n_trials=10**6, max_trial_steps=500, seed=seed

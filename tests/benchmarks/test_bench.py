@@ -101,3 +101,7 @@ def test_the_toolkit_cost_benchmark_times_every_row():
     model = toolkit_cost.build("improved")
     model.step()
     assert model.n_rules > 1 and toolkit_cost.build("improved-empty").n_rules == 1
+    calls = toolkit_cost.build("task-calls")
+    before = [robot.state for robot in calls.robots]
+    calls.step()  # the task's methods alone: no robot senses, chooses or learns
+    assert [robot.state for robot in calls.robots] == before
