@@ -24,11 +24,20 @@ import numpy as np
 from mesa.visualization.components import AgentPortrayalStyle
 
 from models.pursuit.agents import Predator
-from models.pursuit.fast import MODES
+from models.pursuit.fast import MODES, will_compile
 from models.pursuit.model import PARAMETERS, PursuitModel
 from seqq.toolkit import model_params, viz
 
-__all__ = ["MODEL_PARAMS", "PORTRAYAL", "Page", "PursuitAppModel", "agent_portrayal", "page"]
+__all__ = [
+    "COMPILE_NOTICE",
+    "MODEL_PARAMS",
+    "PORTRAYAL",
+    "Page",
+    "PursuitAppModel",
+    "agent_portrayal",
+    "compile_notice",
+    "page",
+]
 
 #: Predator colour by mode when colouring by mode; otherwise every predator is red.
 MODE_COLOURS = {"tracking": "#d62728", "guided": "#ff7f0e", "searching": "#8c8c8c"}
@@ -159,6 +168,19 @@ def prey_number(model: PursuitModel, key: int) -> int:
     return key - model.n_predators + 1
 
 
+#: What the page says before a step that compiles the fast engine.
+COMPILE_NOTICE = (
+    "The next step compiles the fast engine (numba), once per machine: about 1 to 4 minutes "
+    "in which nothing moves. numba keeps it on disk for every later run "
+    "(python -m models.pursuit.warmup compiles it ahead)."
+)
+
+
+def compile_notice(model: PursuitModel) -> str | None:
+    """:data:`COMPILE_NOTICE` while the model's next step would compile its kernel, else None."""
+    return COMPILE_NOTICE if model.engine == "fast" and will_compile() else None
+
+
 class PursuitAppModel(viz.AppModel, PursuitModel):
     """:class:`PursuitModel` built from the app's inputs and stepped under a lock."""
 
@@ -171,5 +193,6 @@ Page = viz.model_page(
     model_params=MODEL_PARAMS,
     name="Pursuit: sequential Q-learning with knowledge sharing (Song et al. 2014)",
     number=prey_number,
+    notice=compile_notice,
 )
 page = Page()

@@ -535,6 +535,16 @@ def kernel_cached(function: Any = None) -> bool | None:
     return os.path.exists(index)
 
 
+def will_compile(function: Any = None) -> bool:
+    """Whether the next call of ``function`` compiles it (by default the model's step).
+
+    True when it is not compiled in this process and numba's cache on disk does not hold it
+    (:func:`kernel_cached`).
+    """
+    function = kernel.run_steps if function is None else function
+    return not function.signatures and kernel_cached(function) is False
+
+
 #: The entry points whose first call in this process has been looked at.
 _LOOKED_AT: set[Any] = set()
 #: Entry points being compiled now: when the compile started, and what it is.
@@ -552,7 +562,7 @@ def before_first_call(function: Any, what: str) -> None:
     if function in _LOOKED_AT:
         return
     _LOOKED_AT.add(function)
-    if function.signatures or kernel_cached(function) is not False:
+    if not will_compile(function):
         return
     _log.warning(
         "seqq: compiling the fast engine's %s (numba), once per machine; "

@@ -132,6 +132,26 @@ def _label(name: str) -> str:
     return app.MODEL_PARAMS[name]["label"]
 
 
+def test_the_page_says_when_the_next_step_compiles_the_engine(monkeypatch, page):
+    model, rc = page
+    compiling = [False]
+    monkeypatch.setattr(app, "will_compile", lambda function=None: compiling[0])
+    _click(rc, "Step")
+    assert not rc.find(v.Alert, class_="seqq-notice").widgets
+    compiling[0] = True  # as on a machine whose cache does not hold the kernel
+    _click(rc, "Step")  # every redraw asks again
+    (alert,) = rc.find(v.Alert, class_="seqq-notice").widgets
+    assert alert.children == [app.COMPILE_NOTICE] and "1 to 4 minutes" in app.COMPILE_NOTICE
+    compiling[0] = False  # that step compiled it
+    _click(rc, "Step")
+    assert not rc.find(v.Alert, class_="seqq-notice").widgets
+    assert app.compile_notice(model.value) is None
+    compiling[0] = True
+    assert app.compile_notice(model.value) == app.COMPILE_NOTICE
+    mesa_engine = app.PursuitAppModel(**{**_initial(), "engine": "mesa"})
+    assert app.compile_notice(mesa_engine) is None  # the Python step compiles nothing
+
+
 def test_step_advances_the_counter_and_the_plots(page):
     model, rc = page
     rc.find(children=["Step: 0"]).assert_single()

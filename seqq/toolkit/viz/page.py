@@ -24,13 +24,16 @@ def model_page(
     name: str,
     world: str = "Arena",
     number: Callable[[Any, int], Any] = target_number,
+    notice: Callable[[Any], str | None] | None = None,
 ) -> Callable:
     """The page every seqq model's app shows (:func:`~seqq.toolkit.viz.session.make_page`).
 
     - ``world`` (default "Arena"): the world drawn as ``portrayal`` says, the ``charts`` and
       the execution time of every finished trial (Figure 6);
     - "Knowledge": the inspector (K's targets named by ``number``);
-    - "Compare": the ``comparison``.
+    - "Compare": the ``comparison``;
+
+    and ``notice`` (optional) under the step counter, as ``make_page`` says.
     """
     run = [make_world_component(portrayal), *map(make_chart_component, charts), TrialsChart]
     pages = {
@@ -38,4 +41,4 @@ def model_page(
         "Knowledge": inspector_components(number=number),
         "Compare": comparison.components(),
     }
-    return make_page(model_class, pages=pages, model_params=model_params, name=name)
+    return make_page(model_class, pages=pages, model_params=model_params, name=name, notice=notice)

@@ -245,6 +245,15 @@ def ShowSteps(model: Any) -> None:
     solara.Text(f"Step: {model.steps}")
 
 
+@solara.component
+def ShowNotice(model: Any, notice: Callable[[Any], str | None]) -> None:
+    """``notice(model)`` as a warning while it returns text, asked again after every step."""
+    update_counter.get()
+    text = notice(model)
+    if text:
+        solara.Warning(text, dense=True, classes=["seqq-notice"])
+
+
 def make_page(
     model_class: type,
     *,
@@ -252,6 +261,7 @@ def make_page(
     model_params: Mapping[str, Any],
     name: str,
     use_threads: bool = True,
+    notice: Callable[[Any], str | None] | None = None,
 ) -> Callable:
     """The app's page: Mesa's controller in the sidebar, named pages, a model per session.
 
@@ -267,6 +277,9 @@ def make_page(
         use_threads: Mesa's "Use Threads", ticked (default): Play steps on time while the
             page is drawn in another thread (a redraw takes 10-20 ms); unticked, each step
             waits for its redraw (docs/app.md).
+        notice: ``notice(model)`` is text to show under the step counter (say, that the
+            next step will take long), or None; asked on every redraw, so it must be cheap
+            and must not wait for a step.
 
     Returns:
         A component ``Page(model=None)``; a given (reactive) model replaces the session's own.
@@ -288,6 +301,8 @@ def make_page(
                 Controls(current, values, play, render, threads)
             with solara.Card("Information"):
                 ShowSteps(current.value)
+                if notice is not None:
+                    ShowNotice(current.value, notice)
             with solara.Card("Model parameters (on Reset)"):
                 ParameterInputs(model_class, model_params, values)
             with solara.Card("Warm start"):
