@@ -20,7 +20,11 @@ from collections.abc import Callable, Mapping
 from importlib import import_module
 from typing import Any
 
-__all__ = ["lazy_exports", "moved_names"]
+__all__ = ["MOVED", "lazy_exports", "moved_names"]
+
+#: Every module's moved names, as :func:`moved_names` was given them: ``{module: {old: new}}``
+#: (docs/upgrading.md lists them; a test checks that it lists each).
+MOVED: dict[str, dict[str, str]] = {}
 
 
 def lazy_exports(
@@ -53,8 +57,10 @@ def moved_names(
     Each use of an old name warns with a ``DeprecationWarning`` naming the new one (at the
     user's line: ``stacklevel=2``) and gives the object at its new place; nothing is kept in
     ``module``, so every use warns. Other names go to ``fallback`` (another module hook, such
-    as :func:`lazy_exports`'), or raise :class:`AttributeError`.
+    as :func:`lazy_exports`' own), or raise :class:`AttributeError`. The names are kept in
+    :data:`MOVED`.
     """
+    MOVED[module] = dict(moved)
 
     def __getattr__(name: str) -> Any:  # noqa: N807 (the module hook's own name)
         if name not in moved:

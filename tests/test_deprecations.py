@@ -107,3 +107,44 @@ def test_the_reports_sweep_scan_is_its_results(tmp_path) -> None:
     sweep.results = object()
     with pytest.warns(DeprecationWarning, match="use Sweep.results"):
         assert sweep.scan is sweep.results
+
+
+def _every_module_of_seqq() -> None:
+    """Import every module of ``seqq`` (each ``moved_names`` registers on import)."""
+    import pkgutil
+
+    import seqq
+
+    for info in pkgutil.walk_packages(seqq.__path__, "seqq."):
+        try:
+            importlib.import_module(info.name)
+        except ImportError:  # a module of an extra that is not installed here
+            continue
+
+
+def _documented_moves() -> dict[str, dict[str, str]]:
+    """docs/upgrading.md's moved imports and renames: ``{old module: {old name: new}}``."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "upgrading.md").read_text()
+    moves: dict[str, dict[str, str]] = {}
+    for line in text.splitlines():
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and cells[0].startswith("`seqq."):  # old module | names | new module
+            module, new = cells[0].strip("`"), cells[2].strip("`")
+            for name in cells[1].split(", "):
+                moves.setdefault(module, {})[name.strip("`")] = f"{new}.{name.strip('`')}"
+        elif len(cells) == 2 and cells[0].startswith("`seqq."):  # old path | new path: ...
+            old = cells[0].strip("`").split("(")[0]
+            module, _, name = old.rpartition(".")
+            new = cells[1].split("`")[1].split("(")[0]
+            moves.setdefault(module, {})[name] = new
+    return moves
+
+
+def test_docs_upgrading_lists_every_moved_name_and_its_new_place() -> None:
+    from seqq.lazy import MOVED
+
+    _every_module_of_seqq()
+    assert set(MOVED) >= {"seqq.batch", "seqq.toolkit.viz", "seqq.experiments.batch"}
+    assert _documented_moves() == MOVED
