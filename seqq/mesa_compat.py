@@ -15,8 +15,9 @@ checks each on the Mesa it runs on (``make test`` runs it on both). ``docs/mesa.
   engine's agents are filed under the class they stand for.
 - ``ContinuousSpace._agent_positions`` and ``_n_agents``: unpickling breaks the
   ``agent_positions`` view, and the compiled engine moves the agents in that array.
-- ``Model._default_schedule``, ``_event_list`` and ``_user_step`` (3.4 and later): steps counted
-  without ``Model.step`` keep Mesa's clock and its next scheduled step right.
+- ``Model._default_schedule``, ``_event_list`` and ``_user_step`` (3.5 and later), and
+  ``Model._simulator`` (3.4): steps counted without ``Model.step`` keep Mesa's clock and its
+  next scheduled step right.
 - ``DataCollector.model_vars`` (undocumented): the columns that seqq extends in bulk.
 
 This module imports Mesa.
@@ -33,8 +34,10 @@ from typing import Any
 import mesa
 
 __all__ = [
+    "BATCH_RUN_KEEPS_LAST_ROW",
     "BATCH_RUN_TAKES_RNG",
     "MESA_VERSION",
+    "MODEL_HAS_EVENTS",
     "MODEL_HAS_TIME",
     "batch_run",
     "clear_cell_caches",
@@ -59,12 +62,18 @@ def _version_tuple(text: str) -> tuple[int, ...]:
 
 #: The installed Mesa, as ``(major, minor, patch)``.
 MESA_VERSION: tuple[int, ...] = _version_tuple(version("mesa"))
-#: Mesa 3.4 and later keep a clock (``model.time``) and an event list beside ``model.steps``.
+#: Mesa 3.4 and later keep a clock (``model.time``) beside ``model.steps``.
 MODEL_HAS_TIME: bool = hasattr(mesa.Model(rng=0), "time")
+#: Mesa 3.5 and later schedule the steps on an event list and run the clock with ``run_for``;
+#: Mesa 3.4's step adds 1 to ``time`` itself, unless a simulator runs the model.
+MODEL_HAS_EVENTS: bool = hasattr(mesa.Model, "run_for")
 
 
 #: Mesa 3.4 and later: ``batch_run(..., rng=...)``, written into the model's ``seed`` argument.
 BATCH_RUN_TAKES_RNG: bool = "rng" in inspect.signature(mesa.batch_run).parameters
+#: Mesa 3.5 and later: ``batch_run`` keeps the last collected row (mesa#3058); 3.3 and 3.4
+#: report steps ``0 .. model.steps - 1`` and so drop it (mesa#2514).
+BATCH_RUN_KEEPS_LAST_ROW: bool = MESA_VERSION[:2] >= (3, 5)
 
 
 def batch_run(model_cls: type, parameters: Mapping[str, Any], **kwargs: Any) -> list[dict]:
@@ -183,16 +192,22 @@ def _nothing() -> None:
 def count_steps(model: mesa.Model, n: int) -> None:
     """Count ``n`` steps that ran without ``model.step()`` (compiled, or in an environment).
 
-    On Mesa 3.3 that is ``model.steps``. From Mesa 3.4 the model also keeps ``model.time`` and
-    schedules its steps on an event list: the steps are counted by running the model's clock
-    forward over ``n`` steps whose body is empty (other scheduled events fire on the way), so
-    that ``steps``, ``time`` and the next scheduled step stay in agreement; when nothing but
-    the next step is scheduled, the clock and that step move at once.
+    On Mesa 3.3 that is ``model.steps``. Mesa 3.4 also keeps ``model.time``, which its step
+    moves on by 1 when no simulator runs the model: both are counted on. From Mesa 3.5 the
+    model schedules its steps on an event list: the steps are counted by running the model's
+    clock forward over ``n`` steps whose body is empty (other scheduled events fire on the
+    way), so that ``steps``, ``time`` and the next scheduled step stay in agreement; when
+    nothing but the next step is scheduled, the clock and that step move at once.
     """
     if n <= 0:
         return
     if not MODEL_HAS_TIME:
         model.steps += n
+        return
+    if not MODEL_HAS_EVENTS:  # Mesa 3.4: what its Model._wrapped_step does, n times
+        model.steps += n
+        if getattr(model, "_simulator", None) is None:
+            model.time += n
         return
     schedule = getattr(model, "_default_schedule", None)
     if schedule is not None:

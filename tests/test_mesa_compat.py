@@ -40,6 +40,8 @@ def test_the_version_and_the_clock_agree() -> None:
     assert MESA_VERSION[:2] >= (3, 3)
     assert (MESA_VERSION[:2] >= (3, 4)) == MODEL_HAS_TIME
     assert (MESA_VERSION[:2] >= (3, 4)) == mesa_compat.BATCH_RUN_TAKES_RNG
+    assert (MESA_VERSION[:2] >= (3, 5)) == mesa_compat.MODEL_HAS_EVENTS
+    assert mesa_compat.MODEL_HAS_EVENTS == mesa_compat.BATCH_RUN_KEEPS_LAST_ROW
 
 
 @pytest.mark.parametrize("n", [0, 1, 7, 250])
@@ -54,7 +56,7 @@ def test_counted_steps_keep_the_clock_and_the_next_step_right(n: int) -> None:
         assert model.time == model.steps
 
 
-@pytest.mark.skipif(not MODEL_HAS_TIME, reason="Mesa 3.3 has no event list")
+@pytest.mark.skipif(not mesa_compat.MODEL_HAS_EVENTS, reason="Mesa 3.3 and 3.4 have no event list")
 def test_counted_steps_fire_the_events_scheduled_on_the_way() -> None:
     model = _Counted()
     fired: list[float] = []
@@ -146,7 +148,7 @@ def test_mesa_rng_is_the_seed_and_a_scenario_is_read() -> None:
         PursuitModel(rng=1.5)
 
 
-@pytest.mark.skipif(not MODEL_HAS_TIME, reason="Mesa 3.3 has no Scenario")
+@pytest.mark.skipif(not mesa_compat.MODEL_HAS_EVENTS, reason="Mesa 3.3 and 3.4 have no Scenario")
 def test_a_mesa_scenario_sets_the_parameters_and_the_seed() -> None:
     from mesa.experimental.scenarios import Scenario
 

@@ -31,7 +31,7 @@ from seqq.experiments.batch import (
 )
 from seqq.experiments.batch.run import _tables, _Task
 from seqq.experiments.batch.store import _parquet_bytes, _run_head
-from seqq.mesa_compat import BATCH_RUN_TAKES_RNG, batch_run
+from seqq.mesa_compat import BATCH_RUN_KEEPS_LAST_ROW, batch_run
 from tests.experiments.toy_model import CRASH_ENV, ToyModel
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -157,8 +157,8 @@ def test_steps_table_keeps_the_last_collected_row_unlike_batch_run(
         display_progress=False,
     )
     batch_steps = [row["Step"] for row in rows]
-    # Mesa 3.3 drops the final row (mesa#2514); 3.4 and later keep it
-    dropped = 0 if BATCH_RUN_TAKES_RNG else 1
+    # Mesa 3.3 and 3.4 drop the final row (mesa#2514); 3.5 and later keep it
+    dropped = 0 if BATCH_RUN_KEEPS_LAST_ROW else 1
     assert max(batch_steps) == run["steps_run"] - dropped
     last = results.steps.iloc[-1]
     model = ToyModel(rate=0.3, seed=11)

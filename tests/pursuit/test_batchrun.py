@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 from models.pursuit import PursuitModel
-from seqq.mesa_compat import BATCH_RUN_TAKES_RNG, batch_run
+from seqq.mesa_compat import BATCH_RUN_KEEPS_LAST_ROW, BATCH_RUN_TAKES_RNG, batch_run
 
 PARAMS = {
     "algorithm": ["improved", "conventional"],
@@ -56,8 +56,8 @@ def test_batch_run_keeps_every_trial(processes: int) -> None:
         assert trial_times_from_rows(rows) == direct_trials(algorithm, seed)
 
 
-def test_without_closing_step_batch_run_loses_the_last_trial_on_mesa_3_3() -> None:
-    """Documents the quirk the closing step exists for (mesa#2514, fixed in Mesa 3.4)."""
+def test_without_closing_step_batch_run_loses_the_last_trial_before_mesa_3_5() -> None:
+    """Documents the quirk the closing step exists for (mesa#2514, fixed in Mesa 3.5)."""
     results = batch_run(
         PursuitModel,
         parameters={**PARAMS, "algorithm": "conventional", "seed": 0, "closing_step": False},
@@ -67,8 +67,8 @@ def test_without_closing_step_batch_run_loses_the_last_trial_on_mesa_3_3() -> No
         display_progress=False,
     )
     frame = pd.DataFrame(results)
-    # Mesa 3.3 drops the third trial's row; from 3.4 batch_run keeps the last row
-    assert frame["TrialsDone"].max() == (3 if BATCH_RUN_TAKES_RNG else 2)
+    # Mesa 3.3 and 3.4 drop the third trial's row; from 3.5 batch_run keeps the last row
+    assert frame["TrialsDone"].max() == (3 if BATCH_RUN_KEEPS_LAST_ROW else 2)
 
 
 def test_distinct_seeds_give_distinct_runs() -> None:
@@ -101,7 +101,7 @@ def test_batch_run_gives_the_same_rows_on_every_mesa_version() -> None:
         display_progress=False,
     )
     frame = pd.DataFrame(results).drop(columns=["RunId", "iteration"])
-    if BATCH_RUN_TAKES_RNG:  # Mesa 3.4 keeps the final row, which 3.3 drops (mesa#2514)
+    if BATCH_RUN_KEEPS_LAST_ROW:  # Mesa 3.5 keeps the final row, which 3.3-3.4 drop (mesa#2514)
         last = frame.groupby(["algorithm", "seed"])["Step"].transform("max")
         frame = frame[frame["Step"] < last]
     frame = frame.sort_values(["algorithm", "seed", "Step"]).reset_index(drop=True)
