@@ -8,6 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# the comparison runs on PettingZoo 1.28's pursuit_v6: pip install "seqq[sisl]"
+pytest.importorskip("pettingzoo.sisl.pursuit_v6", reason="SISL pursuit_v6 (the sisl extra)")
+
 from seqq.experiments import cli
 from seqq.experiments.sisl import (
     ALGORITHMS,

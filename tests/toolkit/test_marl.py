@@ -14,6 +14,8 @@ from pettingzoo import ParallelEnv
 from seqq.toolkit.marl import EnvLearners, Sighting, heading_action
 
 ROOT = Path(__file__).resolve().parents[2]
+#: Why a test of SISL pursuit skips: it needs the sisl extra, PettingZoo 1.28's pursuit_v6.
+SISL = 'SISL pursuit_v6: pip install "seqq[sisl]" (PettingZoo 1.28 or later)'
 SECTION = "## seqq's learners on other people's environments"
 
 
@@ -208,6 +210,7 @@ def test_bad_input_is_one_line_naming_the_parameter() -> None:
 
 
 def test_sisl_pursuit_briefly_and_the_same_seed_twice() -> None:
+    pytest.importorskip("pettingzoo.sisl.pursuit_v6", reason=SISL)
     from seqq.experiments.sisl import MOVES, PursuitSight, evader_state, make_env
 
     def run() -> tuple[list, list, list]:
@@ -244,6 +247,7 @@ def section_blocks() -> list[str]:
 
 
 def test_the_docs_section_runs_as_written(capsys: pytest.CaptureFixture) -> None:
+    pytest.importorskip("pettingzoo.sisl.pursuit_v6", reason=SISL)
     blocks = section_blocks()
     assert len(blocks) == 3
     space: dict = {"__name__": "pettingzoo_docs"}
