@@ -26,6 +26,7 @@ from mesa.visualization.components import AgentPortrayalStyle
 from models.pursuit.agents import Predator
 from models.pursuit.fast import MODES, will_compile
 from models.pursuit.model import PARAMETERS, PursuitModel
+from models.pursuit.warmup import wait_for_background, warm_up_in_background
 from seqq.toolkit import model_params, viz
 
 __all__ = [
@@ -168,21 +169,34 @@ def prey_number(model: PursuitModel, key: int) -> int:
     return key - model.n_predators + 1
 
 
-#: What the page says before a step that compiles the fast engine.
+#: What the page says while the fast engine is not compiled yet.
 COMPILE_NOTICE = (
-    "The next step compiles the fast engine (numba), once per machine: about 1 to 4 minutes "
-    "in which nothing moves. numba keeps it on disk for every later run "
-    "(python -m models.pursuit.warmup compiles it ahead)."
+    "The fast engine compiles (numba) once per machine: about 1 to 4 minutes, started when "
+    "this page first showed. Until it is done, Step and Play wait for it; numba keeps it on "
+    "disk for every later run (python -m models.pursuit.warmup compiles it ahead)."
 )
 
 
 def compile_notice(model: PursuitModel) -> str | None:
-    """:data:`COMPILE_NOTICE` while the model's next step would compile its kernel, else None."""
-    return COMPILE_NOTICE if model.engine == "fast" and will_compile() else None
+    """:data:`COMPILE_NOTICE` while the model's next step would compile its kernel, else None.
+
+    The first time it says so, it starts that compile in a process of its own
+    (:func:`~models.pursuit.warmup.warm_up_in_background`), which the app's steps wait for, so
+    that the user's first step waits less or not at all.
+    """
+    if model.engine != "fast" or not will_compile():
+        return None
+    warm_up_in_background()
+    return COMPILE_NOTICE
 
 
 class PursuitAppModel(viz.AppModel, PursuitModel):
     """:class:`PursuitModel` built from the app's inputs and stepped under a lock."""
+
+    def step(self) -> None:
+        """A step, after the engine's background compile if one runs (:func:`compile_notice`)."""
+        wait_for_background()  # before the lock: the page draws meanwhile
+        super().step()
 
 
 Page = viz.model_page(

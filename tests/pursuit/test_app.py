@@ -136,12 +136,15 @@ def test_the_page_says_when_the_next_step_compiles_the_engine(monkeypatch, page)
     model, rc = page
     compiling = [False]
     monkeypatch.setattr(app, "will_compile", lambda function=None: compiling[0])
+    started: list[bool] = []
+    monkeypatch.setattr(app, "warm_up_in_background", lambda: started.append(True))
     _click(rc, "Step")
     assert not rc.find(v.Alert, class_="seqq-notice").widgets
     compiling[0] = True  # as on a machine whose cache does not hold the kernel
     _click(rc, "Step")  # every redraw asks again
     (alert,) = rc.find(v.Alert, class_="seqq-notice").widgets
     assert alert.children == [app.COMPILE_NOTICE] and "1 to 4 minutes" in app.COMPILE_NOTICE
+    assert started  # the compile started in the background as the notice showed
     compiling[0] = False  # that step compiled it
     _click(rc, "Step")
     assert not rc.find(v.Alert, class_="seqq-notice").widgets
@@ -149,7 +152,20 @@ def test_the_page_says_when_the_next_step_compiles_the_engine(monkeypatch, page)
     compiling[0] = True
     assert app.compile_notice(model.value) == app.COMPILE_NOTICE
     mesa_engine = app.PursuitAppModel(**{**_initial(), "engine": "mesa"})
+    started.clear()
     assert app.compile_notice(mesa_engine) is None  # the Python step compiles nothing
+    assert not started
+
+
+def test_the_background_warm_up_is_one_process_that_a_step_waits_for(monkeypatch) -> None:
+    from models.pursuit import warmup
+
+    monkeypatch.setattr(warmup, "_BACKGROUND", [])
+    process = warmup.warm_up_in_background()  # the cache holds the kernel: a few seconds
+    assert warmup.warm_up_in_background() is process  # not a second compile
+    model = app.PursuitAppModel(**_initial())
+    model.step()  # waits for the process first
+    assert process.returncode == 0 and model.steps == 1
 
 
 def test_step_advances_the_counter_and_the_plots(page):
