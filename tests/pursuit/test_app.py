@@ -134,6 +134,8 @@ def _label(name: str) -> str:
 
 def test_the_page_says_when_the_next_step_compiles_the_engine(monkeypatch, page):
     model, rc = page
+    # the fast engine, under pytest --engine mesa too
+    model.value = app.PursuitAppModel(**{**_initial(), "engine": "fast"})
     compiling = [False]
     monkeypatch.setattr(app, "will_compile", lambda function=None: compiling[0])
     started: list[bool] = []
