@@ -91,6 +91,13 @@ class PursuitVectorEnv(ModelVectorEnv):
         self._final = np.zeros_like(self._obs)
         self._rewards = np.zeros((e, p))
         self._status = np.zeros(e, dtype=np.int64)
+        # every argument of vector_step but the first two, built once: the copies' arrays
+        # are written in place from here on
+        self._args = (
+            self._rewards, self._obs, self._final, self._status, self._rng, self._uniforms,
+            self.options["team_reward"], self.options["observe_target"],
+            *(self._state[name] for name in kernel.World._fields),
+        )  # fmt: skip
 
     def reset_copies(self, seeds: list[int]) -> np.ndarray:
         """Every copy afresh, copy ``c`` as ``parallel_env`` after ``reset(seed=seeds[c])``."""
@@ -119,28 +126,27 @@ class PursuitVectorEnv(ModelVectorEnv):
     def _call(self, play: bool, actions: np.ndarray) -> None:
         step = vector_kernel.vector_step
         before_first_call(step, "step of the vector environment")
-        threads = numba.get_num_threads()
+        restore = None
         if self.num_threads is not None:
-            numba.set_num_threads(self.num_threads)
+            threads = numba.get_num_threads()
+            if threads != self.num_threads:
+                restore = threads
+                numba.set_num_threads(self.num_threads)
         try:
-            s = self._state
-            step(
-                play, actions, self._rewards, self._obs, self._final, self._status, self._rng,
-                self._uniforms, self.options["team_reward"], self.options["observe_target"],
-                *(s[name] for name in kernel.World._fields),
-            )  # fmt: skip
+            step(play, actions, *self._args)
         finally:
-            numba.set_num_threads(threads)
+            if restore is not None:
+                numba.set_num_threads(restore)
         after_call()
-        unplaced = np.flatnonzero(self._status == vector_kernel.UNPLACED)
-        if unplaced.size:
-            self._started = False
-            raise PlacementError(
-                f"copy {int(unplaced[0])}: a robot found no place in "
-                f"{vector_kernel.MAX_ATTEMPTS} attempts at min_distance "
-                f"{self._template['float_params'][kernel.F_MIN_DIST]}; lower min_distance or "
-                "the team sizes, or enlarge the arena (reset() starts again)"
-            )
+        if self._status.max() < vector_kernel.UNPLACED:  # the largest status
+            return
+        self._started = False
+        copy = int(np.argmax(self._status == vector_kernel.UNPLACED))
+        raise PlacementError(
+            f"copy {copy}: a robot found no place in {vector_kernel.MAX_ATTEMPTS} attempts at "
+            f"min_distance {self._template['float_params'][kernel.F_MIN_DIST]}; lower "
+            "min_distance or the team sizes, or enlarge the arena (reset() starts again)"
+        )
 
     def close(self) -> None:
         """Nothing to release: the copies are arrays."""

@@ -180,18 +180,13 @@ class ModelVectorEnv:
             raise RuntimeError("step() before reset()")
         observations, rewards, terminated, truncated, final = self.step_copies(given)
         n = self.n_agents
-        ended = np.flatnonzero(terminated | truncated).tolist()
+        ended = terminated | truncated
         infos: list = [NO_INFO] * self.num_rows
-        for c in ended:
-            for k in range(n):
-                infos[c * n + k] = {"terminal_observation": final[c, k].copy()}
-        return (
-            observations,
-            rewards,
-            np.repeat(terminated, n),
-            np.repeat(truncated, n),
-            infos,
-        )
+        if ended.any():
+            for c in ended.nonzero()[0].tolist():
+                for k in range(n):
+                    infos[c * n + k] = {"terminal_observation": final[c, k].copy()}
+        return observations, rewards, terminated.repeat(n), truncated.repeat(n), infos
 
     def _check_actions(self, actions: Any) -> np.ndarray:
         """The actions as an ``(num_envs, n_agents)`` int64 array, or a one-line error."""
@@ -210,9 +205,8 @@ class ModelVectorEnv:
                 f"{values[row]!r} (row {row}, dtype {given.dtype})"
             )
         flat = given.astype(np.int64, copy=False).ravel()
-        out = (flat < 0) | (flat >= self.n_actions)
-        if out.any():
-            row = int(np.argmax(out))
+        if flat.min() < 0 or flat.max() >= self.n_actions:
+            row = int(np.argmax((flat < 0) | (flat >= self.n_actions)))
             raise ValueError(
                 f"actions must be integers in [0, {self.n_actions - 1}], actual value: "
                 f"{flat[row]} (row {row})"

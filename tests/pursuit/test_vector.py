@@ -161,3 +161,18 @@ def test_a_seedless_reset_gives_random_copies() -> None:
     a, _ = venv.reset()
     b, _ = venv.reset()
     assert not np.array_equal(a, b)
+
+
+def test_a_copy_whose_robots_find_no_place_is_named_in_one_line() -> None:
+    from models.pursuit.kernel import F_MIN_DIST
+    from seqq.arena import PlacementError
+
+    venv = vector_env(3, n_predators=3, n_preys=1, max_trial_steps=10)
+    venv.reset(seed=0)
+    # no two robots fit 100 apart in 10 x 10: the next episodes cannot be placed
+    venv._template["float_params"][F_MIN_DIST] = 100.0
+    message = r"^copy 0: a robot found no place in 1000 attempts at min_distance 100.0; lower"
+    with pytest.raises(PlacementError, match=message):
+        venv.reset(seed=0)
+    with pytest.raises(RuntimeError, match="before reset"):
+        venv.step(np.zeros(9, dtype=int))
