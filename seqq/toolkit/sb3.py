@@ -54,7 +54,8 @@ class SB3VecEnv(VecEnv):
         """Step every copy: observations, rewards, dones, infos (one per row)."""
         observations, rewards, terminations, truncations, infos = self.vector.step(self._actions)
         dones = terminations | truncations
-        out = [dict(info) for info in infos]
+        # a dict of its own for every row (SB3's wrappers write into them)
+        out = [dict(info) if info else {} for info in infos]
         for row in np.flatnonzero(dones).tolist():
             out[row]["TimeLimit.truncated"] = bool(truncations[row] and not terminations[row])
         return observations, rewards.astype(np.float32), dones, out

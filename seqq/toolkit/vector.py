@@ -105,6 +105,7 @@ class ModelVectorEnv:
         self.action_space = env.action_space(agent)
         self.n_actions = int(self.action_space.n)
         self.metadata = dict(env.metadata)
+        self.render_mode = None  # the copies are not drawn
         self._started = False
 
     # -- what a subclass may do faster -----------------------------------------------------

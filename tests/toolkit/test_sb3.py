@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -33,6 +35,16 @@ def test_the_adapter_keeps_sb3s_vecenv_contract() -> None:
     assert dones.all()  # truncated at max_trial_steps, every copy
     assert all(info["TimeLimit.truncated"] for info in infos)
     assert infos[5]["terminal_observation"].shape == (8,)
+
+
+def test_the_adapter_warns_nothing_and_gives_every_row_a_dict_of_its_own() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # SB3 warns when render_mode is missing
+        venv = sb3_vec_env(vector_env(2, n_predators=3, n_preys=1, max_trial_steps=50))
+    venv.reset()
+    _, _, _, infos = venv.step(np.zeros(6, dtype=np.int64))
+    infos[0]["episode"] = {"r": 1.0}  # as VecMonitor writes into an ended row's info
+    assert all(info == {} for info in infos[1:])
 
 
 def test_ppo_trains_on_the_vector_environment() -> None:
