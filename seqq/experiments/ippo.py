@@ -164,6 +164,7 @@ def train(
     require_deep()
     import torch
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.utils import set_random_seed
 
     n_agents = len(env.possible_agents)
@@ -174,6 +175,9 @@ def train(
     # seeded by seeded_resets instead
     set_random_seed(seed)
     model = PPO("MlpPolicy", venv, device="cpu", verbose=0, **settings)
+    # SB3's default logger makes a folder in the temporary directory at every learn(), and
+    # writes nothing into it with verbose=0: none
+    model.set_logger(Logger(None, []))
     cpu += time.process_time() - t0
     results = []
     try:

@@ -50,6 +50,14 @@ def test_checkpoints_count_environment_steps_and_agent_steps() -> None:
     assert [(e, a) for e, a, _ in seen] == [(0, 0), (16, 320), (48, 960)]
 
 
+def test_training_leaves_no_folder_in_the_temporary_directory(tmp_path, monkeypatch) -> None:
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # SB3's default logger's place
+    _trained([0, 16, 32])
+    assert not list(tmp_path.glob("SB3-*"))  # (torch keeps a cache of its own there)
+
+
 def test_evaluating_does_not_change_the_training() -> None:
     _, with_evaluations = _trained([0, 16, 32, 48])
     _, without = _trained([0, 48])
