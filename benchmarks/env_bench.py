@@ -18,6 +18,9 @@ dict built from them, a vector environment the array.
   ``10 sqrt(N / 24)``, 100 x 100, as :mod:`benchmarks.bench` scales it);
 - ``seqq-vector-1024-1t`` and ``-2t``: ``models.pursuit.env.vector_env(1024)``, 1,024
   copies of the paper's task in one compiled call, on 1 and on 2 numba threads;
+- ``seqq-vector-1024-sb3-1t``: the same on 1 thread through the Stable-Baselines3 adapter
+  (``seqq.toolkit.vector.sb3_vec_env``), as SB3's algorithms step it, when
+  ``stable_baselines3`` is installed: what the adapter adds to the row two above;
 - ``vmas-tag-1024``: VMAS's ``simple_tag`` (20 adversaries chasing 4 agents) with 1,024
   batched environments on the CPU, when ``vmas`` and ``torch`` are installed (else left out).
 
@@ -52,6 +55,7 @@ BLOCKS = {
     "seqq-2400": 200_000,
     "seqq-vector-1024-1t": 400_000,
     "seqq-vector-1024-2t": 400_000,
+    "seqq-vector-1024-sb3-1t": 400_000,
     "vmas-tag-1024": 100_000,
 }
 SEED = 1
@@ -80,6 +84,27 @@ def seqq_vector(threads: int) -> Any:
     from models.pursuit.env import vector_env
 
     return vector_env(BATCH, num_threads=threads, engine="fast")
+
+
+class SB3Vector:
+    """:func:`seqq_vector` on 1 thread through the SB3 adapter, stepped as SB3 steps it."""
+
+    def __init__(self) -> None:
+        from seqq.toolkit.vector import sb3_vec_env
+
+        vector = seqq_vector(1)
+        self.env = sb3_vec_env(vector)
+        self.num_rows = vector.num_rows
+        self.n_actions = vector.n_actions
+
+    def reset(self, seed: int | None = None) -> None:
+        """SB3's ``seed()`` then ``reset()``."""
+        self.env.seed(seed)
+        self.env.reset()
+
+    def step(self, actions: np.ndarray) -> None:
+        """SB3's ``VecEnv.step``: ``step_async`` then ``step_wait``."""
+        self.env.step(actions)
 
 
 class VmasTag:
@@ -120,6 +145,11 @@ def vmas_available() -> bool:
     return all(importlib.util.find_spec(m) is not None for m in ("vmas", "torch"))
 
 
+def sb3_available() -> bool:
+    """Stable-Baselines3 is installed."""
+    return importlib.util.find_spec("stable_baselines3") is not None
+
+
 #: What is timed: name -> constructor.
 ENVIRONMENTS: dict[str, Callable[[], Any]] = {
     "sisl-pursuit": sisl_pursuit,
@@ -127,10 +157,15 @@ ENVIRONMENTS: dict[str, Callable[[], Any]] = {
     "seqq-2400": lambda: seqq_pursuit(2_400),
     "seqq-vector-1024-1t": lambda: seqq_vector(1),
     "seqq-vector-1024-2t": lambda: seqq_vector(2),
+    "seqq-vector-1024-sb3-1t": SB3Vector,
     "vmas-tag-1024": VmasTag,
 }
 #: The environments that take every row's action in one array.
-VECTORS = ("seqq-vector-1024-1t", "seqq-vector-1024-2t", "vmas-tag-1024")
+VECTORS = (
+    "seqq-vector-1024-1t", "seqq-vector-1024-2t", "seqq-vector-1024-sb3-1t", "vmas-tag-1024",
+)  # fmt: skip
+#: What each optional environment needs installed.
+OPTIONAL = {"seqq-vector-1024-sb3-1t": sb3_available, "vmas-tag-1024": vmas_available}
 
 
 class Runner:
@@ -178,8 +213,8 @@ class VectorRunner:
 
 
 def default_names() -> tuple[str, ...]:
-    """Every environment, VMAS only where it is installed."""
-    return tuple(n for n in ENVIRONMENTS if n != "vmas-tag-1024" or vmas_available())
+    """Every environment, the optional ones (SB3's adapter, VMAS) where they are installed."""
+    return tuple(n for n in ENVIRONMENTS if n not in OPTIONAL or OPTIONAL[n]())
 
 
 def measure(
