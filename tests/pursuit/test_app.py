@@ -153,6 +153,11 @@ def test_the_page_says_when_the_next_step_compiles_the_engine(monkeypatch, page)
     assert app.compile_notice(model.value) is None
     compiling[0] = True
     assert app.compile_notice(model.value) == app.COMPILE_NOTICE
+    _click(rc, "Step")
+    assert rc.find(v.Alert, class_="seqq-notice").widgets
+    compiling[0] = False  # the background compile ends between steps: the notice goes
+    notices = rc.find(v.Alert, class_="seqq-notice")
+    notices.wait_for("detached", timeout=5 * viz.session.NOTICE_POLL)
     mesa_engine = app.PursuitAppModel(**{**_initial(), "engine": "mesa"})
     started.clear()
     assert app.compile_notice(mesa_engine) is None  # the Python step compiles nothing

@@ -245,11 +245,27 @@ def ShowSteps(model: Any) -> None:
     solara.Text(f"Step: {model.steps}")
 
 
+#: Seconds between two looks at a shown notice (:func:`ShowNotice`).
+NOTICE_POLL = 1.0
+
+
 @solara.component
 def ShowNotice(model: Any, notice: Callable[[Any], str | None]) -> None:
-    """``notice(model)`` as a warning while it returns text, asked again after every step."""
+    """``notice(model)`` as a warning while it returns text.
+
+    Asked again after every step and, while it shows, every :data:`NOTICE_POLL` seconds in a
+    thread, so that a notice whose cause ends between steps (a compile in the background)
+    goes without a step.
+    """
     update_counter.get()
     text = notice(model)
+
+    def until_gone(cancel: threading.Event) -> None:
+        while text and not cancel.wait(NOTICE_POLL):
+            if not notice(model):
+                return  # the thread's end draws the component again: no notice
+
+    solara.use_thread(until_gone, dependencies=[model, text])
     if text:
         solara.Warning(text, dense=True, classes=["seqq-notice"])
 
@@ -278,8 +294,8 @@ def make_page(
             page is drawn in another thread (a redraw takes 10-20 ms); unticked, each step
             waits for its redraw (docs/app.md).
         notice: ``notice(model)`` is text to show under the step counter (say, that the
-            next step will take long), or None; asked on every redraw, so it must be cheap
-            and must not wait for a step.
+            next step will take long), or None; asked on every redraw and, while it shows,
+            every second from a thread, so it must be cheap and must not wait for a step.
 
     Returns:
         A component ``Page(model=None)``; a given (reactive) model replaces the session's own.
