@@ -933,6 +933,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     import argparse
 
     from seqq.experiments.ippo import missing_deep
+    from seqq.experiments.usage import UsageError, output_folder
 
     parser = argparse.ArgumentParser(prog="python -m models.pursuit.baselines",
                                      description=__doc__.split("\n")[0])  # fmt: skip
@@ -951,6 +952,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     if args.processes < 1:
         parser.error(f"--processes must be an integer >= 1, actual value: {args.processes}")
+    if args.out is not None and not args.report_only:
+        try:
+            output_folder(args.out, "--out")
+        except UsageError as exc:
+            parser.error(str(exc))
     command = f"python -m models.pursuit.baselines --budget {args.budget}"
     if args.out is not None:
         command += f" --out {args.out}"

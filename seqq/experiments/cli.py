@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -19,7 +20,13 @@ from typing import Any
 
 from seqq import __version__
 from seqq.atomic import atomic_write
-from seqq.experiments.usage import EXIT_BAD_INPUT, Parser, UsageError, import_module_here
+from seqq.experiments.usage import (
+    EXIT_BAD_INPUT,
+    Parser,
+    UsageError,
+    import_module_here,
+    output_folder,
+)
 from seqq.params import Param, describe_range
 
 __all__ = ["load_model_class", "main"]
@@ -177,6 +184,9 @@ def run_command(argv: Sequence[str]) -> int:
     save_to = args.save_knowledge
     if save_to is not None and not save_to.parent.is_dir():
         raise UsageError(f"--save-knowledge: folder {str(save_to.parent)!r} does not exist")
+    if save_to is not None and (save_to.is_dir() or not os.access(save_to.parent, os.W_OK)):
+        reason = "it is a folder" if save_to.is_dir() else "its folder cannot be written"
+        raise UsageError(f"--save-knowledge: cannot write {str(save_to)!r}: {reason}")
     resume = kwargs.get("resume") and kwargs.get("knowledge") is not None
     try:
         if resume and hasattr(model_cls, "from_checkpoint"):
@@ -189,6 +199,8 @@ def run_command(argv: Sequence[str]) -> int:
         raise UsageError(str(exc)) from None
     if save_to is not None and not hasattr(getattr(model, "knowledge", None), "save"):
         raise UsageError(f"--save-knowledge: {known.model} has no knowledge to save")
+    if args.out is not None:  # before the run, so that no run's data is lost to it
+        output_folder(args.out, "--out")
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     start = time.perf_counter()
     _drive(model, args.max_steps, progress)
@@ -197,9 +209,15 @@ def run_command(argv: Sequence[str]) -> int:
     if args.out is not None:
         dc = model.datacollector
         steps = dc.get_model_vars_dataframe().rename_axis("Step").reset_index()
-        _write_frame(steps, args.out / f"steps.{args.format}")
-        for name in dc.tables:
-            _write_frame(dc.get_table_dataframe(name), args.out / f"{name}.{args.format}")
+        frames = {"steps": steps, **{name: dc.get_table_dataframe(name) for name in dc.tables}}
+        for name, frame in frames.items():
+            path = args.out / f"{name}.{args.format}"
+            try:
+                _write_frame(frame, path)
+            except OSError as exc:
+                raise UsageError(
+                    f"--out: cannot write {str(path)!r}: {exc.strerror or exc}"
+                ) from None
         print(f"wrote {args.out}/steps.{args.format} and the tables {', '.join(dc.tables)}")
     if save_to is not None:
         try:

@@ -223,7 +223,7 @@ def reproduce(
 
 def reproduce_command(argv: list[str]) -> int:
     """``seqq reproduce``: see the module docstring."""
-    from seqq.experiments.usage import Parser, UsageError
+    from seqq.experiments.usage import Parser, UsageError, output_folder
 
     parser = Parser(prog="seqq reproduce", description=__doc__.split("\n")[0])
     parser.add_argument(
@@ -252,6 +252,8 @@ def reproduce_command(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     if args.processes is not None and args.processes < 1:
         raise UsageError(f"--processes must be an integer >= 1, actual value: {args.processes}")
+    if args.out is not None:
+        output_folder(args.out, "--out")
     standalone = STANDALONE.get(args.experiment or "")
     if standalone is not None:
         return run_standalone(standalone, args)

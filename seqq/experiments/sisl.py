@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from seqq.experiments.stats import mean_band
-from seqq.experiments.usage import EXIT_BAD_INPUT, Parser, UsageError
+from seqq.experiments.usage import EXIT_BAD_INPUT, Parser, UsageError, output_folder
 from seqq.toolkit.marl import EnvLearners, Episode, Sighting
 from seqq.toolkit.states import moore_direction
 
@@ -315,6 +315,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("results/sisl"))
     try:
         args = parser.parse_args(argv)
+        output_folder(args.out, "--out")
     except UsageError as exc:
         print(f"seqq sisl: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -52,7 +52,7 @@ from seqq.experiments.batch import (
     run_sweep,
 )
 from seqq.experiments.design import SobolDesign, load_design
-from seqq.experiments.usage import import_module_here
+from seqq.experiments.usage import UsageError, import_module_here, output_folder
 from seqq.params import Param, check_value
 
 __all__ = [
@@ -410,6 +410,7 @@ def sweep_command(args: argparse.Namespace) -> int:
         spec = load_sweep(args.file)
         out = args.out or Path("results", "sweeps", Path(args.file).stem)
         with _executor(args) as (executor, processes):
+            output_folder(out, "--out")  # after the executor's extra is found
             summary = spec.run(
                 out,
                 executor=executor,
@@ -418,7 +419,7 @@ def sweep_command(args: argparse.Namespace) -> int:
             )
     except SweepAbortedError as exc:
         return _fail(exc, 1)
-    except (ValueError, TypeError, OSError, MissingExtraError) as exc:
+    except (ValueError, TypeError, OSError, MissingExtraError, UsageError) as exc:
         return _fail(exc, 2)
     if summary.failed and args.no_progress:
         print(f"seqq sweep: {summary}", file=sys.stderr)

@@ -10,9 +10,10 @@ import argparse
 import importlib
 import os
 import sys
+from pathlib import Path
 from types import ModuleType
 
-__all__ = ["EXIT_BAD_INPUT", "Parser", "UsageError"]
+__all__ = ["EXIT_BAD_INPUT", "Parser", "UsageError", "output_folder"]
 
 EXIT_BAD_INPUT = 2
 
@@ -44,3 +45,27 @@ def import_module_here(module_name: str) -> ModuleType:
             raise
         sys.path.insert(0, cwd)
         return importlib.import_module(module_name)
+
+
+def output_folder(path: str | os.PathLike[str], flag: str) -> Path:
+    """The folder ``path``, created if it is missing, before a command runs anything into it.
+
+    So that a folder that cannot be written is one line naming ``flag`` (:class:`UsageError`)
+    before the run, not a traceback after it, with the run's data lost.
+    """
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise UsageError(
+            f"{flag} must be a folder, actual value: {str(folder)!r} is a file"
+        ) from None
+    except OSError as exc:
+        raise UsageError(
+            f"{flag}: cannot create the folder {str(folder)!r}: {exc.strerror or exc}"
+        ) from None
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise UsageError(
+            f"{flag}: cannot write into the folder {str(folder)!r}: permission denied"
+        )
+    return folder

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib.util
+import re
 import subprocess
 import sys
 
@@ -54,8 +56,6 @@ def test_bad_input_is_one_line_with_status_2(argv: list[str], pattern: str, caps
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1, err
     assert "Traceback" not in err
-    import re
-
     assert re.search(pattern, err), err
 
 
@@ -127,3 +127,49 @@ def test_run_finds_a_model_module_in_the_current_folder(tmp_path, monkeypatch, c
     assert main(["run", "--model", "line_model:LineModel", "--trials", "2", "--seed", "1"]) == 0
     assert "trial" in capsys.readouterr().out
     sys.modules.pop("line_model", None)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "--trials", "1"],
+        ["run", "--trials", "1", "--format", "parquet"],
+        ["sweep", "batch/foraging.toml", "--processes", "1"],
+        ["reproduce", "--quick", "--processes", "1"],
+        pytest.param(["sisl"], marks=pytest.mark.skipif(
+            not all(importlib.util.find_spec(m) for m in ("pettingzoo", "pygame", "pymunk")),
+            reason="seqq sisl needs the sisl extra",
+        )),
+    ],
+    ids=["run", "run-parquet", "sweep", "reproduce", "sisl"],
+)  # fmt: skip
+def test_an_output_folder_that_cannot_be_written_is_one_line_before_the_run(
+    argv: list[str], tmp_path, capsys, monkeypatch
+) -> None:
+    import seqq.experiments.reproduce
+    import seqq.experiments.sisl
+    import seqq.experiments.sweepfile
+
+    def never(*args, **kwargs):
+        raise AssertionError("the command ran before it checked its output folder")
+
+    monkeypatch.setattr(seqq.experiments.reproduce, "reproduce", never)
+    monkeypatch.setattr(seqq.experiments.sisl, "compare", never)
+    monkeypatch.setattr(seqq.experiments.sweepfile.SweepSpec, "run", never)
+    monkeypatch.setattr("seqq.experiments.cli._drive", never)
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    for out, message in [
+        (blocker, r"--out must be a folder, actual value: '.*a-file' is a file$"),
+        (blocker / "below", r"--out: cannot create the folder '.*below': Not a directory$"),
+    ]:
+        assert main([*argv, "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+        assert re.search(message, err), err
+
+
+def test_save_knowledge_into_a_folder_is_one_line_before_the_run(tmp_path, capsys) -> None:
+    assert main(["run", "--trials", "1", "--save-knowledge", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(f"--save-knowledge: cannot write '{tmp_path}': it is a folder"), err
