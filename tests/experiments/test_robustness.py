@@ -275,7 +275,7 @@ VALUES = [
     "0", "1", "2", "-1", "0.5", "3.7", "1e309", "nan", "inf", "-inf", "none", "None", "", "x",
     "improved", "conventional", "hull", "world", "last", "csv", "parquet", "k.json", "out",
     "models.pursuit:PursuitModel", "models.pursuit:Nope", "nothing:X", "os:path", "seqq",
-    "k.json", "missing.json", "bad.json", "dir", "é", "--", "=",
+    "k.json", "missing.json", "bad.json", "dir", "k.json/below", "é", "--", "=",
 ]  # fmt: skip
 TOKENS = st.one_of(st.sampled_from(FLAGS), st.sampled_from(VALUES), st.text(max_size=8))
 #: Appended to every run so that a valid command line finishes at once.
