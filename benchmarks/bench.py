@@ -39,6 +39,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from seqq.experiments.usage import EXIT_BAD_INPUT, Parser, UsageError, output_file
+
 __all__ = [
     "IMPLEMENTATIONS",
     "SIZES",
@@ -618,10 +620,22 @@ def _int_within(low: int, high: int, name: str) -> Any:
     return parse
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Command line of the benchmark; see the module docstring."""
-    parser = argparse.ArgumentParser(
-        prog="python -m benchmarks.bench",
+def main(argv: Sequence[str] | None = None, prog: str = "python -m benchmarks.bench") -> int:
+    """Command line of the benchmark; see the module docstring.
+
+    Bad input (and a file named by ``--before``, ``--json``, ``--doc`` or ``--plot`` that cannot
+    be read or written) is one line and exit status 2, before anything is timed.
+    """
+    try:
+        return _main(argv, prog)
+    except UsageError as exc:
+        print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def _main(argv: Sequence[str] | None, prog: str) -> int:
+    parser = Parser(
+        prog=prog,
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -672,6 +686,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         name, n, steps = args.memory_run
         _memory_run(name, int(n), int(steps))
         return 0
+    before = None
+    if args.before is not None:
+        try:
+            before = json.loads(args.before.read_text())
+        except (OSError, ValueError) as exc:
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+            raise UsageError(f"--before: cannot read {str(args.before)!r}: {reason}") from None
+    for flag, path in (("--json", args.json), ("--doc", args.doc), ("--plot", args.plot)):
+        if path is not None:
+            output_file(path, flag)
     quick = args.quick
     sizes = args.sizes or ((24, 240) if quick else SIZES)
     results = run(
@@ -686,7 +710,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         trial=not args.no_trial,
         log=lambda text: print(text, file=sys.stderr, flush=True),
     )
-    before = json.loads(args.before.read_text()) if args.before else None
     print(_plain(table(results)))
     for name, ratio in growth(results).items():
         print(f"growth 240 -> 24,000, {name}: {ratio:.2f}x")

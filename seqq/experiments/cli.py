@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
-import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -25,6 +24,7 @@ from seqq.experiments.usage import (
     Parser,
     UsageError,
     import_module_here,
+    output_file,
     output_folder,
 )
 from seqq.params import Param, describe_range
@@ -182,11 +182,8 @@ def run_command(argv: Sequence[str]) -> int:
     args = _run_parser(table).parse_args(argv)
     kwargs = _model_kwargs(args, table)
     save_to = args.save_knowledge
-    if save_to is not None and not save_to.parent.is_dir():
-        raise UsageError(f"--save-knowledge: folder {str(save_to.parent)!r} does not exist")
-    if save_to is not None and (save_to.is_dir() or not os.access(save_to.parent, os.W_OK)):
-        reason = "it is a folder" if save_to.is_dir() else "its folder cannot be written"
-        raise UsageError(f"--save-knowledge: cannot write {str(save_to)!r}: {reason}")
+    if save_to is not None:
+        output_file(save_to, "--save-knowledge")
     resume = kwargs.get("resume") and kwargs.get("knowledge") is not None
     try:
         if resume and hasattr(model_cls, "from_checkpoint"):
@@ -288,7 +285,7 @@ def _commands() -> dict[str, tuple[str, Callable[[Sequence[str]], int]]]:
         "report": ("build the report of a results folder", _report_command),
         "bench": (
             "benchmarks: speed, scaling and memory against Mesa's boid_flockers",
-            lambda argv: importlib.import_module("benchmarks.bench").main(argv),
+            lambda argv: importlib.import_module("benchmarks.bench").main(argv, prog="seqq bench"),
         ),
         "sisl": (
             "seqq's learners and a random policy on PettingZoo's SISL pursuit",
@@ -325,11 +322,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``seqq`` console script; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     commands = _commands()
+    width = max(map(len, commands))
     usage = (
         "usage: seqq {"
         + ",".join(commands)
         + "} ...\n\n"
-        + "\n".join(f"  {name:8s} {text}" for name, (text, _) in commands.items())
+        + "\n".join(f"  {name:{width}s}  {text}" for name, (text, _) in commands.items())
     )
     if not argv or argv[0] in ("-h", "--help"):
         print(usage)

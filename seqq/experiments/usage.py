@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-__all__ = ["EXIT_BAD_INPUT", "Parser", "UsageError", "output_folder"]
+__all__ = ["EXIT_BAD_INPUT", "Parser", "UsageError", "output_file", "output_folder"]
 
 EXIT_BAD_INPUT = 2
 
@@ -69,3 +69,20 @@ def output_folder(path: str | os.PathLike[str], flag: str) -> Path:
             f"{flag}: cannot write into the folder {str(folder)!r}: permission denied"
         )
     return folder
+
+
+def output_file(path: str | os.PathLike[str], flag: str) -> Path:
+    """The file ``path`` checked before a command runs: not a folder, in a writable folder.
+
+    Raises:
+        UsageError: One line naming ``flag`` and what is wrong.
+    """
+    file = Path(path)
+    folder = file.parent
+    if file.is_dir():
+        raise UsageError(f"{flag}: cannot write {str(file)!r}: it is a folder")
+    if not folder.is_dir():
+        raise UsageError(f"{flag}: folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise UsageError(f"{flag}: cannot write {str(file)!r}: its folder cannot be written")
+    return file

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -70,11 +71,41 @@ def test_peak_memory_runs_in_a_fresh_process():
     ],
 )
 def test_bad_arguments_exit_2_with_a_message(argv, named, capsys):
-    with pytest.raises(SystemExit) as stop:
-        bench.main(["--quick", *argv])
-    assert stop.value.code == 2
-    err = capsys.readouterr().err
+    assert bench.main(["--quick", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("python -m benchmarks.bench: error:")
     assert named in err and "actual value" in err and "from" in err
+
+
+def test_files_that_cannot_be_read_or_written_are_one_line_before_timing(
+    tmp_path, capsys, monkeypatch
+):
+    from seqq.experiments.cli import main as seqq_main
+
+    def never(*args, **kwargs):
+        raise AssertionError("timed before the files were checked")
+
+    monkeypatch.setattr(bench, "run", never)
+    (tmp_path / "bad.json").write_text("{")
+    cases = [
+        (
+            ["--before", str(tmp_path / "none.json")],
+            "--before: cannot read '.*none.json': No such",
+        ),
+        (
+            ["--before", str(tmp_path / "bad.json")],
+            "--before: cannot read '.*bad.json': Expecting",
+        ),
+        (["--json", str(tmp_path)], "--json: cannot write '.*': it is a folder"),
+        (["--plot", str(tmp_path / "no" / "p.png")], "--plot: folder '.*no' does not exist"),
+        (["--doc", str(tmp_path / "no" / "d.md")], "--doc: folder '.*no' does not exist"),
+        (["--bogus"], "unrecognized arguments: --bogus"),
+    ]
+    for argv, message in cases:
+        assert seqq_main(["bench", "--quick", *argv]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and err.startswith("seqq bench: error: "), err
+        assert re.search(message, err), err
 
 
 def test_growth_is_the_ratio_of_the_two_sizes_per_part_and_figure():
