@@ -1,33 +1,95 @@
-"""``seqq app``: serve the pursuit model's interactive Solara app.
+"""``seqq app``: serve a model's interactive Solara app (the pursuit model's by default).
 
-It runs ``solara run`` on ``models/pursuit/app.py``, found through the installed ``models``
-package, so it works from any folder. Solara is one of seqq's dependencies; ``seqq`` checks
-that it is there before it starts the command (:data:`seqq.experiments.cli.NEEDS`).
+It runs ``solara run`` on the app's file: ``seqq app`` serves ``models/pursuit/app.py``,
+``seqq app foraging`` the foraging model's, found through the installed ``models`` package, so
+it works from any folder; ``seqq app my_pkg.app`` or ``seqq app my_app.py`` serves your own
+(a module is found in the current folder too, as ``seqq run --model`` finds one). Solara is
+one of seqq's dependencies; ``seqq`` checks that it is there before it starts the command
+(:data:`seqq.experiments.cli.NEEDS`).
 """
 
 from __future__ import annotations
 
-import argparse
+import importlib.util
+import os
 import subprocess
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from seqq.experiments.usage import EXIT_BAD_INPUT
+from seqq.experiments.usage import Parser, UsageError
 
-__all__ = ["app_command", "app_path"]
+__all__ = ["app_command", "app_names", "app_path"]
 
-
-def app_path() -> Path:
-    """The file of the pursuit model's app."""
-    import models.pursuit
-
-    return Path(models.pursuit.__file__).with_name("app.py")
+#: The app ``seqq app`` serves when none is named.
+DEFAULT_APP = "pursuit"
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="seqq app", description="Serve the pursuit model's interactive Solara app."
+def _models_folder() -> Path:
+    import models
+
+    return Path(models.__file__).parent
+
+
+def app_names() -> list[str]:
+    """The models of the ``models`` package that have an app (``models/<name>/app.py``)."""
+    return sorted(path.parent.name for path in _models_folder().glob("*/app.py"))
+
+
+def app_path(app: str = DEFAULT_APP) -> Path:
+    """The file of ``app``: a model's name, a module, a package's ``app.py``, or a file.
+
+    A model's name is one of :func:`app_names`; a module or package is looked for in the
+    current folder too.
+
+    Raises:
+        UsageError: One line naming what there is to choose from.
+    """
+    if app.endswith(".py"):
+        file = Path(app)
+        if not file.is_file():
+            raise UsageError(f"APP: no such file, actual value: {app!r}")
+        return file.resolve()
+    if app.isidentifier():
+        file = _models_folder() / app / "app.py"
+        if file.is_file():
+            return file
+    try:
+        spec = _find_module(app)
+    except (ImportError, ValueError):
+        spec = None
+    file = Path(spec.origin) if spec is not None and spec.origin else None
+    if file is not None and spec.submodule_search_locations is not None:
+        file = file.with_name("app.py")  # a package: its app module, as the models have
+    if file is None or file.suffix != ".py" or not file.is_file():
+        raise UsageError(
+            f"APP must be a model with an app ({', '.join(app_names())}), a module, a package "
+            f"with an app.py or a .py file, actual value: {app!r}"
+        )
+    return file
+
+
+def _find_module(name: str) -> importlib.machinery.ModuleSpec | None:
+    """``name``'s spec, looked for in the current folder too."""
+    spec = importlib.util.find_spec(name)
+    if spec is None and os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())
+        try:
+            spec = importlib.util.find_spec(name)
+        finally:
+            sys.path.remove(os.getcwd())
+    return spec
+
+
+def _parser() -> Parser:
+    parser = Parser(prog="seqq app", description="Serve a model's interactive Solara app.")
+    parser.add_argument(
+        "app",
+        nargs="?",
+        default=DEFAULT_APP,
+        metavar="APP",
+        help=f"a model with an app ({', '.join(app_names())}), a module such as my_pkg.app, "
+        f"a package with an app.py, or an app file (default: {DEFAULT_APP})",
     )
     parser.add_argument("--port", type=int, default=8765, help="port to serve on (default: 8765)")
     parser.add_argument(
@@ -38,25 +100,16 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def app_command(argv: Sequence[str]) -> int:
-    """Run ``solara run <app.py> --host H --port N``; return its exit status."""
+    """Run ``solara run <app file> --host H --port N``; return its exit status.
+
+    Raises:
+        UsageError: Bad input (``seqq`` prints it in one line, exit status 2).
+    """
     args = _parser().parse_args(list(argv))
     if not 0 < args.port < 65536:
-        print(
-            f"seqq app: error: --port must be in [1, 65535], actual value: {args.port}",
-            file=sys.stderr,
-        )
-        return EXIT_BAD_INPUT
-    command = [
-        sys.executable,
-        "-m",
-        "solara",
-        "run",
-        str(app_path()),
-        "--host",
-        args.host,
-        "--port",
-        str(args.port),
-    ]
+        raise UsageError(f"--port must be in [1, 65535], actual value: {args.port}")
+    command = [sys.executable, "-m", "solara", "run", str(app_path(args.app))]
+    command += ["--host", args.host, "--port", str(args.port)]
     if args.no_open:
         command.append("--no-open")
     try:

@@ -309,6 +309,7 @@ def make_page(
         values = solara.use_reactive(start)  # the same object each time: it is not reset
         play, render = solara.use_reactive(100), solara.use_reactive(1)
         threads = solara.use_reactive(use_threads)
+        solara.Title(name)  # the browser's tab
         with solara.AppBar():
             solara.AppBarTitle(name)
             solara.lab.ThemeToggle()
