@@ -252,8 +252,6 @@ def reproduce_command(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     if args.processes is not None and args.processes < 1:
         raise UsageError(f"--processes must be an integer >= 1, actual value: {args.processes}")
-    if args.out is not None:
-        output_folder(args.out, "--out")
     standalone = STANDALONE.get(args.experiment or "")
     if standalone is not None:
         return run_standalone(standalone, args)
@@ -261,6 +259,8 @@ def reproduce_command(argv: list[str]) -> int:
         experiment = load_experiment(args.experiment or DEFAULT_EXPERIMENT)
     except ValueError as exc:
         raise UsageError(f"--{exc}") from None
+    if args.out is not None:
+        output_folder(args.out, "--out")
     try:
         reproduce(
             args.out,
@@ -283,7 +283,7 @@ def run_standalone(experiment: Standalone, args: Any) -> int:
 
     Without the modules it needs, one line names the extra to install, exit status 2.
     """
-    from seqq.experiments.usage import EXIT_BAD_INPUT, UsageError
+    from seqq.experiments.usage import EXIT_BAD_INPUT, UsageError, output_folder
 
     missing = [name for name in experiment.needs if importlib.util.find_spec(name) is None]
     if missing:
@@ -295,6 +295,8 @@ def run_standalone(experiment: Standalone, args: Any) -> int:
         raise UsageError(
             f"--all: experiment {experiment.name} has no optional parts; leave it out"
         )
+    if args.out is not None:
+        output_folder(args.out, "--out")
     module, _, function = experiment.run.partition(":")
     run = getattr(importlib.import_module(module), function)
     try:

@@ -21,13 +21,12 @@ execution times (a bootstrap 95% interval) and a Mann-Whitney U test
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from seqq.experiments.batch import system_allocator
+from seqq.experiments.batch.results import read_sweep_file, system_allocator
 from seqq.experiments.experiment import Experiment, experiment_of_model
 from seqq.experiments.figures import (
     declared_reporters,
@@ -111,7 +110,7 @@ def build_sweep_report(folder: str | Path, experiment: Experiment | None = None)
 
 def _build_sweep_report(folder: Path, experiment: Experiment | None) -> Path:
     if experiment is None:
-        definition = json.loads((folder / "sweep.json").read_text()).get("definition", {})
+        definition = read_sweep_file(folder).get("definition", {})
         experiment = experiment_of_model(str(definition.get("model", "")))
     baseline = experiment.baseline if experiment else ABLATION[0][1]
     comparisons = experiment.comparisons if experiment else ABLATION

@@ -424,6 +424,43 @@ def test_resume_skips_finished_runs_and_redoes_missing_ones(tmp_path: Path) -> N
     assert_same_results(before, load_results(tmp_path))
 
 
+def test_a_damaged_run_is_left_out_with_a_warning_and_redone_by_a_resume(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    sweep(tmp_path)
+    before = load_results(tmp_path)
+    ids = before.runs["run_id"].tolist()
+    (tmp_path / "steps" / f"{ids[1]}.parquet").write_bytes(b"PAR1 cut short")  # bit rot
+    (tmp_path / "trials" / f"{ids[2]}.parquet").unlink()  # deleted by hand
+    (tmp_path / "runs" / f"{ids[5]}.json").write_text('{"run_id": "r')  # cut short
+    with caplog.at_level("WARNING", logger="seqq"):
+        damaged = load_results(tmp_path)
+    (message,) = [r.getMessage() for r in caplog.records]
+    assert message == (
+        f"seqq: runs of {tmp_path} left out: 1 whose record cannot be read (runs/{ids[5]}.json)"
+        f" and 2 whose data is missing or damaged (steps/{ids[1]}.parquet, "
+        f"trials/{ids[2]}.parquet); running the sweep again into this folder redoes them"
+    )
+    assert set(damaged.finished) == set(ids) - {ids[1], ids[2], ids[5]}
+    assert set(damaged.steps["run_id"]) == set(damaged.finished)
+    caplog.clear()
+    summary = sweep(tmp_path)
+    assert (summary.skipped, summary.done, summary.failed) == (5, 8, 0)
+    with caplog.at_level("WARNING", logger="seqq"):
+        assert_same_results(before, load_results(tmp_path))
+    assert not caplog.records
+
+
+def test_a_damaged_sweep_file_is_named_in_one_line(tmp_path: Path) -> None:
+    sweep(tmp_path)
+    (tmp_path / "sweep.json").write_text('{"format": ')
+    message = rf"^{tmp_path / 'sweep.json'} cannot be read \(Expecting value"
+    with pytest.raises(ValueError, match=message):
+        load_results(tmp_path)
+    with pytest.raises(ValueError, match=message):
+        sweep(tmp_path)
+
+
 def test_reordered_values_are_the_same_sweep(tmp_path: Path) -> None:
     sweep(tmp_path)
     summary = sweep(tmp_path, {"label": ["b", "a"], "rate": [0.6, 0.3]})

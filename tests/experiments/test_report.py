@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
 from models.pursuit import PursuitModel
@@ -89,19 +89,22 @@ def test_the_methods_read_only_the_runs_that_load_results_chose(
     assert some.run_ids({"algorithm": "conventional"}) == []
 
 
-def test_a_table_is_read_when_first_asked_for(folder: Path, tmp_path: Path) -> None:
-    import shutil
+def test_a_table_is_read_when_first_asked_for(folder: Path, monkeypatch) -> None:
+    read: list[str] = []
+    real = pq.read_table
 
-    copy = tmp_path / "paper"
-    shutil.copytree(folder, copy)
-    for part in (copy / "steps").iterdir():
-        part.write_bytes(b"not parquet")  # only the steps table is broken
-    results = load_results(copy)
-    pd.testing.assert_frame_equal(results.trials, load_results(folder).trials)
-    assert results.tables["trials"] is results.trials  # read once, then kept
+    def counted(path, *args, **kwargs):
+        read.append(Path(path).parent.name)
+        return real(path, *args, **kwargs)
+
+    monkeypatch.setattr(pq, "read_table", counted)
+    results = load_results(folder)
+    assert read == []  # the records and the parts' footers, no table's data
+    trials = results.trials
+    assert set(read) == {"trials"} and len(read) == len(results.finished)
+    assert results.tables["trials"] is trials  # read once, then kept
     assert sorted(results.tables) == ["steps", "trials"]
-    with pytest.raises(pa.ArrowInvalid, match="Parquet magic bytes not found"):
-        results.steps  # noqa: B018 (the read is the point)
+    assert set(read) == {"trials"}  # and steps not yet
 
 
 def test_report_reductions_equal_the_whole_frame_formulas(folder: Path) -> None:

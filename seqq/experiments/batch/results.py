@@ -9,7 +9,7 @@ part by part, and :meth:`Results.read` only the columns and the runs asked for: 
 
 from __future__ import annotations
 
-import json
+import logging
 import os
 from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import ThreadPoolExecutor
@@ -32,11 +32,14 @@ from seqq.experiments.batch.store import (
     AGENTS,
     RUNS,
     STEPS,
-    _is_finished,
+    _part_rows,
     _read_record,
+    read_sweep_file,
 )
 
-__all__ = ["Results", "Where", "load_results", "system_allocator"]
+__all__ = ["Results", "Where", "load_results", "read_sweep_file", "system_allocator"]
+
+_log = logging.getLogger("seqq")
 
 #: A run filter: a column of the runs frame (a parameter, ``replicate``, ``seed``,
 #: ``run_id``) to the value, or the list of values, that a run must have.
@@ -305,24 +308,53 @@ def load_results(
             f"no sweep results in {out}: "
             + ("it holds no sweep.json" if out.is_dir() else "the folder does not exist")
         )
-    sweep = json.loads((out / "sweep.json").read_text())
+    sweep = read_sweep_file(out)
     records = []
     finished = []
     parts: dict[str, dict[str, Path]] = {STEPS: {}, "trials": {}}
+    rows: dict[Path, int] = {}
+    unreadable: list[str] = []
+    damaged: list[str] = []
     for path in sorted((out / RUNS).glob("*.json")) if (out / RUNS).is_dir() else ():
         record = _read_record(path)
         if record is None:
+            unreadable.append(f"{RUNS}/{path.name}")
             continue
         records.append(record)
-        if _is_finished(out, record):
-            finished.append(record["run_id"])
-            for name, rel in record["parts"].items():
-                parts.setdefault(name, {})[record["run_id"]] = out / rel
+        if record.get("status") != "ok":
+            continue
+        counts = {rel: _part_rows(out, rel) for rel in record.get("parts", {}).values()}
+        lost = [rel for rel, n in counts.items() if n is None]
+        if lost:
+            damaged += lost
+            continue
+        finished.append(record["run_id"])
+        for name, rel in record["parts"].items():
+            parts.setdefault(name, {})[record["run_id"]] = out / rel
+            rows[out / rel] = counts[rel]
+    if unreadable or damaged:
+        _warn_left_out(out, unreadable, damaged)
     parts = {name: dict(sorted(found.items())) for name, found in sorted(parts.items())}
     runs = _runs_frame(records, _parameter_names(sweep))
-    results = Results(out, sweep, runs, parts, tuple(sorted(finished)), dict(columns or {}), where)
+    results = Results(
+        out, sweep, runs, parts, tuple(sorted(finished)), dict(columns or {}), where, rows
+    )
     results.run_ids()  # a bad ``where`` is refused here, not at the first read
     return results
+
+
+def _warn_left_out(out: Path, unreadable: list[str], damaged: list[str]) -> None:
+    """One line on the ``seqq`` logger: the runs left out, and how to get them back."""
+    what = []
+    if unreadable:
+        what.append(f"{len(unreadable)} whose record cannot be read ({', '.join(unreadable)})")
+    if damaged:
+        what.append(f"{len(damaged)} whose data is missing or damaged ({', '.join(damaged)})")
+    _log.warning(
+        "seqq: runs of %s left out: %s; running the sweep again into this folder redoes them",
+        out,
+        " and ".join(what),
+    )
 
 
 @contextmanager

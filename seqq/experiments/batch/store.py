@@ -152,13 +152,29 @@ def _show(value: Any, limit: int = 200) -> str:
     return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
+def read_sweep_file(out: Path) -> dict[str, Any]:
+    """The content of ``out/sweep.json``.
+
+    Raises:
+        ValueError: One line naming the file, when it cannot be read or is not JSON.
+    """
+    try:
+        sweep = json.loads((out / "sweep.json").read_text())
+    except (OSError, ValueError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        raise ValueError(f"{out / 'sweep.json'} cannot be read ({reason})") from None
+    if not isinstance(sweep, dict):
+        raise ValueError(f"{out / 'sweep.json'} is not a sweep's definition")
+    return sweep
+
+
 def _prepare_folder(out: Path, definition: dict[str, Any]) -> None:
     """Create the folder or check that it holds the same sweep; clean temp files."""
     sweep_file = out / "sweep.json"
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(f"out must be a folder, actual value: {str(out)!r}")
     if sweep_file.exists():
-        old = json.loads(sweep_file.read_text()).get("definition", {})
+        old = read_sweep_file(out).get("definition", {})
         diffs = _differences(old, definition)
         if diffs:
             raise ValueError(
@@ -185,9 +201,21 @@ def _read_record(path: Path) -> dict[str, Any] | None:
     return record if isinstance(record, dict) else None
 
 
+def _part_rows(out: Path, part: str) -> int | None:
+    """The rows of a run's part, from its Parquet footer; None if it is missing or damaged."""
+    try:
+        return pq.read_metadata(out / part).num_rows
+    except (OSError, pa.ArrowException):
+        return None
+
+
 def _is_finished(out: Path, record: Mapping[str, Any]) -> bool:
+    """The record says ok, and every part it names is there and readable.
+
+    A resume redoes a run whose part was lost or damaged.
+    """
     return record.get("status") == "ok" and all(
-        (out / part).is_file() for part in record.get("parts", {}).values()
+        _part_rows(out, part) is not None for part in record.get("parts", {}).values()
     )
 
 
