@@ -274,3 +274,49 @@ def test_the_old_names_of_the_start_warn_and_still_work() -> None:
     with pytest.warns(DeprecationWarning, match=r"LearningModel\.first_trial\(\) is deprecated"):
         model = OldFirst(seed=5, n_trials=2, max_trial_steps=4)
     assert model.firsts == 1 and model.trial == 1  # the override still runs, once
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")  # Mesa's SolaraViz's hook check
+def test_the_tutorials_app_renders_steps_and_draws_its_grid() -> None:
+    solara = pytest.importorskip("solara", reason="the app needs solara")
+    import warnings
+
+    import ipyvue
+    import ipyvuetify as v
+
+    from seqq.toolkit import viz
+    from seqq.toolkit.app import initial_values
+
+    blocks = tutorial_blocks()
+    (app_block,) = [b for b in blocks if "model_page" in b]
+    space: dict = {"__name__": "toolkit_tutorial"}
+    for block in [*blocks[1:4], app_block]:  # the table, the robot, the model, the app
+        exec(compile(block, "docs/toolkit.md", "exec"), space)
+    inputs = initial_values(space["model_params"](space["PARAMETERS"]))
+    model = solara.reactive(space["BeaconAppModel"](**inputs))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, rc = solara.render(
+            solara.AppLayout(children=[space["Page"](model=model)]), handle_error=False
+        )
+    try:
+        assert [w.children for w in rc.find(v.Tab).widgets] == [
+            ["Grid"],
+            ["Knowledge"],
+            ["Compare"],
+        ]
+        for _ in range(2):
+            rc.find(v.Btn, children=["Step"]).widget.click()
+            viz.live.settle()
+        assert model.value.steps == 2
+        rc.find(children=["Step: 2"]).assert_single()
+        (grid,) = [w.frame for w in rc.find(ipyvue.VueTemplate).widgets if hasattr(w, "frame")]
+        assert grid["label"] == "grid at step 2"
+        drawn: dict[str, int] = {}
+        for mark in grid["agents"] + grid["layers"]:
+            points = len(viz.world.decode(grid, mark["xy"]))
+            drawn[mark["name"]] = drawn.get(mark["name"], 0) + points
+        assert drawn["finder"] == model.value.params["n_robots"]
+        assert drawn["beacon"] == model.value.beacons_left > 0
+    finally:
+        rc.close()
