@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import os
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -185,6 +185,7 @@ class SharedKnowledge:
         learner: The team's learner (robot tables, expertise), when attached.
         params: The parameters the knowledge is learned under, when attached.
         run_state: Returns the run's state at a trial boundary (else None), when attached.
+        model: The attached model's class and its task's classes (``module:Name``), or [].
         saved: What :meth:`load` read besides R and K; None for knowledge built in memory.
     """
 
@@ -196,6 +197,7 @@ class SharedKnowledge:
         self.learner: TeamLearner | None = None
         self.params: dict[str, Any] | None = None
         self.run_state: Callable[[], RunState | None] | None = None
+        self.model: list[str] = []
         self.saved: SavedKnowledge | None = None
 
     def attach(
@@ -203,11 +205,17 @@ class SharedKnowledge:
         learner: TeamLearner | None,
         params: Mapping[str, Any],
         run_state: Callable[[], RunState | None] | None = None,
+        model: Sequence[str] = (),
     ) -> None:
-        """Link the team's learner, its parameters and its run state, so save() writes them."""
+        """Link the team's learner, its parameters and its run state, so save() writes them.
+
+        ``model``: the model's class and its task's classes, as ``module:Name`` (the file's
+        ``model``; :func:`seqq.persist.read_knowledge` refuses it to another model's).
+        """
         self.learner = learner
         self.params = dict(params)
         self.run_state = run_state
+        self.model = list(model)
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the knowledge to ``path`` atomically (JSON; gzip when it ends in ``.gz``).

@@ -104,6 +104,8 @@ class SavedKnowledge:
         learner: The learner's settings (``LearnerSettings`` fields) and ``epsilon``, or None.
         robots: Each robot's own table and expertise, in robot order.
         run: The run state when saved at a trial boundary, else None.
+        model: The saving model's class and its task's classes (``module:Name``); [] in a
+            file that does not say (one written before the field, or by no model).
     """
 
     source: str
@@ -113,6 +115,7 @@ class SavedKnowledge:
     learner: dict[str, Any] | None = None
     robots: list[RobotRecord] = field(default_factory=list)
     run: RunState | None = None
+    model: list[str] = field(default_factory=list)
 
     @property
     def table(self) -> str | None:
@@ -170,10 +173,13 @@ def document(knowledge: SharedKnowledge) -> dict[str, Any]:
         run = knowledge.run_state()
     else:
         run = saved.run if saved is not None else None
+    model = knowledge.model or (saved.model if saved is not None else [])
     return {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "seqq_version": __version__,
+        # which model learned it: written where known (files of other tools stay as they were)
+        **({"model": list(model)} if model else {}),
         "n_sectors": rules.n_sectors,
         # written only where it differs, so that files of the paper's models stay as they were
         **({"n_actions": rules.n_actions} if rules.n_actions != rules.n_sectors else {}),
@@ -386,6 +392,10 @@ def check(doc: Any, source: str) -> FileContents:
         c.dict("learner", learner)
         c.choice("learner.table", learner.get("table"), ("private", "shared", "team"))
         c.number("learner.epsilon", learner.get("epsilon"), 0.0, 1.0)
+    model = c.list("model", doc.get("model", []))
+    for i, name in enumerate(model):
+        if not isinstance(name, str) or ":" not in name:
+            c.fail(f"model[{i}]", "a class as 'module:Name'", name)
     run = doc.get("run")
     state = None if run is None else _run(c, run)
     saved = SavedKnowledge(
@@ -396,6 +406,7 @@ def check(doc: Any, source: str) -> FileContents:
         learner=learner,
         robots=robots,
         run=state,
+        model=list(model),
     )
     ttl = params.get("target_ttl")
     return FileContents(

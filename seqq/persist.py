@@ -45,6 +45,7 @@ __all__ = [
     "assign_robots",
     "from_document",
     "load",
+    "model_classes",
     "read_knowledge",
     "require_same",
     "snapshot",
@@ -153,7 +154,9 @@ def transfer(
     learner._omega = omega.tolist()
 
 
-def read_knowledge(given: Any, algorithm: str, table: str) -> SharedKnowledge:
+def read_knowledge(
+    given: Any, algorithm: str, table: str, model: Sequence[str] = ()
+) -> SharedKnowledge:
     """The knowledge a model is warm-started from: a file's path, or a copy of a live one.
 
     Args:
@@ -162,6 +165,9 @@ def read_knowledge(given: Any, algorithm: str, table: str) -> SharedKnowledge:
         algorithm: The warm-started model's algorithm, for the message.
         table: Its kind of table (``seqq.learners.ALGORITHMS[algorithm]["table"]``), which
             must be the saved one.
+        model: The warm-started model's class and its task's classes (``module:Name``,
+            :func:`model_classes`): a file that names its model must share one of them (a
+            subclass, such as an app's, shares its task's class). Empty: not checked.
 
     Raises:
         KnowledgeFileError: A bad file.
@@ -174,6 +180,13 @@ def read_knowledge(given: Any, algorithm: str, table: str) -> SharedKnowledge:
     else:
         loaded = SharedKnowledge.load(given)
     saved = loaded.saved
+    if saved.model and model and not set(saved.model) & set(model):
+        raise ValueError(
+            f"knowledge {saved.source!r}: {_short_name(saved.model[0])} saved it, this model is "
+            f"{_short_name(model[0])}; states and actions mean other things in another model, "
+            "so the knowledge cannot transfer: load a file this model saved, or start cold "
+            "(knowledge=None)"
+        )
     if saved.table is not None and saved.table != table:
         from seqq.learners import ALGORITHMS
 
@@ -186,6 +199,25 @@ def read_knowledge(given: Any, algorithm: str, table: str) -> SharedKnowledge:
             f"algorithm={' or '.join(map(repr, same))} from it, or start cold (knowledge=None)"
         )
     return loaded
+
+
+def model_classes(cls: type, base: type) -> list[str]:
+    """``cls`` and the classes of its task: those of its bases that derive from ``base``.
+
+    As ``module:Name``, ``cls`` first, ``base`` itself and mixins left out; what a knowledge
+    file's ``model`` holds.
+    """
+    return [
+        f"{c.__module__}:{c.__qualname__}"
+        for c in cls.__mro__
+        if c is not base and isinstance(c, type) and issubclass(c, base)
+    ]
+
+
+def _short_name(name: str) -> str:
+    """``module:Name`` as ``Name (module)``."""
+    module, _, qualname = name.partition(":")
+    return f"{qualname} ({module})"
 
 
 def require_same(

@@ -71,9 +71,10 @@ def test_the_file_is_plain_json_one_field_per_line(tmp_path) -> None:
     doc = json.loads(text)
     assert doc["format"] == FORMAT and doc["format_version"] == FORMAT_VERSION
     assert list(doc) == [
-        "format", "format_version", "seqq_version", "n_sectors", "params", "learner",
+        "format", "format_version", "seqq_version", "model", "n_sectors", "params", "learner",
         "rules", "targets", "robots", "run",
     ]  # fmt: skip
+    assert doc["model"] == ["models.pursuit.model:PursuitModel"]
     assert text.startswith('{\n"format":"seqq-knowledge",\n')
     # one robot per line, so that grep and diff work on it
     robot_lines = [
@@ -586,3 +587,40 @@ def test_cli_knowledge_errors_are_one_line_with_status_2(tmp_path, capsys, extra
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in err, err
     assert re.search(pattern, err), err
+
+
+def test_a_file_warm_starts_only_a_model_of_its_task(tmp_path) -> None:
+    from models.foraging import ForagingModel
+    from models.pursuit.app import PursuitAppModel
+
+    pursuit = trained().knowledge.save(tmp_path / "pursuit.json")
+    foraging = ForagingModel(n_trials=1, max_trial_steps=20, seed=1)
+    foraging.run_model()
+    foraging.knowledge.save(tmp_path / "foraging.json")
+    refused = (
+        r"^knowledge '.*pursuit.json': PursuitModel \(models.pursuit.model\) saved it, this "
+        r"model is ForagingModel \(models.foraging.model\); states and actions mean other "
+        r"things in another model, so the knowledge cannot transfer"
+    )
+    with pytest.raises(ValueError, match=refused):
+        ForagingModel(knowledge=pursuit)
+    with pytest.raises(ValueError, match=r"ForagingModel \(models.foraging.model\) saved it"):
+        PursuitModel(knowledge=tmp_path / "foraging.json")
+    # a subclass (the app's) shares its task's class, both ways
+    app = PursuitAppModel(knowledge=pursuit, n_trials=1, max_trial_steps=5, seed=2)
+    assert app.knowledge.model == [
+        "models.pursuit.app:PursuitAppModel", "models.pursuit.model:PursuitModel"
+    ]  # fmt: skip
+    download = app.knowledge.save(tmp_path / "app.json")
+    assert PursuitModel(knowledge=download, seed=3).knowledge.rules.q == load(pursuit).rules.q
+    # a file that names no model (older, or written by other tools) is not checked
+    doc = json.loads(pursuit.read_text())
+    del doc["model"]
+    (tmp_path / "old.json").write_text(json.dumps(doc))
+    assert PursuitModel(knowledge=tmp_path / "old.json", seed=3).knowledge.model == [
+        "models.pursuit.model:PursuitModel"
+    ]
+    doc["model"] = ["PursuitModel"]
+    (tmp_path / "bad.json").write_text(json.dumps(doc))
+    with pytest.raises(KnowledgeFileError, match=r"model\[0\].*'module:Name'"):
+        load(tmp_path / "bad.json")

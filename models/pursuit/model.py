@@ -534,7 +534,8 @@ class PursuitModel(CompiledSteps, LearningModel):
                 )
             return None
         algorithm = p["algorithm"]
-        loaded = persist.read_knowledge(given, algorithm, ALGORITHMS[algorithm]["table"])
+        task = persist.model_classes(type(self), LearningModel)
+        loaded = persist.read_knowledge(given, algorithm, ALGORITHMS[algorithm]["table"], task)
         saved = loaded.saved
         source = saved.source
         persist.require_same(

@@ -447,7 +447,9 @@ class LearningModel(mesa.Model, metaclass=_Started):
         if loaded is not None:
             persist.transfer(loaded, self.knowledge, self.learner)
         saved = {k: v for k, v in p.items() if k not in type(self).UNSAVED}
-        self.knowledge.attach(self.learner, saved, self.run_state)
+        self.knowledge.attach(
+            self.learner, saved, self.run_state, persist.model_classes(type(self), LearningModel)
+        )
         #: K with this step's claims: how robots record sightings, forget and pick targets.
         self.picker = TargetPicker(self.knowledge.targets, self.target_area(), p["guide_limit"])
         return loaded
@@ -466,7 +468,12 @@ class LearningModel(mesa.Model, metaclass=_Started):
         if p["knowledge"] is None:
             return None
         algorithm = p["algorithm"]
-        loaded = persist.read_knowledge(p["knowledge"], algorithm, ALGORITHMS[algorithm]["table"])
+        loaded = persist.read_knowledge(
+            p["knowledge"],
+            algorithm,
+            ALGORITHMS[algorithm]["table"],
+            persist.model_classes(type(self), LearningModel),
+        )
         persist.require_same(
             loaded.saved.source,
             {"n_state_bits": loaded.rules.n_sectors, "n_actions": loaded.rules.n_actions},

@@ -133,6 +133,13 @@ def test_a_saved_team_warm_starts_and_a_pursuit_team_is_refused(tmp_path: Path) 
     pursuit = PursuitModel(seed=1, n_trials=1, max_trial_steps=20)
     pursuit.run_model()
     other = pursuit.knowledge.save(tmp_path / "pursuit.json")
+    with pytest.raises(ValueError, match=r"PursuitModel \(models.pursuit.model\) saved it"):
+        ForagingModel(knowledge=other, **SMALL)
+    import json
+
+    doc = json.loads(other.read_text())
+    del doc["model"]  # a file that does not say which model saved it: its bits still differ
+    other.write_text(json.dumps(doc))
     with pytest.raises(ValueError, match="n_state_bits was 8 when it was saved, this model has 9"):
         ForagingModel(knowledge=other, **SMALL)
 

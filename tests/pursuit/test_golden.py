@@ -227,8 +227,9 @@ def test_reproduction_gives_the_same_tables_on_an_old_cpu(tmp_path: Path) -> Non
         )
 
 
-#: The knowledge file each golden run saves (fast engine), byte for byte: the same on every
-#: Mesa version and CPU (it holds seqq's version, so a release changes these).
+#: The knowledge file each golden run saves (fast engine), byte for byte but its ``model``
+#: line: the same on every Mesa version and CPU (it holds seqq's version, so a release
+#: changes these).
 GOLDEN_FILES = {
     "conventional": "1265ec1c89467e5f",
     "improved": "b8fb4f0d922271eb",
@@ -246,5 +247,8 @@ def test_golden_knowledge_file_is_unchanged(algorithm: str, tmp_path: Path) -> N
     model = PursuitModel(algorithm=algorithm, engine="fast", **GOLDEN_PARAMS)
     model.run_model()
     model.knowledge.save(tmp_path / "team.json")
-    digest = hashlib.sha256((tmp_path / "team.json").read_bytes()).hexdigest()[:16]
+    lines = (tmp_path / "team.json").read_bytes().splitlines(keepends=True)
+    # the model's line, added after these digests were taken; every other byte is as it was
+    assert lines.pop(4) == b'"model":["models.pursuit.model:PursuitModel"],\n'
+    digest = hashlib.sha256(b"".join(lines)).hexdigest()[:16]
     assert digest == GOLDEN_FILES[algorithm]
