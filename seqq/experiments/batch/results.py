@@ -321,9 +321,12 @@ def load_results(
             unreadable.append(f"{RUNS}/{path.name}")
             continue
         records.append(record)
-        if record.get("status") != "ok":
-            continue
-        counts = {rel: _part_rows(out, rel) for rel in record.get("parts", {}).values()}
+    ok = [r for r in records if r.get("status") == "ok"]
+    named = [rel for r in ok for rel in r.get("parts", {}).values()]
+    with ThreadPoolExecutor(max_workers=_READERS) as pool:  # footers, as _row_counts reads
+        footer = dict(zip(named, pool.map(lambda rel: _part_rows(out, rel), named), strict=True))
+    for record in ok:
+        counts = {rel: footer[rel] for rel in record.get("parts", {}).values()}
         lost = [rel for rel, n in counts.items() if n is None]
         if lost:
             damaged += lost
