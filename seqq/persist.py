@@ -166,8 +166,9 @@ def read_knowledge(
         table: Its kind of table (``seqq.learners.ALGORITHMS[algorithm]["table"]``), which
             must be the saved one.
         model: The warm-started model's class and its task's classes (``module:Name``,
-            :func:`model_classes`): a file that names its model must share one of them (a
-            subclass, such as an app's, shares its task's class). Empty: not checked.
+            :func:`model_classes`): a file that names its model must share one of them, by
+            name (a subclass, such as an app's, shares its task's class; the module may
+            differ). Empty: not checked.
 
     Raises:
         KnowledgeFileError: A bad file.
@@ -180,7 +181,7 @@ def read_knowledge(
     else:
         loaded = SharedKnowledge.load(given)
     saved = loaded.saved
-    if saved.model and model and not set(saved.model) & set(model):
+    if saved.model and model and not _class_names(saved.model) & _class_names(model):
         raise ValueError(
             f"knowledge {saved.source!r}: {_short_name(saved.model[0])} saved it, this model is "
             f"{_short_name(model[0])}; states and actions mean other things in another model, "
@@ -212,6 +213,15 @@ def model_classes(cls: type, base: type) -> list[str]:
         for c in cls.__mro__
         if c is not base and isinstance(c, type) and issubclass(c, base)
     ]
+
+
+def _class_names(names: Sequence[str]) -> set[str]:
+    """The classes' names without their modules.
+
+    A model defined in a script (``__main__``) and imported elsewhere, or moved to another
+    module, is still the same model.
+    """
+    return {name.rpartition(":")[2] for name in names}
 
 
 def _short_name(name: str) -> str:

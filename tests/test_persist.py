@@ -624,3 +624,11 @@ def test_a_file_warm_starts_only_a_model_of_its_task(tmp_path) -> None:
     (tmp_path / "bad.json").write_text(json.dumps(doc))
     with pytest.raises(KnowledgeFileError, match=r"model\[0\].*'module:Name'"):
         load(tmp_path / "bad.json")
+
+
+def test_a_models_file_warm_starts_it_from_another_module(tmp_path) -> None:
+    """A model trained in a script (``__main__``) warm-starts where its module is imported."""
+    doc = json.loads(trained().knowledge.save(tmp_path / "k.json").read_text())
+    doc["model"] = ["__main__:PursuitModel"]
+    (tmp_path / "script.json").write_text(json.dumps(doc))
+    assert PursuitModel(knowledge=tmp_path / "script.json", seed=1).knowledge.rules.n_sectors == 8
