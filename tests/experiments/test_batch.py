@@ -428,9 +428,9 @@ def test_resume_skips_finished_runs_and_redoes_missing_ones(tmp_path: Path) -> N
 def test_a_damaged_run_is_left_out_with_a_warning_and_redone_by_a_resume(
     tmp_path: Path, caplog: pytest.LogCaptureFixture, monkeypatch, serial: int
 ) -> None:
-    import seqq.experiments.batch.results
+    import seqq.experiments.batch.store
 
-    monkeypatch.setattr(seqq.experiments.batch.results, "_SERIAL_FOOTERS", serial)
+    monkeypatch.setattr(seqq.experiments.batch.store, "_SERIAL_FOOTERS", serial)
     sweep(tmp_path)
     before = load_results(tmp_path)
     ids = before.runs["run_id"].tolist()

@@ -32,7 +32,7 @@ from seqq.experiments.batch.store import (
     AGENTS,
     RUNS,
     STEPS,
-    _part_rows,
+    _parts_rows,
     _read_record,
     read_sweep_file,
 )
@@ -47,8 +47,6 @@ Where = Mapping[str, Any]
 
 #: Threads that read a folder's parts.
 _READERS = 4
-#: :func:`load_results` reads this many parts' footers itself, the rest in the threads.
-_SERIAL_FOOTERS = 32
 #: :meth:`Results.write` reads and writes together runs of up to this many Parquet bytes.
 _WRITE_BYTES = 256 * 1024
 
@@ -325,11 +323,7 @@ def load_results(
         records.append(record)
     ok = [r for r in records if r.get("status") == "ok"]
     named = [rel for r in ok for rel in r.get("parts", {}).values()]
-    footer = {rel: _part_rows(out, rel) for rel in named[:_SERIAL_FOOTERS]}
-    if len(named) > _SERIAL_FOOTERS:  # many: in the readers' threads, as _row_counts reads
-        rest = named[_SERIAL_FOOTERS:]
-        with ThreadPoolExecutor(max_workers=_READERS) as pool:
-            footer.update(zip(rest, pool.map(lambda rel: _part_rows(out, rel), rest), strict=True))
+    footer = _parts_rows(out, named)
     for record in ok:
         counts = {rel: footer[rel] for rel in record.get("parts", {}).values()}
         lost = [rel for rel, n in counts.items() if n is None]

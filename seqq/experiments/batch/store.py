@@ -18,6 +18,7 @@ import json
 import platform
 import re
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from importlib import metadata
@@ -201,6 +202,11 @@ def _read_record(path: Path) -> dict[str, Any] | None:
     return record if isinstance(record, dict) else None
 
 
+#: :func:`_parts_rows` reads this many footers in turn, the rest in this many threads.
+_SERIAL_FOOTERS = 32
+_FOOTER_THREADS = 4
+
+
 def _part_rows(out: Path, part: str) -> int | None:
     """The rows of a run's part, from its Parquet footer; None if it is missing or damaged."""
     try:
@@ -209,24 +215,35 @@ def _part_rows(out: Path, part: str) -> int | None:
         return None
 
 
-def _is_finished(out: Path, record: Mapping[str, Any]) -> bool:
-    """The record says ok, and every part it names is there and readable.
+def _parts_rows(out: Path, parts: list[str]) -> dict[str, int | None]:
+    """Each part's rows (:func:`_part_rows`), the first ones in turn and the rest in threads.
 
-    A resume redoes a run whose part was lost or damaged.
+    pyarrow reads a footer without the GIL; a pool costs more than a small sweep's footers.
     """
-    return record.get("status") == "ok" and all(
-        _part_rows(out, part) is not None for part in record.get("parts", {}).values()
-    )
+    rows = {part: _part_rows(out, part) for part in parts[:_SERIAL_FOOTERS]}
+    rest = parts[_SERIAL_FOOTERS:]
+    if rest:
+        with ThreadPoolExecutor(max_workers=_FOOTER_THREADS) as pool:
+            rows.update(zip(rest, pool.map(lambda part: _part_rows(out, part), rest), strict=True))
+    return rows
 
 
 def _finished_runs(out: Path) -> set[str]:
-    """Ids of the runs whose record says ok and whose parts all exist."""
-    finished = set()
+    """Ids of the runs whose record says ok and whose parts are all there and readable.
+
+    A resume redoes a run whose part was lost or damaged.
+    """
+    records = []
     for path in (out / RUNS).glob("*.json") if (out / RUNS).is_dir() else ():
         record = _read_record(path)
-        if record is not None and _is_finished(out, record):
-            finished.add(record["run_id"])
-    return finished
+        if record is not None and record.get("status") == "ok":
+            records.append(record)
+    rows = _parts_rows(out, [part for r in records for part in r.get("parts", {}).values()])
+    return {
+        r["run_id"]
+        for r in records
+        if all(rows[part] is not None for part in r.get("parts", {}).values())
+    }
 
 
 def _store(out: Path, outcome: _Outcome) -> None:
