@@ -39,6 +39,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from seqq.atomic import reason
 from seqq.experiments.usage import EXIT_BAD_INPUT, Parser, UsageError, output_file
 
 __all__ = [
@@ -691,8 +692,9 @@ def _main(argv: Sequence[str] | None, prog: str) -> int:
         try:
             before = json.loads(args.before.read_text())
         except (OSError, ValueError) as exc:
-            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
-            raise UsageError(f"--before: cannot read {str(args.before)!r}: {reason}") from None
+            raise UsageError(
+                f"--before: cannot read {str(args.before)!r}: {reason(exc)}"
+            ) from None
     for flag, path in (("--json", args.json), ("--doc", args.doc), ("--plot", args.plot)):
         if path is not None:
             output_file(path, flag)

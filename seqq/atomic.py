@@ -7,7 +7,7 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_write", "is_temp_file"]
+__all__ = ["atomic_write", "is_temp_file", "reason"]
 
 #: Temporary files are named ``.<name>.<random>.tmp`` in the target's folder.
 TEMP_SUFFIX = ".tmp"
@@ -44,3 +44,14 @@ def atomic_write(path: str | os.PathLike[str], data: bytes) -> None:
 def is_temp_file(path: Path) -> bool:
     """True for a temporary file that :func:`atomic_write` left (only a killed process can)."""
     return path.name.startswith(".") and path.name.endswith(TEMP_SUFFIX)
+
+
+def reason(exc: BaseException) -> str:
+    """Why a file could not be read or written, for a one-line message.
+
+    An :class:`OSError`'s own words (``"Permission denied"``), without the errno and the path
+    that the message names already; any other error's text (a decoding error's, say).
+    """
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    return str(exc)

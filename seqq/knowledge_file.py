@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from seqq import __version__
-from seqq.atomic import atomic_write
+from seqq.atomic import atomic_write, reason
 from seqq.run_state import RUN_FIELDS, RunState
 from seqq.sharing import expertise as expertise_values
 
@@ -309,7 +309,7 @@ def read(path: str | os.PathLike[str]) -> FileContents:
         raw = Path(path).read_bytes()
     except OSError as exc:
         raise KnowledgeFileError(
-            f"knowledge file {source!r}: cannot read it: {exc.strerror or exc}"
+            f"knowledge file {source!r}: cannot read it: {reason(exc)}"
         ) from None
     return check(_decode(raw, source), source)
 

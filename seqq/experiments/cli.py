@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from seqq import __version__
-from seqq.atomic import atomic_write
+from seqq.atomic import atomic_write, reason
 from seqq.experiments.usage import (
     EXIT_BAD_INPUT,
     Parser,
@@ -212,17 +212,14 @@ def run_command(argv: Sequence[str]) -> int:
             try:
                 _write_frame(frame, path)
             except OSError as exc:
-                raise UsageError(
-                    f"--out: cannot write {str(path)!r}: {exc.strerror or exc}"
-                ) from None
+                raise UsageError(f"--out: cannot write {str(path)!r}: {reason(exc)}") from None
         print(f"wrote {args.out}/steps.{args.format} and the tables {', '.join(dc.tables)}")
     if save_to is not None:
         try:
             model.knowledge.save(save_to)
         except (OSError, ValueError) as exc:
-            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
             where = str(save_to)
-            raise UsageError(f"--save-knowledge: cannot write {where!r}: {reason}") from None
+            raise UsageError(f"--save-knowledge: cannot write {where!r}: {reason(exc)}") from None
         print(f"wrote the knowledge to {save_to}")
     return 0
 

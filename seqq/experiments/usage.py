@@ -13,6 +13,8 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
+from seqq.atomic import reason
+
 __all__ = ["EXIT_BAD_INPUT", "Parser", "UsageError", "output_file", "output_folder"]
 
 EXIT_BAD_INPUT = 2
@@ -62,7 +64,7 @@ def output_folder(path: str | os.PathLike[str], flag: str) -> Path:
         ) from None
     except OSError as exc:
         raise UsageError(
-            f"{flag}: cannot create the folder {str(folder)!r}: {exc.strerror or exc}"
+            f"{flag}: cannot create the folder {str(folder)!r}: {reason(exc)}"
         ) from None
     if not os.access(folder, os.W_OK | os.X_OK):
         raise UsageError(

@@ -435,7 +435,8 @@ def test_a_damaged_run_is_left_out_with_a_warning_and_redone_by_a_resume(
     before = load_results(tmp_path)
     ids = before.runs["run_id"].tolist()
     (tmp_path / "steps" / f"{ids[1]}.parquet").write_bytes(b"PAR1 cut short")  # bit rot
-    (tmp_path / "trials" / f"{ids[2]}.parquet").unlink()  # deleted by hand
+    (tmp_path / "trials" / f"{ids[2]}.parquet").unlink()  # deleted by hand, and
+    (tmp_path / "steps" / f"{ids[2]}.parquet").unlink()  # the same run's other part too
     (tmp_path / "runs" / f"{ids[5]}.json").write_text('{"run_id": "r')  # cut short
     with caplog.at_level("WARNING", logger="seqq"):
         damaged = load_results(tmp_path)
@@ -443,7 +444,8 @@ def test_a_damaged_run_is_left_out_with_a_warning_and_redone_by_a_resume(
     assert message == (
         f"seqq: runs of {tmp_path} left out: 1 whose record cannot be read (runs/{ids[5]}.json)"
         f" and 2 whose data is missing or damaged (steps/{ids[1]}.parquet, "
-        f"trials/{ids[2]}.parquet); running the sweep again into this folder redoes them"
+        f"steps/{ids[2]}.parquet, trials/{ids[2]}.parquet); running the sweep again into this "
+        "folder redoes them"
     )
     assert set(damaged.finished) == set(ids) - {ids[1], ids[2], ids[5]}
     assert set(damaged.steps["run_id"]) == set(damaged.finished)

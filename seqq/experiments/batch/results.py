@@ -314,7 +314,7 @@ def load_results(
     parts: dict[str, dict[str, Path]] = {STEPS: {}, "trials": {}}
     rows: dict[Path, int] = {}
     unreadable: list[str] = []
-    damaged: list[str] = []
+    damaged: list[list[str]] = []  # the lost parts, run by run
     for path in sorted((out / RUNS).glob("*.json")) if (out / RUNS).is_dir() else ():
         record = _read_record(path)
         if record is None:
@@ -325,15 +325,14 @@ def load_results(
     named = [rel for r in ok for rel in r.get("parts", {}).values()]
     footer = _parts_rows(out, named)
     for record in ok:
-        counts = {rel: footer[rel] for rel in record.get("parts", {}).values()}
-        lost = [rel for rel, n in counts.items() if n is None]
+        lost = [rel for rel in record.get("parts", {}).values() if footer[rel] is None]
         if lost:
-            damaged += lost
+            damaged.append(lost)
             continue
         finished.append(record["run_id"])
         for name, rel in record["parts"].items():
             parts.setdefault(name, {})[record["run_id"]] = out / rel
-            rows[out / rel] = counts[rel]
+            rows[out / rel] = footer[rel]
     if unreadable or damaged:
         _warn_left_out(out, unreadable, damaged)
     parts = {name: dict(sorted(found.items())) for name, found in sorted(parts.items())}
@@ -345,13 +344,17 @@ def load_results(
     return results
 
 
-def _warn_left_out(out: Path, unreadable: list[str], damaged: list[str]) -> None:
-    """One line on the ``seqq`` logger: the runs left out, and how to get them back."""
+def _warn_left_out(out: Path, unreadable: list[str], damaged: list[list[str]]) -> None:
+    """One line on the ``seqq`` logger: the runs left out, and how to get them back.
+
+    ``damaged`` holds, run by run, the parts each run lost: a run counts once, however many.
+    """
     what = []
     if unreadable:
         what.append(f"{len(unreadable)} whose record cannot be read ({', '.join(unreadable)})")
     if damaged:
-        what.append(f"{len(damaged)} whose data is missing or damaged ({', '.join(damaged)})")
+        lost = ", ".join(rel for run in damaged for rel in run)
+        what.append(f"{len(damaged)} whose data is missing or damaged ({lost})")
     _log.warning(
         "seqq: runs of %s left out: %s; running the sweep again into this folder redoes them",
         out,

@@ -30,7 +30,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from seqq.atomic import atomic_write, is_temp_file
+from seqq.atomic import atomic_write, is_temp_file, reason
 from seqq.experiments.batch.plan import RunSpec, _canonical
 
 __all__ = ["AGENTS", "RUNS", "STEPS"]
@@ -162,8 +162,7 @@ def read_sweep_file(out: Path) -> dict[str, Any]:
     try:
         sweep = json.loads((out / "sweep.json").read_text())
     except (OSError, ValueError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
-        raise ValueError(f"{out / 'sweep.json'} cannot be read ({reason})") from None
+        raise ValueError(f"{out / 'sweep.json'} cannot be read ({reason(exc)})") from None
     if not isinstance(sweep, dict):
         raise ValueError(f"{out / 'sweep.json'} is not a sweep's definition")
     return sweep
