@@ -36,7 +36,7 @@ conversion).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
@@ -233,18 +233,19 @@ class ModelParallelEnv(ParallelEnv):
             raise RuntimeError("step() before reset(), or after the episode ended")
         names = self.possible_agents
         try:
-            given = np.fromiter(map(actions.__getitem__, names), np.int64, len(names))
+            values = [actions[name] for name in names]
         except KeyError as missing:
             raise ValueError(
                 f"actions must hold an action for every agent, missing: {missing.args[0]!r}"
             ) from None
+        except TypeError:
+            raise TypeError(
+                f"actions must be a dict of agent name to action, actual value: {actions!r}"
+            ) from None
         n_actions = self._n_actions
-        if given.view(np.uint64).max() >= n_actions:  # a negative action is huge unsigned
-            name = names[int(np.argmax((given < 0) | (given >= n_actions)))]
-            raise ValueError(
-                f"action of {name} must be an integer in [0, {n_actions - 1}], "
-                f"actual value: {actions[name]!r}"
-            )
+        given = _integer_actions(values)
+        if given is None or given.view(np.uint64).max() >= n_actions:  # -1 is huge unsigned
+            _bad_action(names, values, n_actions)
         count_steps(model, 1)  # first, as Mesa's Model.step counts it
         observations, rewards = self.play(model, given)
         done = bool(model.trial_done())
@@ -271,6 +272,50 @@ class ModelParallelEnv(ParallelEnv):
         if self.model is not None:
             release_model(self.model)
         self.model = None
+
+
+#: The types of an action that :func:`_integer_actions` takes without looking further.
+_INTEGER_TYPES = frozenset(
+    {int, np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32, np.uint64}
+    | {np.intc, np.uintc, np.longlong, np.ulonglong}
+)
+
+
+def _integer_actions(values: list) -> np.ndarray | None:
+    """The actions as int64, one per agent; None unless every one is an integer, not a bool.
+
+    An integer is Python's or numpy's, or a 0-d integer array (what a policy's batch gives
+    row by row); a float, even 2.0, is refused rather than truncated.
+    """
+    try:
+        if _INTEGER_TYPES.issuperset(map(type, values)):
+            return np.fromiter(values, np.int64, len(values))
+        given = np.asarray(values)
+    except (ValueError, OverflowError):  # arrays of different shapes; beyond int64
+        return None
+    if given.dtype.kind not in "iu" or given.shape != (len(values),):
+        return None
+    if any(v.__class__ is bool or v.__class__ is np.bool_ for v in values):
+        return None  # a bool among ints is upcast silently
+    return given.astype(np.int64, copy=False)
+
+
+def _bad_action(names: Sequence[str], values: list, n_actions: int) -> None:
+    """Raise the one-line error of the first agent whose action is not in ``0 .. n - 1``."""
+    for name, value in zip(names, values, strict=True):
+        is_int = isinstance(value, (int, np.integer)) or (
+            isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "iu"
+        )
+        if not is_int or isinstance(value, (bool, np.bool_)):
+            raise TypeError(
+                f"action of {name} must be an integer in [0, {n_actions - 1}], actual value: "
+                f"{value!r} ({type(value).__name__})"
+            )
+        if not 0 <= value < n_actions:
+            raise ValueError(
+                f"action of {name} must be an integer in [0, {n_actions - 1}], "
+                f"actual value: {value!r}"
+            )
 
 
 def constructors(

@@ -263,6 +263,28 @@ def test_bad_input_is_one_clear_error() -> None:
         e.step({"predator_0": 0, "predator_1": 8})
     with pytest.raises(ValueError, match=r"missing: 'predator_1'"):
         e.step({"predator_0": 0})
+    with pytest.raises(ValueError, match=r"predator_0 .* actual value: -1$"):
+        e.step({"predator_0": -1, "predator_1": 0})
+    # no action is truncated or converted: each of these once stepped as another action
+    for bad, shown in [
+        (1.5, r"1\.5 \(float\)"),
+        (2.0, r"2\.0 \(float\)"),
+        (np.float32(2.7), r"(np\.float32\()?2\.7\)? \(float32\)"),  # numpy 2's repr, or 1's
+        ("3", r"'3' \(str\)"),
+        (True, r"True \(bool\)"),
+        (None, r"None \(NoneType\)"),
+        (np.array([1]), r"array\(\[1\]\) \(ndarray\)"),
+    ]:
+        with pytest.raises(
+            TypeError,
+            match=rf"^action of predator_1 must be an integer in \[0, 7\], actual value: {shown}$",
+        ):
+            e.step({"predator_0": 0, "predator_1": bad})
+    with pytest.raises(TypeError, match=r"^actions must be a dict of agent name to action"):
+        e.step([0, 1])
+    # what policies hand over: numpy integers and 0-d integer arrays
+    _, rewards, *_ = e.step({"predator_0": np.int32(3), "predator_1": np.array(7)})
+    assert set(rewards) == {"predator_0", "predator_1"}
 
 
 def pettingzoo_section(title: str) -> str:
