@@ -128,6 +128,38 @@ def _bad_state(robot: LearningRobot, state: Any, max_key: int) -> None:
     )
 
 
+_INF = float("inf")
+
+
+def _check_reward(robot: LearningRobot, reward: Any) -> None:
+    """Raise the error of a ``reward`` that returned no finite number (an int passes)."""
+    name = f"{type(robot).__name__}.reward"
+    if not isinstance(reward, numbers.Real) or isinstance(reward, bool):
+        raise TypeError(f"{name} must return a number, actual value: {reward!r}")
+    if not -_INF < reward < _INF:
+        raise ValueError(f"{name} must return a finite number, actual value: {reward!r}")
+
+
+def _bad_sightings(robot: LearningRobot, sighted: Any) -> None:
+    """Raise the error of a ``sight`` whose targets are not ``(key, x, y)`` tuples.
+
+    Returns when they are, so that the caller raises the error it caught.
+    """
+    for entry in sighted:
+        try:
+            key, x, y = entry
+        except (TypeError, ValueError):
+            ok = False
+        else:
+            ok = isinstance(key, numbers.Integral) and not isinstance(key, bool)
+            ok = ok and all(isinstance(v, numbers.Real) for v in (x, y))
+        if not ok:
+            raise TypeError(
+                f"{type(robot).__name__}.sight must return (key, x, y) tuples, a target's "
+                f"int key and its position, actual value: {entry!r} in {sighted!r}"
+            )
+
+
 def _bad_action(head_for: Callable, action: Any, n_actions: int) -> None:
     """Raise the error of a ``head_for`` that returned no action of ``0 .. n_actions - 1``."""
     owner = getattr(head_for, "__self__", None)
@@ -264,7 +296,11 @@ class LearningRobot:
             knowledge = picker.knowledge
             sighted = self.sight()
             if sighted:
-                picker.record(sighted, model.steps)
+                try:
+                    picker.record(sighted, model.steps)
+                except (TypeError, ValueError):
+                    _bad_sightings(self, sighted)
+                    raise
             goal = self.goal
             if (
                 goal >= 0
@@ -307,7 +343,10 @@ class LearningRobot:
 
     def _learn(self) -> None:
         """Step (3.5): the reward and the new state; eq. (11) when the state was not ``S_0``."""
-        self.last_reward = reward = self.reward()
+        reward = self.reward()
+        if reward.__class__ is not float or not -_INF < reward < _INF:
+            _check_reward(self, reward)
+        self.last_reward = reward
         if self.state == 0:  # nothing to learn, nor to count towards expertise
             return
         model = self.model

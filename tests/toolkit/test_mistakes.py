@@ -132,3 +132,68 @@ def test_old_names_still_work_and_name_the_new_ones() -> None:
         class Old(_Blind):
             def head_for(self, target, u):
                 return 0
+
+
+class _Rewarded(_Blind):
+    """A robot whose reward and sightings are whatever the test sets."""
+
+    given_reward: object = 0.0
+    given_sight: object = ()
+
+    def reward(self) -> float:
+        return self.given_reward
+
+    def sight(self):
+        return self.given_sight
+
+
+class _Rewards(LearningModel):
+    PARAMETERS = LEARNING_PARAMETERS
+
+    def __init__(self, reward: object = 0.0, sight: object = (), **kwargs) -> None:
+        super().__init__(**kwargs)
+        robot = _Rewarded(self, 1)
+        robot.given_reward, robot.given_sight = reward, sight
+        self.start([robot], n_state_bits=8, n_actions=9)
+
+    def place(self) -> None:
+        pass
+
+    def trial_done(self) -> bool:
+        return False
+
+
+@pytest.mark.parametrize(
+    ("reward", "error", "shown"),
+    [
+        (None, TypeError, "a number, actual value: None"),
+        ("1", TypeError, "a number, actual value: '1'"),
+        (True, TypeError, "a number, actual value: True"),
+        (float("nan"), ValueError, "a finite number, actual value: nan"),
+        (float("-inf"), ValueError, "a finite number, actual value: -inf"),
+    ],
+)
+def test_a_reward_that_is_no_finite_number_is_one_line(reward, error, shown) -> None:
+    model = _Rewards(reward=reward, seed=1)
+    with pytest.raises(error, match=rf"^_Rewarded\.reward must return {shown}$"):
+        model.step()
+    assert all(
+        value == 0.0 for table in model.learner.tables for row in table.values() for value in row
+    )
+
+
+@pytest.mark.parametrize("reward", [1, 2.5, -3])
+def test_an_int_or_float_reward_is_learned(reward) -> None:
+    model = _Rewards(reward=reward, seed=1)
+    model.step()
+    assert model.robots[0].last_reward == reward
+
+
+@pytest.mark.parametrize("entry", [(3, 4), 3, (1, 2.0, 3.0, 4.0), None])
+def test_sightings_that_are_not_key_x_y_are_one_line(entry) -> None:
+    model = _Rewards(sight=[(0, 1.0, 1.0), entry], seed=1)
+    with pytest.raises(TypeError, match=r"^_Rewarded\.sight must return \(key, x, y\) tuples, "):
+        model.step()
+    model = _Rewards(sight=[(0, 1.0, 1.0), (1, 2.0, 2.5)], seed=1)
+    model.step()
+    assert len(model.knowledge.targets) == 2
