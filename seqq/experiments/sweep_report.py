@@ -21,6 +21,8 @@ execution times (a bootstrap 95% interval) and a Mann-Whitney U test
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -52,8 +54,47 @@ _EXECUTION_COLUMNS = [
 ]  # fmt: skip
 
 
+def swept_besides_algorithm(sweep: Sweep) -> list[str]:
+    """The parameters the sweep gives more than one value, the algorithm and the seed aside."""
+    names = list(sweep.definition.get("parameters", {}))
+    for case in sweep.definition.get("cases") or []:
+        names += [name for name in case if name not in names]
+    return [n for n in names if n not in ("algorithm", "seed") and len(sweep.values(n, None)) > 1]
+
+
+def _by_setting(
+    sweep: Sweep, others: list[str], compare: Callable[[Sweep], pd.DataFrame]
+) -> pd.DataFrame:
+    """``compare`` at each setting of ``others`` on its own runs, the setting's values first.
+
+    Pooling the settings would count runs of different settings as replicates of one.
+    """
+    if not others:
+        return compare(sweep)
+    frames = []
+    finished = sweep.runs[sweep.runs["run_id"].isin(sweep.per_run["run_id"])]
+    order = {name: sweep.values(name, None) for name in others}
+    settings = sorted(
+        finished.groupby(others, sort=False),
+        key=lambda group: [order[n].index(v) for n, v in zip(others, group[0], strict=True)],
+    )
+    for setting, runs in settings:  # in the sweep's order of its values
+        ids = set(runs["run_id"])
+        part = replace(sweep, per_run=sweep.per_run[sweep.per_run["run_id"].isin(ids)])
+        frame = compare(part)
+        for k, (name, value) in enumerate(zip(others, setting, strict=True)):
+            frame.insert(k, name, value)
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True)
+
+
 def _markdown(
-    sweep: Sweep, baseline: str, table: pd.DataFrame, answers: pd.DataFrame, figures: list
+    sweep: Sweep,
+    baseline: str,
+    table: pd.DataFrame,
+    answers: pd.DataFrame,
+    figures: list,
+    others: list[str],
 ) -> str:
     d = sweep.definition
     model = d.get("model", "?")
@@ -62,16 +103,30 @@ def _markdown(
         for k, v in d.get("parameters", {}).items()
         if not isinstance(v, list) or len(v) == 1
     }
-    columns = [*_EXECUTION_COLUMNS]
+    columns = [*others, *_EXECUTION_COLUMNS]
     columns.insert(columns.index("ratio_low"), f"ratio_to_{baseline}")
+    design = f"{len(sweep.algorithms())} algorithms"
+    if others:
+        settings = ", ".join(
+            f"`{name}` ({', '.join(map(str, sweep.values(name, None)))})" for name in others
+        )
+        design += f" at each setting of {settings}"
     lines = [
         f"# {str(model).rpartition(':')[2]}: the algorithms compared (sweep {sweep.name})",
         "",
-        f"Model `{model}`; {len(sweep.per_run)} runs: {len(sweep.algorithms())} algorithms, "
+        f"Model `{model}`; {len(sweep.per_run)} runs: {design}, "
         f"{table['replicates'].max()} replicates each, paired seeds. Fixed parameters: "
         + ", ".join(f"`{k} = {v}`" for k, v in sorted(fixed.items()))
         + ".",
         "",
+    ]
+    if others:
+        lines += [
+            "The verdicts and the table compare the algorithms setting by setting, each on its "
+            "own runs; the figures pool the settings.",
+            "",
+        ]
+    lines += [
         "Execution time is the number of steps of a trial; a trial that hits the step limit "
         "counts at the limit (censored), so its mean is a lower bound: completion is shown "
         "beside it.",
@@ -124,8 +179,9 @@ def _build_sweep_report(folder: Path, experiment: Experiment | None) -> Path:
             f"the sweep in {folder} must include algorithm {baseline!r}, the baseline; "
             f"it has {', '.join(sweep.algorithms())}"
         )
-    table = execution_table(sweep, baseline)
-    answers = verdicts(sweep, comparisons)
+    others = swept_besides_algorithm(sweep)
+    table = _by_setting(sweep, others, lambda part: execution_table(part, baseline))
+    answers = _by_setting(sweep, others, lambda part: verdicts(part, comparisons))
     (folder / "tables").mkdir(exist_ok=True)
     table.to_csv(folder / "tables" / "execution.csv", index=False)
     answers.to_csv(folder / "tables" / "verdicts.csv", index=False)
@@ -134,7 +190,7 @@ def _build_sweep_report(folder: Path, experiment: Experiment | None) -> Path:
         figure_learning(folder, sweep),
         figure_reporters(folder, sweep, declared_reporters(sweep, curves)),
     ]
-    markdown = _markdown(sweep, baseline, table, answers, figures)
+    markdown = _markdown(sweep, baseline, table, answers, figures, others)
     path = folder / "report.md"
     path.write_text(markdown)
     path.with_suffix(".html").write_text(html_page(markdown))

@@ -92,6 +92,35 @@ def test_the_experiment_beside_the_model_gives_the_baseline(report: Path, tmp_pa
     assert "ratio_to_conventional" in pd.read_csv(folder / "tables" / "execution.csv")
 
 
+def test_a_second_swept_parameter_is_compared_setting_by_setting(tmp_path: Path) -> None:
+    """Runs of different settings are never pooled as replicates of one."""
+    spec = tmp_path / "two.toml"
+    spec.write_text(
+        SWEEP.format(algorithms='"conventional", "shared_table"').replace(
+            "replicates = 3", "replicates = 2"
+        )
+        + "n_robots = [6, 3]\n"
+    )
+    out = tmp_path / "two"
+    assert main(["sweep", str(spec), "--out", str(out), "--processes", "1", "--no-progress"]) == 0
+    assert main(["report", str(out)]) == 0
+    table = pd.read_csv(out / "tables" / "execution.csv")
+    assert list(zip(table["n_robots"], table["algorithm"], strict=True)) == [
+        (6, "conventional"), (6, "shared_table"), (3, "conventional"), (3, "shared_table")
+    ]  # fmt: skip
+    assert (table["replicates"] == 2).all()
+    trials = pd.concat(pd.read_parquet(p) for p in sorted((out / "trials").rglob("*.parquet")))
+    per_run = trials.groupby(["n_robots", "algorithm", "run_id"])["steps"].mean()
+    medians = per_run.groupby(level=[0, 1]).median()
+    for row in table.itertuples():
+        assert row.median == pytest.approx(medians[(row.n_robots, row.algorithm)])
+    verdicts = pd.read_csv(out / "tables" / "verdicts.csv")
+    assert list(verdicts["n_robots"]) == [6, 3]
+    md = (out / "report.md").read_text()
+    assert "2 algorithms at each setting of `n_robots` (6, 3), 2 replicates each" in md
+    assert "| n_robots | algorithm | replicates |" in md
+
+
 def test_a_pursuit_sweep_reports_its_own_reporters(tmp_path: Path) -> None:
     """The pursuit model declares every shared reporter too: the bookkeeping ones are not drawn."""
     spec = tmp_path / "pursuit.toml"
