@@ -422,7 +422,7 @@ def sweep_command(args: argparse.Namespace) -> int:
     except (ValueError, TypeError, OSError, MissingExtraError, UsageError) as exc:
         return _fail(exc, 2)
     if summary.failed and args.no_progress:
-        print(f"seqq sweep: {summary}", file=sys.stderr)
+        print(f"seqq {summary}", file=sys.stderr)  # the summary starts "sweep: "
     return 1 if summary.failed else 0
 
 

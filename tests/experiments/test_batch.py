@@ -322,6 +322,11 @@ def test_a_failing_run_is_recorded_and_the_others_complete(tmp_path: Path) -> No
     assert "2 failed" in str(summary) and "failures listed in" in str(summary)
     steps, _, runs = load_results(tmp_path)
     failed = runs[runs["status"] == "failed"]
+    assert str(summary).endswith(
+        f"; the first: {summary.first_failure}"
+    ) and summary.first_failure in {
+        f"{run_id}: RuntimeError: toy failure at step 3" for run_id in failed["run_id"]
+    }
     assert failed["fail_at"].tolist() == [3, 3]
     for _, row in failed.iterrows():
         assert row["error_type"] == "RuntimeError"

@@ -229,7 +229,15 @@ def test_sweep_command_returns_1_when_a_run_fails(
     path = write(tmp_path, VALID.replace("n_trials = 2", "n_trials = 2\nfail_at = 1"))
     args = parse(str(path), "--out", str(tmp_path / "out"), "--processes", "1")
     assert sweep_command(args) == 1
-    assert "sweep: 4 runs, 0 ok (0 resumed), 4 failed" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "sweep: 4 runs, 0 ok (0 resumed), 4 failed" in out
+    assert out.rstrip().endswith(": RuntimeError: toy failure at step 1")
+    # without the progress bar, the one line goes to stderr, prefixed once
+    args = parse(str(path), "--out", str(tmp_path / "quiet"), "--processes", "1", "--no-progress")
+    assert sweep_command(args) == 1
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("seqq sweep: 4 runs, 0 ok (0 resumed), 4 failed, ")
+    assert line.endswith(": RuntimeError: toy failure at step 1")
 
 
 def test_sweep_command_default_out_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

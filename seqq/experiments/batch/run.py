@@ -222,6 +222,8 @@ class SweepSummary:
         failed: Runs that failed in this call; their records are in ``out/runs``.
         elapsed: Wall seconds of this call.
         out: The sweep folder.
+        first_failure: The first failed run of this call, ``"<run_id>: <Error>: <message>"``
+            in one line, or None.
     """
 
     total: int
@@ -230,6 +232,7 @@ class SweepSummary:
     failed: int
     elapsed: float
     out: Path
+    first_failure: str | None = None
 
     @property
     def not_run(self) -> int:
@@ -246,6 +249,8 @@ class SweepSummary:
         text += f", {self.elapsed:.1f} s -> {self.out}"
         if self.failed:
             text += f"; failures listed in {self.out / RUNS}"
+        if self.first_failure:
+            text += f"; the first: {self.first_failure}"
         return text
 
 
@@ -269,6 +274,10 @@ class _BrokenError(Exception):
         self.cause = cause
 
 
+#: How much of the first failure's error the summary line shows.
+_FAILURE_CHARS = 300
+
+
 class _Progress:
     """Counts and the progress bar; the driver keeps nothing else about the runs."""
 
@@ -277,6 +286,7 @@ class _Progress:
 
         self.out, self.total, self.skipped = out, total, skipped
         self.ok = self.failed = 0
+        self.first_failure: str | None = None
         self.t0 = time.perf_counter()
         self.bar = tqdm(
             total=total, initial=skipped, disable=not display, unit="run", desc="sweep"
@@ -289,6 +299,12 @@ class _Progress:
             self.ok += 1
         else:
             self.failed += 1
+            if self.first_failure is None:
+                r = outcome.record
+                error = " ".join(f"{r.get('error_type')}: {r.get('error_message')}".split())
+                if len(error) > _FAILURE_CHARS:
+                    error = error[: _FAILURE_CHARS - 3] + "..."
+                self.first_failure = f"{r['run_id']}: {error}"
             self.bar.set_postfix(failed=self.failed, refresh=False)
         self.bar.update(1)
 
@@ -301,6 +317,7 @@ class _Progress:
             failed=self.failed,
             elapsed=time.perf_counter() - self.t0,
             out=self.out,
+            first_failure=self.first_failure,
         )
 
 
