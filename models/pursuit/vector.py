@@ -26,7 +26,7 @@ from models.pursuit.model import PursuitModel
 from models.pursuit.parallel import PursuitParallelEnv
 from seqq.arena import PlacementError
 from seqq.lifetime import release_model
-from seqq.toolkit.vector import ModelVectorEnv, check_num_envs
+from seqq.toolkit.vector import ModelVectorEnv, check_num_envs, check_vector_params
 
 __all__ = ["SHARED", "PursuitVectorEnv"]
 
@@ -52,6 +52,7 @@ class PursuitVectorEnv(ModelVectorEnv):
 
     def __init__(self, num_envs: int, *, num_threads: int | None = None, **params: Any) -> None:
         self.num_envs = check_num_envs(num_envs)
+        check_vector_params(params)
         if params.get("engine", "auto") not in ("auto", "fast"):
             raise ValueError(
                 "engine must be 'auto' or 'fast' (the vector environment runs compiled), "
@@ -149,7 +150,9 @@ class PursuitVectorEnv(ModelVectorEnv):
         )
 
     def close(self) -> None:
-        """Nothing to release: the copies are arrays."""
+        """Nothing to release (the copies are arrays); a ``step`` needs a ``reset`` again."""
+        self._started = False
+        self._closed = True
 
 
 def _fresh_arrays(env: PursuitParallelEnv) -> dict[str, np.ndarray]:

@@ -25,7 +25,14 @@ import numpy as np
 
 from seqq.toolkit.env import ModelParallelEnv
 
-__all__ = ["ModelVectorEnv", "check_num_envs", "copy_seeds", "sb3_vec_env", "vector_constructor"]
+__all__ = [
+    "ModelVectorEnv",
+    "check_num_envs",
+    "check_vector_params",
+    "copy_seeds",
+    "sb3_vec_env",
+    "vector_constructor",
+]
 
 #: The infos of a row whose copy goes on: one shared mapping that cannot be changed.
 NO_INFO = MappingProxyType({})
@@ -40,6 +47,16 @@ def check_num_envs(num_envs: Any) -> int:
     if num_envs < 1:
         raise ValueError(f"num_envs must be an integer >= 1, actual value: {num_envs}")
     return int(num_envs)
+
+
+def check_vector_params(params: dict[str, Any]) -> None:
+    """Refuse the parameters a vector environment cannot honour (its copies are not drawn)."""
+    if params.get("render_mode") is not None:
+        raise ValueError(
+            "render_mode must be None in a vector environment (its copies are not drawn; "
+            f"draw one with parallel_env(render_mode='rgb_array')), actual value: "
+            f"{params['render_mode']!r}"
+        )
 
 
 def copy_seeds(seed: int | Sequence[int] | None, num_envs: int) -> list[int]:
@@ -107,6 +124,7 @@ class ModelVectorEnv:
         self.metadata = dict(env.metadata)
         self.render_mode = None  # the copies are not drawn
         self._started = False
+        self._closed = False
 
     # -- what a subclass may do faster -----------------------------------------------------
     def reset_copies(self, seeds: list[int]) -> np.ndarray:
@@ -163,6 +181,7 @@ class ModelVectorEnv:
         seeds = copy_seeds(seed, self.num_envs)
         observations = self.reset_copies(seeds)
         self._started = True
+        self._closed = False
         return observations, [NO_INFO] * self.num_rows
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list]:
@@ -172,13 +191,18 @@ class ModelVectorEnv:
             actions: ``num_envs * n_agents`` integers in ``[0, n_actions - 1]``, one per row.
 
         Raises:
-            ValueError: Actions of the wrong shape or out of range.
+            ValueError: Actions of the wrong shape or out of range (also accepted:
+                ``(num_envs, n_agents)``, a row per copy).
             TypeError: Actions that are not integers.
-            RuntimeError: ``step`` before ``reset``.
+            RuntimeError: ``step`` before ``reset``, or after ``close`` without one.
         """
         given = self._check_actions(actions)
         if not self._started:
-            raise RuntimeError("step() before reset()")
+            raise RuntimeError(
+                "step() after close(), before a reset()"
+                if self._closed
+                else "step() before reset()"
+            )
         observations, rewards, terminated, truncated, final = self.step_copies(given)
         n = self.n_agents
         ended = terminated | truncated
@@ -194,16 +218,20 @@ class ModelVectorEnv:
         given = np.asarray(actions)
         if given.shape not in ((self.num_rows,), (self.num_envs, self.n_agents)):
             raise ValueError(
-                f"actions must have shape ({self.num_rows},), one per agent of every copy, "
-                f"actual shape: {given.shape}"
+                f"actions must have shape ({self.num_rows},), one per agent of every copy, or "
+                f"({self.num_envs}, {self.n_agents}), actual shape: {given.shape}"
             )
         if given.dtype.kind not in "iu":
             values = given.ravel().tolist()
             odd = [k for k, a in enumerate(values) if not _integral(a)]
-            row = odd[0] if odd else 0
+            if not odd:  # whole numbers in floats: the dtype is what is wrong
+                raise TypeError(
+                    f"actions must be integers in [0, {self.n_actions - 1}] of an integer "
+                    f"dtype (floats are not truncated), actual dtype: {given.dtype}"
+                )
             raise TypeError(
                 f"actions must be integers in [0, {self.n_actions - 1}], actual value: "
-                f"{values[row]!r} (row {row}, dtype {given.dtype})"
+                f"{values[odd[0]]!r} (row {odd[0]}, dtype {given.dtype})"
             )
         flat = given.astype(np.int64, copy=False).ravel()
         if flat.min() < 0 or flat.max() >= self.n_actions:
@@ -215,9 +243,11 @@ class ModelVectorEnv:
         return flat.reshape(self.num_envs, self.n_agents)
 
     def close(self) -> None:
-        """Drop the copies' models."""
+        """Drop the copies' models; a ``step`` needs a ``reset`` again."""
         for env in getattr(self, "envs", ()):
             env.close()
+        self._started = False
+        self._closed = True
 
 
 def vector_constructor(
@@ -226,6 +256,7 @@ def vector_constructor(
     """A model's ``vector_env(num_envs, **params)``, from its ``parallel_env(**params)``."""
 
     def vector_env(num_envs: int, **params: Any) -> ModelVectorEnv:
+        check_vector_params(params)
         return ModelVectorEnv(num_envs, lambda: parallel_env(**params))
 
     vector_env.__doc__ = (

@@ -124,6 +124,8 @@ def test_bad_input_is_one_line_before_any_step() -> None:
         vector_env(2, observe_targets=True)
     with pytest.raises(ValueError, match=r"^engine must be 'auto' or 'fast'.*'mesa'$"):
         vector_env(2, engine="mesa")
+    with pytest.raises(ValueError, match=r"^render_mode must be None in a vector environment"):
+        vector_env(2, render_mode="rgb_array")
     with pytest.raises(ValueError, match=r"^num_threads must be an integer in \[1, \d+\]"):
         vector_env(2, num_threads=0)
     venv = vector_env(2, n_predators=3, max_trial_steps=10)
@@ -132,7 +134,11 @@ def test_bad_input_is_one_line_before_any_step() -> None:
     fresh = run(vector_env(2, n_predators=3, max_trial_steps=10), 8, steps=12)
     venv.reset(seed=8)
     bad = [
-        (np.zeros(5, dtype=int), ValueError, r"^actions must have shape \(6,\), .* \(5,\)$"),
+        (np.zeros(5, dtype=int), ValueError, r"^actions must have shape \(6,\), .* or \(2, 3\), "
+         r"actual shape: \(5,\)$"),
+        (np.zeros((3, 2), dtype=int), ValueError, r"actual shape: \(3, 2\)$"),
+        (np.ones(6), TypeError, r"^actions .* of an integer dtype \(floats are not truncated\), "
+         r"actual dtype: float64$"),
         ([0, 1, 2, 3, -1, 0], ValueError, r"^actions must be integers in \[0, 7\].*-1 \(row 4\)$"),
         ([0, 1, 2, 3, 8, 0], ValueError, r"actual value: 8 \(row 4\)$"),
         ([0, 1, 2.5, 3, 1, 0], TypeError, r"^actions must be integers .*: 2.5 \(row 2"),
@@ -176,3 +182,23 @@ def test_a_copy_whose_robots_find_no_place_is_named_in_one_line() -> None:
         venv.reset(seed=0)
     with pytest.raises(RuntimeError, match="before reset"):
         venv.step(np.zeros(9, dtype=int))
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["vector_env", "ModelVectorEnv"])
+def test_a_row_per_copy_steps_as_the_flat_rows_and_close_needs_a_reset(compiled: bool) -> None:
+    def make():
+        if compiled:
+            return vector_env(2, n_predators=3, max_trial_steps=6)
+        return ModelVectorEnv(2, lambda: parallel_env(n_predators=3, max_trial_steps=6))
+
+    flat, by_copy = make(), make()
+    flat.reset(seed=4)
+    by_copy.reset(seed=4)
+    actions = np.random.default_rng(2).integers(8, size=(9, 2, 3))
+    for step in actions:
+        a, b = flat.step(step.ravel()), by_copy.step(step)
+        assert all(np.array_equal(x, y) for x, y in zip(a[:4], b[:4], strict=True))
+    flat.close()
+    with pytest.raises(RuntimeError, match=r"^step\(\) after close\(\), before a reset\(\)$"):
+        flat.step(actions[0].ravel())
+    assert same(run(flat, 4, steps=9), run(make(), 4, steps=9))  # a reset starts it afresh
