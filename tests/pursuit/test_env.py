@@ -318,6 +318,8 @@ def test_the_docs_python_runs_as_written(capsys: pytest.CaptureFixture) -> None:
     assert "predator_0" in out and "Box(0, 1, (8,), int8)" in out
     assert "(5120, 8) int8 (5120,)" in out and "episodes ended" in out
     assert out.count("trained on") == ran - 3 - (importlib.util.find_spec("tianshou") is not None)
+    if importlib.util.find_spec("tianshou") is not None:
+        assert "['predator_0', 'predator_1'] (8,)" in out
 
 
 def test_the_benchmark_runs_in_its_quick_mode() -> None:
