@@ -490,8 +490,14 @@ class LearningModel(mesa.Model, metaclass=_Started):
     def _start(self, robots: Sequence[LearningRobot], trials: Sequence[dict] = ()) -> None:
         """Number the robots, build the DataCollector, start trial 1, collect row 0.
 
-        ``trials``: rows to put in the ``trials`` table first (a resumed run's).
+        ``trials``: rows to put in the ``trials`` table first (a resumed run's). A second
+        ``start`` (a subclass that swaps its parent's robots) replaces the robots: the earlier
+        ones leave the model (Mesa's ``Agent.remove``; a ``CellAgent`` leaves its cell too).
         """
+        kept = {id(robot) for robot in robots}
+        for robot in getattr(self, "robots", ()):
+            if id(robot) not in kept:
+                robot.remove()
         self.robots = list(robots)
         for i, robot in enumerate(self.robots):
             robot.learner_index = i

@@ -222,7 +222,8 @@ class LearningRobot:
     def observe(self) -> int:
         """The state key this robot senses now (bit k set: feature k sensed).
 
-        Called twice a step: before acting (its state) and after (the next state of eq. 11).
+        Called before acting (its state) and, when that state was not ``S_0``, after acting
+        (the next state of eq. 11).
         """
         raise NotImplementedError(f"{type(self).__name__} must define observe()")
 

@@ -63,6 +63,25 @@ def test_a_subclass_of_a_started_model_is_not_refused() -> None:
     assert len(Sub(seed=1).robots) == 10
 
 
+def test_a_subclass_that_starts_again_with_other_robots_replaces_its_parents() -> None:
+    class Tired(Forager):
+        pass
+
+    class Swapped(ForagingModel):
+        def __init__(self, **kwargs) -> None:
+            super().__init__(**kwargs)
+            first = self.robots
+            self.start([Tired(self) for _ in range(3)], n_state_bits=8, n_actions=8)
+            self.first = first
+
+    model = Swapped(seed=1)
+    robots = [a for a in model.agents if isinstance(a, Forager)]
+    assert len(robots) == 3 and all(type(a) is Tired for a in robots)
+    assert all(robot.cell is None for robot in model.first)  # off the grid too
+    assert all(robot.cell is not None for robot in model.robots)
+    model.step()
+
+
 def test_a_state_key_beyond_n_state_bits_is_one_line() -> None:
     model = _Keys(key=1 << 8, bits=8, seed=1)
     with pytest.raises(ValueError, match=r"in \[0, 255\] \(n_state_bits=8\), actual value: 256;"):
