@@ -63,6 +63,11 @@ def load_model_class(spec: str) -> type:
     module_name, sep, class_name = spec.partition(":")
     if not sep or not module_name or not class_name:
         raise UsageError(f"--model must look like 'module:Class', actual value: {spec!r}")
+    if module_name.endswith(".py"):
+        raise UsageError(
+            f"--model names a module, not a file: write '{module_name[:-3]}:{class_name}', "
+            f"actual value: {spec!r}"
+        )
     try:
         module = import_module_here(module_name)
     except ImportError as exc:
@@ -70,6 +75,14 @@ def load_model_class(spec: str) -> type:
     cls = getattr(module, class_name, None)
     if not isinstance(cls, type):
         raise UsageError(f"--model: {module_name!r} has no class {class_name!r}")
+    import mesa
+
+    if not issubclass(cls, mesa.Model):
+        kind = "a Mesa Agent, not a Model" if issubclass(cls, mesa.Agent) else "not a Mesa Model"
+        raise UsageError(
+            "--model must name a model class (a Mesa Model, such as a LearningModel "
+            f"subclass), actual value: {spec!r} ({kind})"
+        )
     return cls
 
 
@@ -117,6 +130,8 @@ def add_parameter_flags(parser: argparse.ArgumentParser, table: dict[str, Param]
         flags = [f"--{name.replace('_', '-')}", *ALIASES.get(name, [])]
         help_text = f"{param.help}; {describe_range(param)} (default: {param.default})"
         if param.kind is bool:
+            flag = flags[0]
+            help_text = f"{param.help}; {flag} or --no-{flag[2:]} (default: {param.default})"
             group.add_argument(
                 *flags, dest=name, action=argparse.BooleanOptionalAction, default=None,
                 help=help_text,

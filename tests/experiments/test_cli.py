@@ -48,6 +48,12 @@ def test_run_writes_steps_and_trials(tmp_path, algorithm: str, capsys) -> None:
         (["run", "--max-steps", "0"], r"--max-steps must be an integer >= 1"),
         (["run", "--model", "nothing"], r"--model must look like 'module:Class'"),
         (["run", "--model", "no_such_module:X"], r"cannot import module 'no_such_module'"),
+        (["run", "--model", "beacons.py:BeaconModel"], r"not a file: write 'beacons:BeaconModel'"),
+        (
+            ["run", "--model", "models.foraging.agents:Forager", "--trials", "1"],
+            r"must name a model class .*'models.foraging.agents:Forager' \(a Mesa Agent, not",
+        ),
+        (["run", "--closing-step", "false"], r"unrecognized arguments: false"),
         (["nope"], r"unknown command 'nope'"),
     ],
 )
@@ -66,6 +72,7 @@ def test_help_shows_defaults_and_ranges(capsys) -> None:
     out = " ".join(capsys.readouterr().out.split())
     assert "--sensing-radius" in out and "(default: 1.0)" in out
     assert "--trials" in out and "--seed" in out and "[0, 1]" in out
+    assert re.search(r"--closing-step or --no- ?closing-step \(default: True\)", out)
 
 
 def test_console_script_entry_point_runs() -> None:
