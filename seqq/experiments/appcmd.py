@@ -69,6 +69,49 @@ def app_path(app: str = DEFAULT_APP) -> Path:
     return file
 
 
+#: The top-level names Solara serves a module by (``solara.autorouting``).
+SERVED_NAMES = ("app", "Page", "page", "routes")
+
+
+def _check_serves_something(file: Path, app: str) -> None:
+    """Refuse a file that binds none of :data:`SERVED_NAMES` at its top level (read, not run).
+
+    Solara would start and show an error page instead; a star import may bring one, so a
+    file with one passes.
+    """
+    import ast
+
+    try:
+        tree = ast.parse(file.read_bytes(), filename=str(file))
+    except (OSError, SyntaxError, ValueError) as exc:
+        raise UsageError(f"APP: cannot read {str(file)!r}: {exc}") from None
+    names: set[str] = set()
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            names.add(node.name)
+        elif isinstance(node, ast.Import | ast.ImportFrom):
+            for alias in node.names:
+                if alias.name == "*":
+                    return
+                names.add(alias.asname or alias.name.partition(".")[0])
+        elif isinstance(node, ast.Assign | ast.AnnAssign | ast.AugAssign):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            for target in targets:
+                names.update(n.id for n in ast.walk(target) if isinstance(n, ast.Name))
+        elif not isinstance(node, ast.Expr):  # if, try, with, for: names bound inside count
+            names.update(
+                n.id
+                for n in ast.walk(node)
+                if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)
+            )
+    if not names & set(SERVED_NAMES):
+        raise UsageError(
+            f"APP must define a page for Solara (a top-level {', '.join(SERVED_NAMES[:3])} or "
+            f"routes; docs/toolkit.md, section 9, builds one), actual value: {app!r} defines "
+            "none"
+        )
+
+
 def _find_module(name: str) -> importlib.machinery.ModuleSpec | None:
     """``name``'s spec, looked for in the current folder too."""
     spec = importlib.util.find_spec(name)
@@ -108,7 +151,9 @@ def app_command(argv: Sequence[str]) -> int:
     args = _parser().parse_args(list(argv))
     if not 0 < args.port < 65536:
         raise UsageError(f"--port must be in [1, 65535], actual value: {args.port}")
-    command = [sys.executable, "-m", "solara", "run", str(app_path(args.app))]
+    file = app_path(args.app)
+    _check_serves_something(file, args.app)
+    command = [sys.executable, "-m", "solara", "run", str(file)]
     command += ["--host", args.host, "--port", str(args.port)]
     if args.no_open:
         command.append("--no-open")

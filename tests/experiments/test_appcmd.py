@@ -69,3 +69,39 @@ def test_bad_input_is_one_line_with_status_2(served, argv, message, capsys) -> N
     assert len(err.splitlines()) == 1 and err.startswith("seqq app: error: "), err
     assert re.search(message, err), err
     assert not served
+
+
+@pytest.mark.parametrize(
+    ("source", "served_by"),
+    [
+        ("page = None\n", True),
+        ("import solara\n\n@solara.component\ndef Page():\n    pass\n", True),
+        ("from my_pages import app\n", True),
+        ("from my_pages import *\n", True),  # may bring one: Solara says
+        ("if True:\n    page = None\n", True),
+        ("x = 1\n\ndef helper():\n    page = 2\n", False),  # inside a function: not served
+        ("pages = [1]\n", False),
+    ],
+)
+def test_an_app_file_must_define_what_solara_serves(
+    served, tmp_path, monkeypatch, capsys, source: str, served_by: bool
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "an_app.py").write_text(source)
+    assert main(["app", "an_app.py"]) == (0 if served_by else 2)
+    assert bool(served) is served_by
+    if not served_by:
+        err = capsys.readouterr().err.strip()
+        assert err == (
+            "seqq app: error: APP must define a page for Solara (a top-level app, Page, page or "
+            "routes; docs/toolkit.md, section 9, builds one), actual value: 'an_app.py' defines "
+            "none"
+        )
+
+
+def test_an_app_file_that_does_not_parse_is_one_line(served, tmp_path, capsys) -> None:
+    (tmp_path / "broken.py").write_text("def page(:\n")
+    assert main(["app", str(tmp_path / "broken.py")]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("seqq app: error: APP: cannot read ") and "line 1" in line
+    assert not served
