@@ -64,6 +64,7 @@ def honoured(cls: type, base: type, learning: Mapping[str, Param]) -> dict[str, 
         TypeError: The table lacks the learning parameters, or changes a learning default
             that no ``__init__`` of the model declares (editors would show the toolkit's).
         ValueError: A default an ``__init__`` declares is out of the table's range.
+        TypeError, ValueError: A default the table gives fails the table's own check.
     """
     table = cls.PARAMETERS
     missing = [name for name in learning if name not in table]
@@ -72,6 +73,12 @@ def honoured(cls: type, base: type, learning: Mapping[str, Param]) -> dict[str, 
             f"{cls.__name__}.PARAMETERS lacks the learning parameters ({', '.join(missing)}): "
             "add **LEARNING_PARAMETERS to the table"
         )
+    for name, param in table.items():
+        if name not in learning or param is not learning[name]:  # the toolkit's are checked
+            try:
+                check_value(param, param.default)
+            except (TypeError, ValueError) as exc:
+                raise type(exc)(f"{cls.__name__}.PARAMETERS[{name!r}]'s default: {exc}") from None
     declared = _declared(cls, base)
     changed = {}
     for name, default in declared.items():

@@ -7,6 +7,7 @@ import pytest
 from models.foraging import ForagingModel
 from models.foraging.agents import Forager
 from models.pursuit import PursuitModel
+from seqq.params import Param
 from seqq.toolkit import LEARNING_PARAMETERS, LearningModel, LearningRobot
 
 
@@ -216,3 +217,28 @@ def test_sightings_that_are_not_key_x_y_are_one_line(entry) -> None:
     model = _Rewards(sight=[(0, 1.0, 1.0), (1, 2.0, 2.5)], seed=1)
     model.step()
     assert len(model.knowledge.targets) == 2
+
+
+@pytest.mark.parametrize(
+    ("param", "error", "shown"),
+    [
+        (Param("wind", float, "0.1", "wind", low=0, high=1), TypeError, r"'0\.1'"),
+        (Param("wind", float, 1.5, "wind", low=0, high=1), ValueError, r"1\.5"),
+        (Param("size", int, 10.0, "size", low=1), TypeError, r"10\.0"),
+    ],
+)
+def test_a_table_default_that_fails_its_own_check_is_refused_at_class_definition(
+    param, error, shown
+) -> None:
+    table = {**LEARNING_PARAMETERS, param.name: param}
+    message = rf"^Windy\.PARAMETERS\['{param.name}'\]'s default: .*{shown}$"
+    with pytest.raises(error, match=message):
+
+        class Windy(LearningModel):
+            PARAMETERS = table
+
+    # the same table with a good default is fine
+    good = {**LEARNING_PARAMETERS, "wind": Param("wind", float, 0.1, "wind", low=0)}
+
+    class Calm(LearningModel):
+        PARAMETERS = good

@@ -200,8 +200,30 @@ def test_a_model_that_leaves_out_its_task_says_which_method() -> None:
             super().__init__(**kwargs)
             self.start([], 2, 2)
 
-    with pytest.raises(NotImplementedError, match="Bare must define place"):
+    with pytest.raises(
+        TypeError,
+        match=r"^Bare must define place\(\) \(where each trial starts\), trial_done\(\) \(when a "
+        r"trial is done\): docs/toolkit.md$",
+    ):
         Bare()
+
+    class Lazy(LearningRobot):
+        def observe(self) -> int:
+            return 0
+
+    class Half(_Toy):
+        def __init__(self, **kwargs) -> None:
+            LearningModel.__init__(self, **kwargs)
+            lazy = Lazy()
+            lazy.model = self
+            self.start([lazy], 2, 2)
+
+    with pytest.raises(
+        TypeError,
+        match=r"^Lazy must define perform\(\) \(what an action does\), reward\(\) \(what an "
+        r"action earns\): docs/toolkit.md$",
+    ):
+        Half()
 
 
 class _Early(_Toy):
