@@ -334,7 +334,15 @@ class LearningModel(mesa.Model, metaclass=_Started):
 
         def __init__(self, **kwargs: Any) -> None:
             table = type(self).PARAMETERS
-            p = check_values(table, mesa_arguments(kwargs, table))
+            given = mesa_arguments(kwargs, table)
+            if table is LEARNING_PARAMETERS and not set(given) <= set(table):
+                unknown = next(name for name in given if name not in table)
+                raise TypeError(
+                    f"unknown parameter {unknown!r}: {type(self).__name__} declares no "
+                    "PARAMETERS table of its own (PARAMETERS = {**LEARNING_PARAMETERS, ...}: "
+                    "docs/toolkit.md, section 1)"
+                )
+            p = check_values(table, given)
             if p["epsilon_min"] > p["epsilon"]:
                 raise ValueError(
                     f"epsilon_min must be in [0, epsilon={p['epsilon']}], "

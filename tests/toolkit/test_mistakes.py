@@ -242,3 +242,13 @@ def test_a_table_default_that_fails_its_own_check_is_refused_at_class_definition
 
     class Calm(LearningModel):
         PARAMETERS = good
+
+
+def test_a_model_without_a_table_of_its_own_says_so_for_its_parameters() -> None:
+    with pytest.raises(
+        TypeError, match=r"^unknown parameter 'goal': _Keys declares no PARAMETERS"
+    ):
+        _Keys(goal=3)
+    with pytest.raises(TypeError, match=r"^unknown parameter 'goal'; known parameters: n_robots, "):
+        ForagingModel(goal=3)  # a table of its own: the usual line
+    assert _Keys(rng=4).params["seed"] == 4  # Mesa's names are no unknown parameters
