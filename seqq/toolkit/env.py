@@ -242,6 +242,12 @@ class ModelParallelEnv(ParallelEnv):
             raise TypeError(
                 f"actions must be a dict of agent name to action, actual value: {actions!r}"
             ) from None
+        if len(actions) != len(names):  # more keys than agents: one is no agent of this env
+            extra = next(key for key in actions if key not in set(names))
+            raise ValueError(
+                f"actions must name this environment's agents ({names[0]} .. {names[-1]}), "
+                f"actual key: {extra!r}"
+            )
         n_actions = self._n_actions
         given = _integer_actions(values)
         if given is None or given.view(np.uint64).max() >= n_actions:  # -1 is huge unsigned

@@ -282,6 +282,12 @@ def test_bad_input_is_one_clear_error() -> None:
             e.step({"predator_0": 0, "predator_1": bad})
     with pytest.raises(TypeError, match=r"^actions must be a dict of agent name to action"):
         e.step([0, 1])
+    with pytest.raises(
+        ValueError,
+        match=r"^actions must name this environment's agents \(predator_0 \.\. predator_1\), "
+        r"actual key: 'prey_0'$",
+    ):
+        e.step({"predator_0": 0, "predator_1": 0, "prey_0": 1})
     # what policies hand over: numpy integers and 0-d integer arrays
     _, rewards, *_ = e.step({"predator_0": np.int32(3), "predator_1": np.array(7)})
     assert set(rewards) == {"predator_0", "predator_1"}

@@ -249,6 +249,8 @@ def test_a_model_without_a_table_of_its_own_says_so_for_its_parameters() -> None
         TypeError, match=r"^unknown parameter 'goal': _Keys declares no PARAMETERS"
     ):
         _Keys(goal=3)
-    with pytest.raises(TypeError, match=r"^unknown parameter 'goal'; known parameters: n_robots, "):
+    with pytest.raises(
+        TypeError, match=r"^unknown parameter 'goal'; known parameters: n_robots, "
+    ):
         ForagingModel(goal=3)  # a table of its own: the usual line
     assert _Keys(rng=4).params["seed"] == 4  # Mesa's names are no unknown parameters
