@@ -395,7 +395,9 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
         help="run on a running Dask scheduler (needs seqq[dask])",
     )
     parser.add_argument(
-        "--no-progress", action="store_true", help="no progress bar, no summary line"
+        "--no-progress",
+        action="store_true",
+        help="no progress bar, no summary line (without a terminal: no bar, the summary line)",
     )
 
 
@@ -411,12 +413,12 @@ def sweep_command(args: argparse.Namespace) -> int:
         out = args.out or Path("results", "sweeps", Path(args.file).stem)
         with _executor(args) as (executor, processes):
             output_folder(out, "--out")  # after the executor's extra is found
+            bar = not args.no_progress and sys.stderr.isatty()  # no bar in a log file
             summary = spec.run(
-                out,
-                executor=executor,
-                number_processes=processes,
-                display_progress=not args.no_progress,
+                out, executor=executor, number_processes=processes, display_progress=bar
             )
+            if not bar and not args.no_progress:
+                print(summary, flush=True)
     except SweepAbortedError as exc:
         return _fail(exc, 1)
     except (ValueError, TypeError, OSError, MissingExtraError, UsageError) as exc:
