@@ -201,13 +201,17 @@ def _deref(typingctx, ptr):
 
 @intrinsic
 def _prefetch(typingctx, arr, index):
-    """Ask the CPU to bring ``arr[index]`` into the cache (a hint: no effect on results)."""
-    if not isinstance(arr, types.Array) or arr.ndim != 1:
+    """Ask the CPU to bring ``arr[index]`` into the cache (a hint: no effect on results).
+
+    Of a 2-D array, the start of row ``index``.
+    """
+    if not isinstance(arr, types.Array) or arr.ndim not in (1, 2):
         return None
 
     def codegen(context, builder, signature, args):
         ary = context.make_array(arr)(context, builder, value=args[0])
-        ptr = cgutils.get_item_pointer(context, builder, arr, ary, [args[1]], wraparound=False)
+        at = [args[1]] + [context.get_constant(types.intp, 0)] * (arr.ndim - 1)
+        ptr = cgutils.get_item_pointer(context, builder, arr, ary, at, wraparound=False)
         byte_ptr = ir.IntType(8).as_pointer()
         i32 = ir.IntType(32)
         fnty = ir.FunctionType(ir.VoidType(), [byte_ptr, i32, i32, i32])
@@ -754,6 +758,17 @@ def move(world, i, angle, length):
     w = _deref(world)
     pos, float_params = w.pos, w.float_params
     uy, ux = _sincos(angle)
+    # a hint: the cell a whole move ends in, whose list set_position reads, into the cache
+    # while free_travel runs (most moves go their whole length)
+    int_params = w.int_params
+    size = float_params[F_CELL]
+    nx = int_params[I_NX]
+    ny = int_params[I_NY]
+    end_x = _min(_max(pos[i, 0] + length * ux, 0.0), float_params[F_WIDTH])
+    end_y = _min(_max(pos[i, 1] + length * uy, 0.0), float_params[F_HEIGHT])
+    cx = min(int(end_x / size), nx - 1)
+    cy = min(int(end_y / size), ny - 1)
+    _prefetch(w.cell_lists, cx * ny + cy)
     t = free_travel(world, i, ux, uy, length)
     if t > 0.0:
         new_x = _min(_max(pos[i, 0] + t * ux, 0.0), float_params[F_WIDTH])
