@@ -54,10 +54,8 @@ from seqq.learning import action_weights, mean_action_weights
 from seqq.mesa_compat import drop_cell_pickles, reporter_columns
 from seqq.params import Param, check_values
 from seqq.sharing import EXPERTISE_MEASURES
+from seqq.toolkit.robot import ROBOT_HOOKS, LearningRobot, check_hooks
 from seqq.toolkit.signature import arguments, honoured, mesa_arguments, signature
-
-if TYPE_CHECKING:
-    from seqq.toolkit.robot import LearningRobot
 
 __all__ = [
     "LEARNING_PARAMETERS",
@@ -184,31 +182,8 @@ def _in_order(base: Sequence[str], own: Sequence[str]) -> list[str]:
     return [*base, *(name for name in own if name not in base)]
 
 
-#: What a model and its robots must define, and what each one is for.
+#: What a model must define, and what each one is for (:func:`~seqq.toolkit.robot.check_hooks`).
 _MODEL_HOOKS = {"place": "where each trial starts", "trial_done": "when a trial is done"}
-_ROBOT_HOOKS = {
-    "observe": "the state it senses",
-    "perform": "what an action does",
-    "reward": "what an action earns",
-}
-
-
-def _check_task(cls: type, robots: Sequence[Any]) -> None:
-    """Refuse, in one line, a model or a robot class that leaves out a hook of its task."""
-    from seqq.toolkit.robot import LearningRobot
-
-    for owner, base, hooks in [(cls, LearningModel, _MODEL_HOOKS)] + [
-        (kind, LearningRobot, _ROBOT_HOOKS) for kind in dict.fromkeys(map(type, robots))
-    ]:
-        if not issubclass(owner, base):
-            continue
-        missing = [m for m in hooks if getattr(owner, m, None) is getattr(base, m)]
-        if missing:
-            raise TypeError(
-                f"{owner.__name__} must define "
-                + ", ".join(f"{m}() ({hooks[m]})" for m in missing)
-                + ": docs/toolkit.md"
-            )
 
 
 class _Started(type):
@@ -422,7 +397,9 @@ class LearningModel(mesa.Model, metaclass=_Started):
             n_actions: How many actions a robot chooses from; likewise.
         """
         name = type(self).__name__
-        _check_task(type(self), robots)
+        check_hooks(type(self), LearningModel, _MODEL_HOOKS)
+        for kind in dict.fromkeys(map(type, robots)):
+            check_hooks(kind, LearningRobot, ROBOT_HOOKS)
         # built by build_learning() and not started yet; else (re)build it here
         if getattr(self, "learner", None) is None or hasattr(self, "datacollector"):
             if n_state_bits is None or n_actions is None:

@@ -130,6 +130,26 @@ def _bad_state(robot: LearningRobot, state: Any, max_key: int) -> None:
 
 _INF = float("inf")
 
+#: What a robot class must define, and what each one is for (:func:`check_hooks`).
+ROBOT_HOOKS = {
+    "observe": "the state it senses",
+    "perform": "what an action does",
+    "reward": "what an action earns",
+}
+
+
+def check_hooks(owner: type, base: type, hooks: dict[str, str]) -> None:
+    """Refuse, in one line, a subclass of ``base`` that leaves out any of ``hooks``."""
+    if not issubclass(owner, base):
+        return
+    missing = [m for m in hooks if getattr(owner, m, None) is getattr(base, m)]
+    if missing:
+        raise TypeError(
+            f"{owner.__name__} must define "
+            + ", ".join(f"{m}() ({hooks[m]})" for m in missing)
+            + ": docs/toolkit.md"
+        )
+
 
 def _check_reward(robot: LearningRobot, reward: Any) -> None:
     """Raise the error of a ``reward`` that returned no finite number (an int passes)."""
