@@ -218,6 +218,13 @@ def run_command(argv: Sequence[str]) -> int:
     _drive(model, args.max_steps, progress)
     elapsed = time.perf_counter() - start
     _print_summary(model, elapsed)
+    if model.running:  # --max-steps stopped it, which the trials table does not show
+        where = ""
+        trial, n_trials = getattr(model, "trial", None), getattr(model, "n_trials", None)
+        if trial is not None and n_trials is not None:
+            ended = getattr(model, "trials_done", 0)
+            where = f", in trial {trial} of {n_trials} ({ended} ended)"
+        print(f"stopped by --max-steps {args.max_steps}{where}; the run had not finished")
     if args.out is not None:
         dc = model.datacollector
         steps = dc.get_model_vars_dataframe().rename_axis("Step").reset_index()

@@ -19,6 +19,15 @@ def test_run_prints_trials_and_summary(capsys: pytest.CaptureFixture) -> None:
     assert status == 0
     assert "trial  steps  completed" in out
     assert "2 trials," in out and "rules" in out
+    assert "stopped by --max-steps" not in out
+
+
+def test_run_cut_by_max_steps_says_so(capsys: pytest.CaptureFixture) -> None:
+    status = main(["run", "--trials", "3", "--max-steps", "40", "--seed", "3"])
+    out = capsys.readouterr().out
+    assert status == 0
+    assert "0 trials, 0 completed" in out
+    assert "stopped by --max-steps 40, in trial 1 of 3 (0 ended); the run had not finished" in out
 
 
 @pytest.mark.parametrize("algorithm", ["improved", "conventional"])
