@@ -160,24 +160,60 @@ def _check_reward(robot: LearningRobot, reward: Any) -> None:
         raise ValueError(f"{name} must return a finite number, actual value: {reward!r}")
 
 
-def _bad_sightings(robot: LearningRobot, sighted: Any) -> None:
-    """Raise the error of a ``sight`` whose targets are not ``(key, x, y)`` tuples.
+def _check_sightings(robot: LearningRobot, sighted: Any) -> None:
+    """Raise the error of a ``sight`` whose targets are not ``(key, x, y)``, or return.
 
-    Returns when they are, so that the caller raises the error it caught.
+    A target is an int key and a finite position. Python's own ints and floats in tuples pass
+    at once; other numbers (numpy's) are looked at more closely.
     """
     for entry in sighted:
-        try:
+        if entry.__class__ is tuple and len(entry) == 3:
             key, x, y = entry
-        except (TypeError, ValueError):
-            ok = False
-        else:
-            ok = isinstance(key, numbers.Integral) and not isinstance(key, bool)
-            ok = ok and all(isinstance(v, numbers.Real) for v in (x, y))
-        if not ok:
-            raise TypeError(
-                f"{type(robot).__name__}.sight must return (key, x, y) tuples, a target's "
-                f"int key and its position, actual value: {entry!r} in {sighted!r}"
-            )
+            if (
+                key.__class__ is int
+                and x.__class__ in _PLAIN
+                and y.__class__ in _PLAIN
+                and -_INF < x < _INF
+                and -_INF < y < _INF
+            ):
+                continue
+        _bad_sighting(robot, entry, sighted)
+
+
+def _listed(robot: LearningRobot, sighted: Any) -> list:
+    """``sighted`` as a list, or the one-line error of a ``sight`` that gave no sequence."""
+    try:
+        return list(sighted)
+    except TypeError:
+        raise TypeError(
+            f"{type(robot).__name__}.sight must return a sequence of (key, x, y) tuples, "
+            f"actual value: {sighted!r}"
+        ) from None
+
+
+#: The types of a sighting's coordinates that :func:`_check_sightings` takes at once.
+_PLAIN = frozenset({int, float})
+
+
+def _bad_sighting(robot: LearningRobot, entry: Any, sighted: Any) -> None:
+    """Raise the error of one entry of ``sighted``; return if it is a target after all."""
+    try:
+        key, x, y = entry
+    except (TypeError, ValueError):
+        ok = False
+    else:
+        ok = isinstance(key, numbers.Integral) and not isinstance(key, bool)
+        ok = ok and all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in (x, y))
+    if not ok:
+        raise TypeError(
+            f"{type(robot).__name__}.sight must return (key, x, y) tuples, a target's "
+            f"int key and its position, actual value: {entry!r} in {sighted!r}"
+        )
+    if not (-_INF < x < _INF and -_INF < y < _INF):
+        raise ValueError(
+            f"{type(robot).__name__}.sight must give finite positions, actual value: "
+            f"{entry!r} in {sighted!r}"
+        )
 
 
 def _bad_action(head_for: Callable, action: Any, n_actions: int) -> None:
@@ -317,11 +353,10 @@ class LearningRobot:
             knowledge = picker.knowledge
             sighted = self.sight()
             if sighted:
-                try:
-                    picker.record(sighted, model.steps)
-                except (TypeError, ValueError):
-                    _bad_sightings(self, sighted)
-                    raise
+                if sighted.__class__ is not list and sighted.__class__ is not tuple:
+                    sighted = _listed(self, sighted)  # read once, as K and the goal read it
+                _check_sightings(self, sighted)
+                picker.record(sighted, model.steps)
             goal = self.goal
             if (
                 goal >= 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from models.foraging import ForagingModel
@@ -209,14 +210,46 @@ def test_an_int_or_float_reward_is_learned(reward) -> None:
     assert model.robots[0].last_reward == reward
 
 
-@pytest.mark.parametrize("entry", [(3, 4), 3, (1, 2.0, 3.0, 4.0), None])
+@pytest.mark.parametrize(
+    "entry",
+    [(3, 4), 3, (1, 2.0, 3.0, 4.0), None, ("a", 1.0, 2.0), (1, "x", 2.0), (True, 1.0, 2.0)],
+)
 def test_sightings_that_are_not_key_x_y_are_one_line(entry) -> None:
     model = _Rewards(sight=[(0, 1.0, 1.0), entry], seed=1)
     with pytest.raises(TypeError, match=r"^_Rewarded\.sight must return \(key, x, y\) tuples, "):
         model.step()
+    assert not model.knowledge.targets  # nothing of the bad step went into K
     model = _Rewards(sight=[(0, 1.0, 1.0), (1, 2.0, 2.5)], seed=1)
     model.step()
     assert len(model.knowledge.targets) == 2
+
+
+@pytest.mark.parametrize("x", [float("nan"), float("inf"), np.float64("-inf")])
+def test_a_sighting_at_no_finite_position_is_one_line(x) -> None:
+    model = _Rewards(sight=[(0, x, 1.0)], seed=1)
+    with pytest.raises(ValueError, match=r"^_Rewarded\.sight must give finite positions, "):
+        model.step()
+    assert not model.knowledge.targets
+
+
+@pytest.mark.parametrize(
+    "sight",
+    [
+        [(np.int64(0), np.float32(1.0), 2)],  # numpy's numbers, an int position
+        [[0, 1.0, 2.0]],  # a list for a tuple
+        iter([(0, 1.0, 2.0)]),  # an iterator, read once
+    ],
+)
+def test_other_sightings_of_numbers_go_into_k(sight) -> None:
+    model = _Rewards(sight=sight, seed=1)
+    model.step()
+    assert list(model.knowledge.targets.targets) == [0]
+
+
+def test_a_sight_that_is_no_sequence_is_one_line() -> None:
+    model = _Rewards(sight=5, seed=1)
+    with pytest.raises(TypeError, match=r"^_Rewarded\.sight must return a sequence of "):
+        model.step()
 
 
 @pytest.mark.parametrize(
