@@ -1,24 +1,25 @@
-"""How a predator that senses nothing uses the knowledge base K (algorithm.md gap 6).
+"""How a robot that senses nothing uses the knowledge base K (algorithm.md gap 6).
 
-The paper: "Once a predator detects the prey, all of them will track it on the basis of
-knowledge sharing." Sending every predator without a sighting to the same nearest entry of K
-jams the team: in a prototype, 90-94% of moves were cut short by the minimum distance and the
-failed trials were deadlocks of 10-18 predators round the last prey. So the rule here spreads
-the searchers, following the paper's "following-surrounding":
+The paper, of its predators: "Once a predator detects the prey, all of them will track it on
+the basis of knowledge sharing." Sending every robot without a sighting to the same nearest
+entry of K jams the team: in a prototype of the pursuit, 90-94% of moves were cut short by the
+minimum distance and the failed trials were deadlocks of 10-18 predators round the last prey.
+So the rule here spreads the searchers, following the paper's "following-surrounding":
 
-1. **Spread over targets.** A predator heads for the target that the fewest predators have
-   claimed in this step (a predator claims the prey it senses nearest, or the target it heads
-   for), the nearer one on ties. Robots act in a fixed order, so the claims are deterministic.
+1. **Spread over targets.** A robot heads for the target that the fewest robots have claimed
+   in this step (a robot claims the target it senses nearest, or the target it heads for), the
+   nearer one on ties. Robots act in a fixed order, so the claims are deterministic.
 2. **Aim at a free approach point.** Around a target lie ``n`` approach points at distance
-   ``min_distance`` (world directions ``k 2 pi / n``). The predator aims at the nearest one that
+   ``min_distance`` (world directions ``k 2 pi / n``). The robot aims at the nearest one that
    lies in the arena, holds no robot within ``min_distance / 2`` and was not taken by another
-   predator in this step; when none is left it aims at the target itself.
+   robot in this step; when none is left it aims at the target itself.
 3. **Move.** It takes the action whose direction is closest to the aim point, for
    ``min(max_step, distance to the aim point)``.
 
+A target is known by its key, the task's own number for it (the pursuit: a prey's agent index).
 :func:`pick_target` is the rule, a scan of K. :class:`TargetPicker` gives exactly its choice,
-ties included, without scanning every target: with thousands of preys in K and tens of thousands
-of predators the scan would make a step O(N^2).
+ties included, without scanning every target: with thousands of targets in K and tens of
+thousands of robots the scan would make a step O(N^2).
 """
 
 from __future__ import annotations
@@ -53,12 +54,12 @@ def pick_target(
     ``guide_limit`` option; the paper's rule has no limit).
     """
     best = None
-    best_key = (0, 0.0)
-    for prey, t in targets.items():
-        key = (claims.get(prey, 0), _square_distance(t.x - x, t.y - y))
-        if best is None or key < best_key:
-            best, best_key = t, key
-    if best is not None and limit is not None and best_key[0] >= limit:
+    best_rank = (0, 0.0)
+    for key, t in targets.items():
+        rank = (claims.get(key, 0), _square_distance(t.x - x, t.y - y))
+        if best is None or rank < best_rank:
+            best, best_rank = t, rank
+    if best is not None and limit is not None and best_rank[0] >= limit:
         return None
     return best
 
@@ -79,7 +80,7 @@ def approach_point(
         arena: The arena.
         i: The moving robot.
         target: The target of K it heads for.
-        taken: ``(prey, point)`` pairs already chosen in this step; the chosen one is added.
+        taken: ``(key, point)`` pairs already chosen in this step; the chosen one is added.
         n_points: Number of approach points round a target.
 
     Returns:
@@ -88,7 +89,7 @@ def approach_point(
     d = arena.min_distance
     x, y = arena.x[i], arena.y[i]
     w, h = arena.width, arena.height
-    prey, tx, ty = target.key, target.x, target.y
+    key, tx, ty = target.key, target.x, target.y
     directions = _DIRECTIONS.get(n_points)
     if directions is None:
         directions = [
@@ -99,7 +100,7 @@ def approach_point(
     # the candidates nearest first (lowest k on ties); the first is usually free
     options = []
     for k in range(n_points):
-        if (prey, k) in taken:
+        if (key, k) in taken:
             continue
         c, s = directions[k]
         px = tx + d * c
@@ -109,7 +110,7 @@ def approach_point(
     options.sort()
     for _, k, px, py in options:
         if arena.is_free(px, py, d / 2.0, exclude=i):
-            taken.add((prey, k))
+            taken.add((key, k))
             return px, py
     return tx, ty
 
@@ -120,13 +121,13 @@ class TargetPicker:
     The choice is the same, ties included: the least-claimed target, then the smallest
     ``dx * dx + dy * dy`` (:func:`_square_distance`), then the earliest entry of K. The picker
     groups the targets by claim count and keeps them in a grid of about one target per cell; a pick
-    searches the least-claimed group, ring by ring around the predator, and stops when no
+    searches the least-claimed group, ring by ring around the robot, and stops when no
     unvisited cell can hold anything as near (with a margin far above rounding). A small group
     is scanned directly.
 
     Its index is built from K and the claims at the first pick that needs it, and then kept up
     to date by :meth:`observe`, :meth:`forget` and :meth:`claim`: between two calls of
-    :meth:`reset` (the model calls it at the start and the end of the predators' turn), K and
+    :meth:`reset` (the model calls it at the start and the end of the robots' turn), K and
     the claims must change only through these.
 
     Args:
@@ -156,83 +157,83 @@ class TargetPicker:
         self.reset({})
 
     def reset(self, claims: dict[int, int]) -> None:
-        """Forget the index; ``claims`` is the claim count of this step (prey -> count)."""
+        """Forget the index; ``claims`` is the claim count of this step (key -> count)."""
         self.claims = claims
         self._indexed = False
-        self._level: dict[int, int] = {}  # prey -> claims, for the targets of K
-        self._cell: dict[int, int] = {}  # prey -> grid cell
-        self._groups: dict[int, set[int]] = {}  # claims -> preys
-        self._grids: dict[int, dict[int, set[int]]] = {}  # claims -> cell -> preys
-        self._order: dict[int, int] = {}  # prey -> rank of its entry in K
+        self._level: dict[int, int] = {}  # key -> claims, for the targets of K
+        self._cell: dict[int, int] = {}  # key -> grid cell
+        self._groups: dict[int, set[int]] = {}  # claims -> targets
+        self._grids: dict[int, dict[int, set[int]]] = {}  # claims -> cell -> targets
+        self._order: dict[int, int] = {}  # key -> rank of its entry in K
 
     # -- keeping up with K and the claims ------------------------------------------------------
-    def observe(self, prey: int, x: float, y: float, step: int) -> None:
+    def observe(self, key: int, x: float, y: float, step: int) -> None:
         """Record a sighting in K (:meth:`KnowledgeBase.observe`) and in the index."""
-        new = prey not in self.knowledge
-        self.knowledge.observe(prey, x, y, step)
+        new = key not in self.knowledge
+        self.knowledge.observe(key, x, y, step)
         if not self._indexed:
             return
         cell = self._cell_of(x, y)
         if new:
-            self._order[prey] = self._next
+            self._order[key] = self._next
             self._next += 1
-            level = self.claims.get(prey, 0)
-            self._add(prey, level, cell)
+            level = self.claims.get(key, 0)
+            self._add(key, level, cell)
             if level < self._low:
                 self._low = level
-        elif cell != self._cell[prey]:
-            level = self._level[prey]
-            self._remove(prey)
-            self._add(prey, level, cell)
+        elif cell != self._cell[key]:
+            level = self._level[key]
+            self._remove(key)
+            self._add(key, level, cell)
 
     def record(self, sightings: Iterable[tuple[int, float, float]], step: int) -> None:
         """Record a robot's sightings ``(key, x, y)`` of this step in K (:meth:`observe`)."""
-        for prey, x, y in sightings:
-            self.observe(prey, x, y, step)
+        for key, x, y in sightings:
+            self.observe(key, x, y, step)
 
-    def forget(self, prey: int) -> None:
-        """Drop ``prey`` from K (:meth:`KnowledgeBase.forget`) and from the index."""
-        self.knowledge.forget(prey)
-        if self._indexed and prey in self._level:
-            self._remove(prey)
-            del self._order[prey]
+    def forget(self, key: int) -> None:
+        """Drop ``key`` from K (:meth:`KnowledgeBase.forget`) and from the index."""
+        self.knowledge.forget(key)
+        if self._indexed and key in self._level:
+            self._remove(key)
+            del self._order[key]
 
-    def claim(self, prey: int) -> None:
-        """One more claim on ``prey`` in this step."""
-        level = self.claims.get(prey, 0)
-        self.claims[prey] = level + 1
-        if self._indexed and prey in self._level:
-            cell = self._cell[prey]
-            self._remove(prey)
-            self._add(prey, level + 1, cell)
+    def claim(self, key: int) -> None:
+        """One more claim on ``key`` in this step."""
+        level = self.claims.get(key, 0)
+        self.claims[key] = level + 1
+        if self._indexed and key in self._level:
+            cell = self._cell[key]
+            self._remove(key)
+            self._add(key, level + 1, cell)
 
-    def _add(self, prey: int, level: int, cell: int) -> None:
-        self._level[prey] = level
-        self._cell[prey] = cell
+    def _add(self, key: int, level: int, cell: int) -> None:
+        self._level[key] = level
+        self._cell[key] = cell
         group = self._groups.get(level)
         if group is None:
             group = self._groups[level] = set()
             self._grids[level] = {}
-        group.add(prey)
+        group.add(key)
         grid = self._grids[level]
         members = grid.get(cell)
         if members is None:
-            grid[cell] = {prey}
+            grid[cell] = {key}
         else:
-            members.add(prey)
+            members.add(key)
 
-    def _remove(self, prey: int) -> None:
-        level = self._level.pop(prey)
-        cell = self._cell.pop(prey)
-        self._groups[level].discard(prey)
+    def _remove(self, key: int) -> None:
+        level = self._level.pop(key)
+        cell = self._cell.pop(key)
+        self._groups[level].discard(key)
         members = self._grids[level][cell]
-        members.discard(prey)
+        members.discard(key)
         if not members:
             del self._grids[level][cell]
 
     # -- picking -------------------------------------------------------------------------------
     def pick(self, x: float, y: float) -> Target | None:
-        """The target :func:`pick_target` would choose for a predator at ``(x, y)``."""
+        """The target :func:`pick_target` would choose for a robot at ``(x, y)``."""
         target = self._least(x, y)
         limit = self.limit
         if target is not None and limit is not None and self.claims.get(target.key, 0) >= limit:
@@ -283,9 +284,9 @@ class TargetPicker:
         margin = 1e-9 * (side + self.width + self.height)
         self._floors = [distance_floor(b, side, margin) for b, _, _ in self._offsets]
         self.reset(self.claims)
-        for n, (prey, t) in enumerate(targets.items()):
-            self._order[prey] = n
-            self._add(prey, self.claims.get(prey, 0), self._cell_of(t.x, t.y))
+        for n, (key, t) in enumerate(targets.items()):
+            self._order[key] = n
+            self._add(key, self.claims.get(key, 0), self._cell_of(t.x, t.y))
         self._next = len(targets)
         self._low = min(self._level.values(), default=0)
         self._indexed = True
@@ -300,11 +301,11 @@ class TargetPicker:
         best = -1
         best_d2 = math.inf
         best_order = 0
-        for prey in group:
-            t = targets[prey]
+        for key in group:
+            t = targets[key]
             d2 = _square_distance(t.x - x, t.y - y)
-            if d2 < best_d2 or (d2 == best_d2 and order[prey] < best_order):
-                best, best_d2, best_order = prey, d2, order[prey]
+            if d2 < best_d2 or (d2 == best_d2 and order[key] < best_order):
+                best, best_d2, best_order = key, d2, order[key]
         return best
 
     def _search(self, level: int, targets: dict[int, Target], x: float, y: float) -> int:
@@ -328,11 +329,11 @@ class TargetPicker:
             members = grid.get(cx * gy + cy)
             if members is None:
                 continue
-            for prey in members:
-                t = targets[prey]
+            for key in members:
+                t = targets[key]
                 d2 = _square_distance(t.x - x, t.y - y)
-                if d2 < best_d2 or (d2 == best_d2 and order[prey] < best_order):
-                    best, best_d2, best_order = prey, d2, order[prey]
+                if d2 < best_d2 or (d2 == best_d2 and order[key] < best_order):
+                    best, best_d2, best_order = key, d2, order[key]
         return best
 
 

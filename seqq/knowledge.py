@@ -13,9 +13,9 @@
 Forgetting targets (algorithm.md gap 6). Targets move, so an entry of K is refreshed on every
 sighting and dropped when it can no longer be right:
 
-1. its prey is surrounded (it is caught; it no longer needs following);
-2. a predator that was heading for it comes within sensing range of the stored position and does
-   not sense that prey there (the prey has moved on);
+1. the task is done with it (the pursuit: its prey is surrounded, so it needs no following);
+2. a robot that was heading for it arrives at the stored position and does not sense the
+   target there (it has moved on);
 3. optionally, it has not been refreshed for ``ttl`` steps;
 4. at the start of every trial, since every robot is placed at random again.
 """
@@ -47,7 +47,7 @@ class Target:
             foraging model's patch): robots recognise the target they see.
         x: Last seen x.
         y: Last seen y.
-        moving: ``m_i``: 1 if the prey had moved between its last two sightings, else 0.
+        moving: ``m_i``: 1 if the target had moved between its last two sightings, else 0.
         seen_at: Model step of the last sighting.
     """
 
@@ -81,31 +81,31 @@ class KnowledgeBase:
     def __len__(self) -> int:
         return len(self.targets)
 
-    def __contains__(self, prey: int) -> bool:
-        return prey in self.targets
+    def __contains__(self, key: int) -> bool:
+        return key in self.targets
 
-    def observe(self, prey: int, x: float, y: float, step: int) -> None:
-        """Record a sighting of ``prey`` at ``(x, y)``: store it or refresh it."""
-        target = self.targets.get(prey)
+    def observe(self, key: int, x: float, y: float, step: int) -> None:
+        """Record a sighting of target ``key`` at ``(x, y)``: store it or refresh it."""
+        target = self.targets.get(key)
         if target is None:
-            self.targets[prey] = Target(prey, x, y, 0, step)
+            self.targets[key] = Target(key, x, y, 0, step)
         else:
             target.moving = int(target.x != x or target.y != y)
             target.x = x
             target.y = y
             target.seen_at = step
 
-    def forget(self, prey: int) -> None:
-        """Drop the entry of ``prey`` if there is one."""
-        self.targets.pop(prey, None)
+    def forget(self, key: int) -> None:
+        """Drop the entry of target ``key`` if there is one."""
+        self.targets.pop(key, None)
 
     def expire(self, step: int) -> None:
         """Drop the targets not seen for more than ``ttl`` steps (no-op when ttl is None)."""
         if self.ttl is None:
             return
         stale = [p for p, t in self.targets.items() if step - t.seen_at > self.ttl]
-        for prey in stale:
-            del self.targets[prey]
+        for key in stale:
+            del self.targets[key]
 
     def clear(self) -> None:
         """Forget every target."""
