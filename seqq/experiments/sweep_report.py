@@ -54,7 +54,7 @@ _EXECUTION_COLUMNS = [
 ]  # fmt: skip
 
 
-def swept_besides_algorithm(sweep: Sweep) -> list[str]:
+def _swept_besides_algorithm(sweep: Sweep) -> list[str]:
     """The parameters the sweep gives more than one value, the algorithm and the seed aside."""
     names = list(sweep.definition.get("parameters", {}))
     for case in sweep.definition.get("cases") or []:
@@ -179,7 +179,7 @@ def _build_sweep_report(folder: Path, experiment: Experiment | None) -> Path:
             f"the sweep in {folder} must include algorithm {baseline!r}, the baseline; "
             f"it has {', '.join(sweep.algorithms())}"
         )
-    others = swept_besides_algorithm(sweep)
+    others = _swept_besides_algorithm(sweep)
     table = _by_setting(sweep, others, lambda part: execution_table(part, baseline))
     answers = _by_setting(sweep, others, lambda part: verdicts(part, comparisons))
     (folder / "tables").mkdir(exist_ok=True)
