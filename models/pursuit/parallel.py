@@ -106,6 +106,29 @@ class PursuitParallelEnv(ModelParallelEnv):
             )
         return obs, rewards
 
+    def make_state_space(self, model: PursuitModel) -> spaces.Space:
+        """The space of :meth:`global_state`: a ``Box`` of float32 (see there)."""
+        n = model.n_predators + model.n_preys
+        low = [0.0] * (2 * n) + [-1.0] * (2 * n if model.egocentric else 0)
+        low += [0.0] * model.n_preys
+        low_array = np.array(low, dtype=np.float32)
+        return spaces.Box(low_array, np.ones_like(low_array), dtype=np.float32)
+
+    def global_state(self, model: PursuitModel) -> np.ndarray:
+        """Where every robot is, and which preys are surrounded: one float32 row.
+
+        ``x / width`` and ``y / height`` of every robot (predators, then preys: 2 numbers
+        each); with ``frame="egocentric"``, the cosine and the sine of each one's heading (2
+        more each, in the same order); then 1.0 for each surrounded prey, 0.0 for a free one.
+        """
+        width, height = model.params["width"], model.params["height"]
+        parts = [(model.space.agent_positions / (width, height)).ravel()]
+        if model.egocentric:
+            headings = np.array([r.heading for r in (*model.predators, *model.preys)])
+            parts.append(np.column_stack((np.cos(headings), np.sin(headings))).ravel())
+        parts.append(1.0 - np.asarray(model.free_prey, dtype=float))
+        return np.concatenate(parts).astype(np.float32)
+
     def draw(self, model: PursuitModel) -> np.ndarray:
         """:func:`draw_arena`."""
         return draw_arena(model)

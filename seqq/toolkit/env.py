@@ -18,6 +18,10 @@ By default (the hooks below, as ``models/foraging/env.py`` uses them):
 - **Termination**: when the model's :meth:`~seqq.toolkit.model.LearningModel.trial_done` says
   the task is done; **truncation** after ``max_trial_steps`` steps. Either ends the episode for
   every agent.
+- **State** (:meth:`~ModelParallelEnv.state`, for a centralised critic such as MAPPO's or
+  QMIX's mixer): every agent's last observation side by side, agent after agent, in
+  ``state_space``, ``Box(0, 1, (n_agents * n_state_bits,), int8)``. Reading it changes
+  nothing: the episode goes on as it would without.
 - The spaces are built once: the same objects on every call. Every model parameter passes
   through, with the model's own validation and one-line errors.
 
@@ -25,9 +29,11 @@ A model's environment that needs more subclasses :class:`ModelParallelEnv` and o
 hooks: :attr:`~ModelParallelEnv.AGENT_NAME`, :attr:`~ModelParallelEnv.OPTIONS` (the
 environment's own parameters, checked like the model's), :attr:`~ModelParallelEnv.RENDER_MODES`
 and :meth:`~ModelParallelEnv.draw`, :meth:`~ModelParallelEnv.make_observation_space`,
-:meth:`~ModelParallelEnv.observe` (every agent's observation, one row each) and
+:meth:`~ModelParallelEnv.observe` (every agent's observation, one row each),
 :meth:`~ModelParallelEnv.play` (one step with the actions injected: the rewards and the next
-observations). ``models/pursuit/env.py`` does, to run on the compiled engine.
+observations), and :meth:`~ModelParallelEnv.make_state_space` with
+:meth:`~ModelParallelEnv.global_state` (a state of the task's own). ``models/pursuit/env.py``
+does, to run on the compiled engine and to give the robots' places as the state.
 
 A model's module gives the PettingZoo constructors with :func:`constructors`:
 ``parallel_env(**params)`` and ``env(**params)`` (the AEC form, through PettingZoo's own
@@ -142,9 +148,12 @@ class ModelParallelEnv(ParallelEnv):
         self._observation_space = self.make_observation_space(probe)
         self._action_space = spaces.Discrete(probe.knowledge.rules.n_actions)
         self._n_actions = probe.knowledge.rules.n_actions
+        #: The space of :meth:`state` (PettingZoo's attribute), built once.
+        self.state_space = self.make_state_space(probe)
         release_model(probe)
         self.model: LearningModel | None = None
         self.agents: list[str] = []
+        self._observations: np.ndarray | None = None
 
     # -- the hooks -------------------------------------------------------------------------
     def make_observation_space(self, model: LearningModel) -> spaces.Space:
@@ -186,11 +195,47 @@ class ModelParallelEnv(ParallelEnv):
         model.trial_step += 1
         return self.observe(model), rewards
 
+    def make_state_space(self, model: LearningModel) -> spaces.Space:
+        """The space of :meth:`state`, built once (``model``: a probe, as just built).
+
+        By default every agent's observation bits side by side:
+        ``Box(0, 1, (n_agents * n_bits,), int8)``. A subclass whose :meth:`global_state`
+        gives a state of its own returns that state's space.
+        """
+        return spaces.Box(0, 1, (len(self.possible_agents) * self._width,), np.int8)
+
+    def global_state(self, model: LearningModel) -> np.ndarray | None:
+        """The task's own global state now, in :meth:`make_state_space`'s space; or None.
+
+        None (the default): :meth:`state` gives the agents' last observations side by side.
+        It must change nothing (no sensing that records targets, no random numbers), so that
+        an episode is the same whether or not a trainer reads the state.
+        """
+        return None
+
     def draw(self, model: LearningModel) -> np.ndarray:
         """The picture of ``render_mode="rgb_array"``: an ``(H, W, 3)`` uint8 array."""
         raise NotImplementedError(f"{type(self).__name__} draws nothing")
 
     # -- PettingZoo's API ------------------------------------------------------------------
+    def state(self) -> np.ndarray:
+        """The global state of the current step, for a centralised critic (a new array).
+
+        :meth:`global_state`, or by default every agent's last observation (those ``reset``
+        or ``step`` returned), agent after agent, as one row. After the episode's end, the
+        state of its last step.
+
+        Raises:
+            RuntimeError: Before :meth:`reset`, or after :meth:`close`.
+        """
+        model = self.model
+        if model is None or self._observations is None:
+            raise RuntimeError("state() before reset(), or after close()")
+        own = self.global_state(model)
+        if own is not None:
+            return own
+        return self._observations.reshape(-1).copy()
+
     def observation_space(self, agent: str) -> spaces.Space:
         """The observation space, the same object on every call."""
         return self._observation_space
@@ -218,7 +263,8 @@ class ModelParallelEnv(ParallelEnv):
                 release_model(model)  # Mesa 3.3 would keep every episode's model (seqq.lifetime)
             self.model = model = self.model_cls(**self.params, n_trials=1, seed=seed)
         self.agents = names = list(self.possible_agents)
-        return dict(zip(names, self.observe(model), strict=True)), {a: {} for a in names}
+        self._observations = observations = self.observe(model)
+        return dict(zip(names, observations, strict=True)), {a: {} for a in names}
 
     def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
         """Every live agent performs its action, in index order; one model step passes.
@@ -254,6 +300,7 @@ class ModelParallelEnv(ParallelEnv):
             _bad_action(names, values, n_actions)
         count_steps(model, 1)  # first, as Mesa's Model.step counts it
         observations, rewards = self.play(model, given)
+        self._observations = observations
         done = bool(model.trial_done())
         truncated = not done and model.trial_step >= model.max_trial_steps
         result = (
@@ -278,6 +325,7 @@ class ModelParallelEnv(ParallelEnv):
         if self.model is not None:
             release_model(self.model)
         self.model = None
+        self._observations = None
 
 
 #: The types of an action that :func:`_integer_actions` takes without looking further.

@@ -113,3 +113,32 @@ def test_the_readmes_python_runs_as_written() -> None:
         exec(compile(block, "models/foraging/Readme.md", "exec"), space)
     assert not space["env"].agents  # the episode ran to its end
     assert len(space["model"].trials_frame()) == 20
+
+
+@pytest.mark.parametrize("obs_space", ["box", "multibinary"])
+def test_the_default_state_is_every_agents_last_observation_side_by_side(obs_space) -> None:
+    e = parallel_env(n_robots=5, max_trial_steps=40, obs_space=obs_space)
+    assert e.state_space == spaces.Box(0, 1, (5 * 9,), np.int8)
+    observations, _ = e.reset(seed=2)
+    rng = np.random.default_rng(2)
+    while True:
+        state = e.state()
+        assert state.dtype == np.int8 and e.state_space.contains(state)
+        assert np.array_equal(state, np.concatenate([observations[a] for a in e.possible_agents]))
+        state[:] = 1  # a copy: the next state does not see this
+        if not e.agents:
+            break
+        actions = {a: int(rng.integers(8)) for a in e.agents}
+        observations, *_ = e.step(actions)
+    unread = parallel_env(n_robots=5, max_trial_steps=40, obs_space=obs_space)
+    unread.reset(seed=2)
+    rng = np.random.default_rng(2)
+    while unread.agents:  # the same episode without reading the state
+        last, *_ = unread.step({a: int(rng.integers(8)) for a in unread.agents})
+    assert all(np.array_equal(last[a], observations[a]) for a in e.possible_agents)
+
+
+def test_the_state_passes_pettingzoos_state_test() -> None:
+    from pettingzoo.test import state_test
+
+    state_test(env(max_trial_steps=60), parallel_env(max_trial_steps=60), num_cycles=40)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import importlib.util
+import math
 import pickle
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -322,6 +324,7 @@ def test_the_docs_python_runs_as_written(capsys: pytest.CaptureFixture) -> None:
             ran += 1
     out = capsys.readouterr().out
     assert "predator_0" in out and "Box(0, 1, (8,), int8)" in out
+    assert "state (100,) float32" in out
     assert "(5120, 8) int8 (5120,)" in out and "episodes ended" in out
     assert out.count("trained on") == ran - 3 - (importlib.util.find_spec("tianshou") is not None)
     if importlib.util.find_spec("tianshou") is not None:
@@ -341,3 +344,67 @@ def test_the_benchmark_runs_in_its_quick_mode() -> None:
     assert all(r["us"] > 0 for r in results.values())
     table = env_bench.report(results)
     assert "x" in table and "1 -> 2 threads" in table
+
+
+def episode_with_states(seed: int, **params) -> tuple[list, list]:
+    """:func:`episode`, reading ``state()`` after the reset and after every step."""
+    e = parallel_env(**params)
+    observations, _ = e.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    record = [np.stack(list(observations.values()))]
+    states = [e.state()]
+    while e.agents:
+        observations, rewards, terminations, truncations, _ = e.step(random_actions(e, rng))
+        states.append(e.state())
+        record += [
+            np.stack(list(observations.values())),
+            np.array(list(rewards.values())),
+            (list(terminations.values()), list(truncations.values())),
+        ]
+    return record, states
+
+
+@pytest.mark.parametrize("params", PARAMETER_SETS[:5], ids=IDS[:5])
+def test_the_state_is_where_the_robots_are_and_reading_it_changes_nothing(params) -> None:
+    params = {**params, "max_trial_steps": min(params.get("max_trial_steps", 500), 120)}
+    fast, fast_states = episode_with_states(5, engine="fast", **params)
+    mesa, mesa_states = episode_with_states(5, engine="mesa", **params)
+    assert same(fast, episode(5, engine="fast", **params))  # the same episode as unread
+    assert same(fast, mesa) and same(fast_states, mesa_states)
+    e = parallel_env(**params)
+    e.reset(seed=5)
+    for _ in range(7):
+        e.step(random_actions(e, np.random.default_rng(1)))
+    state, m = e.state(), e.model
+    assert e.state_space.contains(state) and state.dtype == np.float32
+    n = m.n_predators + m.n_preys
+    ego = m.params["frame"] == "egocentric"
+    assert state.shape == ((4 if ego else 2) * n + m.n_preys,)
+    where = np.array([[r.pos[0] / m.params["width"], r.pos[1] / m.params["height"]]
+                      for r in (*m.predators, *m.preys)])  # fmt: skip
+    np.testing.assert_allclose(state[: 2 * n], where.ravel(), rtol=1e-6)
+    if ego:
+        heading = np.arctan2(state[2 * n + 1 : 4 * n : 2], state[2 * n : 4 * n : 2])
+        want = [math.remainder(r.heading, 2 * math.pi) for r in (*m.predators, *m.preys)]
+        np.testing.assert_allclose(heading, want, atol=1e-5)
+    assert state[-m.n_preys :].tolist() == [float(p.surrounded) for p in m.preys]
+    assert len({s.tobytes() for s in fast_states}) > 1  # it follows the episode
+
+
+def test_the_state_passes_pettingzoos_state_test() -> None:
+    from pettingzoo.test import state_test
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no warning either
+        state_test(env(max_trial_steps=100), parallel_env(max_trial_steps=100), num_cycles=50)
+
+
+def test_the_state_before_reset_or_after_close_is_one_line() -> None:
+    e = parallel_env()
+    with pytest.raises(RuntimeError, match=r"^state\(\) before reset\(\), or after close\(\)$"):
+        e.state()
+    e.reset(seed=1)
+    assert e.state().shape == e.state_space.shape
+    e.close()
+    with pytest.raises(RuntimeError, match=r"^state\(\) before reset\(\)"):
+        e.state()
