@@ -15,6 +15,7 @@ from gymnasium import spaces
 
 from models.pursuit.agents import Predator
 from models.pursuit.model import PursuitModel
+from seqq import fpmath
 from seqq.params import Param
 from seqq.sensing import sector_of
 from seqq.toolkit.env import OPTIONS as ENV_OPTIONS
@@ -123,9 +124,9 @@ class PursuitParallelEnv(ModelParallelEnv):
         """
         width, height = model.params["width"], model.params["height"]
         parts = [(model.space.agent_positions / (width, height)).ravel()]
-        if model.egocentric:
-            headings = np.array([r.heading for r in (*model.predators, *model.preys)])
-            parts.append(np.column_stack((np.cos(headings), np.sin(headings))).ravel())
+        if model.egocentric:  # seqq.fpmath's: the same bits on every CPU
+            turns = [fpmath.sincos(r.heading) for r in (*model.predators, *model.preys)]
+            parts.append(np.array([(c, s) for s, c in turns]).ravel())
         parts.append(1.0 - np.asarray(model.free_prey, dtype=float))
         return np.concatenate(parts).astype(np.float32)
 

@@ -124,6 +124,17 @@ class PursuitVectorEnv(ModelVectorEnv):
             self._final,
         )
 
+    def states_of_copies(self) -> np.ndarray:
+        """Every copy's state (``PursuitParallelEnv.global_state``) from the copies' arrays."""
+        out = np.empty((self.num_envs, *self.state_space.shape), dtype=np.float32)
+        model_params = self._template["float_params"]
+        vector_kernel.states(
+            self._state["pos"], self._state["robot_floats"], self._state["free"],
+            float(model_params[kernel.F_WIDTH]), float(model_params[kernel.F_HEIGHT]),
+            bool(self._template["int_params"][kernel.I_EGO]), out,
+        )  # fmt: skip
+        return out
+
     def _call(self, play: bool, actions: np.ndarray) -> None:
         step = vector_kernel.vector_step
         before_first_call(step, "step of the vector environment")

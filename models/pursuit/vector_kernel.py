@@ -41,9 +41,10 @@ from models.pursuit.kernel import (
     World,
     _by_ref,
     _deref,
+    _sincos,
 )  # fmt: skip
 
-__all__ = ["next_double", "vector_step"]
+__all__ = ["next_double", "states", "vector_step"]
 
 #: PCG64's multiplier (numpy's ``PCG_DEFAULT_MULTIPLIER_128``), high and low 64 bits.
 PCG_MULTIPLIER = (2549297995355413924 << 64) | 4865540595714422341
@@ -251,3 +252,29 @@ def vector_step(
             )  # fmt: skip
         else:
             status[c] = OK if new_episode(world, rng[c], obs[c], with_target) else UNPLACED
+
+
+@_jit
+def states(pos, robot_floats, free, width, height, egocentric, out):
+    """Every copy's ``PursuitParallelEnv.global_state``, row ``c`` of ``out`` for copy ``c``.
+
+    The same floats: ``x / width`` and ``y / height`` of every robot, then (``egocentric``)
+    the cosine and sine of its heading (:mod:`seqq.fpmath`'s, compiled), then 1.0 for each
+    surrounded prey; each rounded once to float32.
+    """
+    n = pos.shape[1]
+    for c in range(pos.shape[0]):
+        k = 0
+        for i in range(n):
+            out[c, k] = pos[c, i, 0] / width
+            out[c, k + 1] = pos[c, i, 1] / height
+            k += 2
+        if egocentric:
+            for i in range(n):
+                s, co = _sincos(robot_floats[c, i, R_HEADING])
+                out[c, k] = co
+                out[c, k + 1] = s
+                k += 2
+        for p in range(free.shape[1]):
+            out[c, k] = 0.0 if free[c, p] else 1.0
+            k += 1

@@ -105,6 +105,7 @@ class ModelVectorEnv:
         num_rows: ``num_envs * n_agents``.
         observation_space: One row's observation space (the copies' agents share it).
         action_space: One row's action space, ``Discrete(n_actions)``.
+        state_space: One copy's space of :meth:`states` (its environment's ``state_space``).
     """
 
     def __init__(self, num_envs: int, make_env: Callable[[], ModelParallelEnv]) -> None:
@@ -121,6 +122,7 @@ class ModelVectorEnv:
         self.observation_space = env.observation_space(agent)
         self.action_space = env.action_space(agent)
         self.n_actions = int(self.action_space.n)
+        self.state_space = env.state_space
         self.metadata = dict(env.metadata)
         self.render_mode = None  # the copies are not drawn
         self._started = False
@@ -167,7 +169,27 @@ class ModelVectorEnv:
             final,
         )
 
+    def states_of_copies(self) -> np.ndarray:
+        """Every copy's ``state()``, one row per copy."""
+        return np.stack([env.state() for env in self.envs])
+
     # -- the interface -----------------------------------------------------------------------
+    def states(self) -> np.ndarray:
+        """Each copy's global state now, ``(num_envs, *state_space.shape)``, for a critic.
+
+        Row ``c`` is copy ``c``'s environment's ``state()``: after a step in which a copy's
+        episode ended, the state of its next episode's start, as its observations are.
+
+        Raises:
+            RuntimeError: Before :meth:`reset`, or after :meth:`close` without one.
+        """
+        if not self._started:
+            raise RuntimeError(
+                "states() after close(), before a reset()" if self._closed
+                else "states() before reset()"
+            )  # fmt: skip
+        return self.states_of_copies()
+
     def reset(
         self, seed: int | Sequence[int] | None = None, options: dict | None = None
     ) -> tuple[np.ndarray, list]:

@@ -142,3 +142,16 @@ def test_the_state_passes_pettingzoos_state_test() -> None:
     from pettingzoo.test import state_test
 
     state_test(env(max_trial_steps=60), parallel_env(max_trial_steps=60), num_cycles=40)
+
+
+def test_the_vector_environments_states_are_its_copies_states() -> None:
+    from models.foraging.env import vector_env
+
+    venv = vector_env(2, n_robots=3, max_trial_steps=5)
+    assert venv.state_space == spaces.Box(0, 1, (3 * 9,), np.int8)
+    observations, _ = venv.reset(seed=4)
+    assert np.array_equal(venv.states(), observations.reshape(2, -1))
+    rng = np.random.default_rng(4)
+    for _ in range(7):  # past the end of the first episodes: the next ones' states
+        observations, *_ = venv.step(rng.integers(8, size=venv.num_rows))
+        assert np.array_equal(venv.states(), observations.reshape(2, -1))

@@ -36,12 +36,12 @@ def run(venv, seed, steps: int, actions_seed: int = 0) -> list:
     """Everything ``venv`` returns over ``steps`` steps of random actions."""
     rng = np.random.default_rng(actions_seed)
     observations, _ = venv.reset(seed=seed)
-    record = [observations]
+    record = [observations, venv.states()]
     for _ in range(steps):
         actions = rng.integers(venv.n_actions, size=venv.num_rows)
         observations, rewards, terminations, truncations, infos = venv.step(actions)
         final = [(row, info["terminal_observation"]) for row, info in enumerate(infos) if info]
-        record += [observations, rewards, terminations, truncations, final]
+        record += [observations, rewards, terminations, truncations, final, venv.states()]
     return record
 
 
@@ -64,7 +64,7 @@ def test_every_copy_is_parallel_envs_episode_bit_for_bit(params: dict) -> None:
     b = run(python, 40, steps=70)
     assert same(a, b)
     ends = sum(
-        np.count_nonzero(t) + np.count_nonzero(u) for t, u in zip(a[3::5], a[4::5], strict=True)
+        np.count_nonzero(t) + np.count_nonzero(u) for t, u in zip(a[4::6], a[5::6], strict=True)
     )
     assert ends >= 3 * compiled.n_agents  # every copy was reset at least once on the way
     assert not same(a, run(compiled, 41, steps=70))  # the seed matters
@@ -155,10 +155,11 @@ def test_bad_input_is_one_line_before_any_step() -> None:
         venv.reset(seed=-1)
     # nothing was stepped: the episode goes on as a fresh one
     rng = np.random.default_rng(0)
-    record = [fresh[0]]
+    record = [fresh[0], venv.states()]
     for _ in range(12):
         out = venv.step(rng.integers(8, size=6))
-        record += [*out[:4], [(r, i["terminal_observation"]) for r, i in enumerate(out[4]) if i]]
+        final = [(r, i["terminal_observation"]) for r, i in enumerate(out[4]) if i]
+        record += [*out[:4], final, venv.states()]
     assert same(fresh, record)
 
 
@@ -202,3 +203,19 @@ def test_a_row_per_copy_steps_as_the_flat_rows_and_close_needs_a_reset(compiled:
     with pytest.raises(RuntimeError, match=r"^step\(\) after close\(\), before a reset\(\)$"):
         flat.step(actions[0].ravel())
     assert same(run(flat, 4, steps=9), run(make(), 4, steps=9))  # a reset starts it afresh
+
+
+def test_states_are_each_copys_state_and_need_a_reset() -> None:
+    venv = vector_env(3, frame="world", max_trial_steps=10)
+    with pytest.raises(RuntimeError, match=r"^states\(\) before reset\(\)$"):
+        venv.states()
+    venv.reset(seed=5)
+    states = venv.states()
+    assert states.shape == (3, *venv.state_space.shape) == (3, 2 * 24 + 4)
+    assert states.dtype == np.float32 and all(venv.state_space.contains(s) for s in states)
+    penv = parallel_env(frame="world", max_trial_steps=10)
+    penv.reset(seed=6)
+    assert np.array_equal(states[1], penv.state())
+    venv.close()
+    with pytest.raises(RuntimeError, match=r"^states\(\) after close\(\), before a reset\(\)$"):
+        venv.states()
