@@ -16,4 +16,16 @@ line) and in ``models/``. :mod:`seqq.batch` and :mod:`seqq.sweepfile`, the sweep
 place, still give them for one release, with a ``DeprecationWarning``.
 """
 
+import warnings
+
 __version__ = "0.1.0"
+
+# Mesa 3.3.1's ComponentsView trips Solara's rules-of-hooks check when mesa.visualization is
+# imported (Mesa's code; gone in Mesa 3.4): that one warning only (seqq.mesa_compat says more).
+warnings.filterwarnings(
+    "ignore",
+    message=r".*mesa[/\\]visualization[/\\]solara_viz\.py:\d+: ComponentsView: "
+    r"`use_state` found despite early return",
+    category=UserWarning,
+    module=r"solara\.validate_hooks",
+)

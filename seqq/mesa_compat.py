@@ -20,6 +20,12 @@ checks each on the Mesa it runs on (``make test`` runs it on both). ``docs/mesa.
   next scheduled step right.
 - ``DataCollector.model_vars`` (undocumented): the columns that seqq extends in bulk.
 
+One warning of Mesa 3.3.1's own is hidden, by ``seqq/__init__.py`` (which runs before an
+app's ``mesa.visualization`` import): Solara's rules-of-hooks check warns about Mesa's
+``ComponentsView`` (a hook after an early return, in Mesa's code, gone in Mesa 3.4). A seqq
+user can do nothing about it, and it printed at every start of an app; any other warning of
+that check still shows.
+
 This module imports Mesa.
 """
 

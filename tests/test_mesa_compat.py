@@ -159,3 +159,38 @@ def test_a_mesa_scenario_sets_the_parameters_and_the_seed() -> None:
         PursuitModel(scenario=Scenario(n_predators=6), n_predators=5)
     with pytest.raises(TypeError, match="unknown parameter 'colour'"):
         PursuitModel(scenario=Scenario(colour="red"))
+
+
+@pytest.mark.parametrize("app", ["models.pursuit.app", "models.foraging.app"])
+def test_importing_an_app_prints_no_warning_of_mesas_own_hooks(app: str) -> None:
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-W", "default", "-c", f"import {app}"],
+        capture_output=True, text=True, timeout=300, check=True,
+    )  # fmt: skip
+    assert "use_state" not in done.stderr and "rules-of-hooks" not in done.stderr
+
+
+def test_the_hidden_hook_warning_is_mesas_alone() -> None:
+    import warnings
+
+    import seqq
+
+    text = "{}: ComponentsView: `use_state` found despite early return on line 376"
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("default")
+        import importlib
+
+        importlib.reload(seqq)  # the filter again, inside this catch_warnings
+        for where, name in (
+            ("/x/mesa/visualization/solara_viz.py:399", "ComponentsView"),
+            ("/x/mymodel/app.py:12", "ComponentsView"),
+            ("/x/mesa/visualization/solara_viz.py:399", "SomethingElse"),
+        ):
+            warnings.warn_explicit(
+                text.format(where).replace("ComponentsView", name), UserWarning,
+                "validate_hooks.py", 126, module="solara.validate_hooks",
+            )  # fmt: skip
+    assert len(seen) == 2  # the user's own components and Mesa's others still warn
