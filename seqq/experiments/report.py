@@ -256,6 +256,10 @@ def read_sweep(
     folder = Path(folder)
     results = load_results(folder)
     trials = results.trials
+    definition = results.sweep.get("definition", {})
+    if "algorithm" not in trials.columns:  # a sweep that left it at the model's default
+        blank = Sweep(folder.name, results, trials, results.runs, definition, {}, pd.DataFrame())
+        trials = trials.assign(algorithm=blank.parameter("algorithm"))
     group = trials.groupby("run_id")
     columns = {
         "algorithm": group["algorithm"].first(),
@@ -270,7 +274,6 @@ def read_sweep(
         if name in trials.columns:
             columns[f"{name}_mean"] = group[name].mean()
     per_run = pd.DataFrame(columns).reset_index()
-    definition = results.sweep.get("definition", {})
     versions = results.sweep.get("versions", {})
     sweep = Sweep(folder.name, results, trials, results.runs, definition, versions, per_run)
     names = [n for n in curves if {"Trial", n} <= set(sweep.step_columns)]

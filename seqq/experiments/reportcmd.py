@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from seqq.experiments.batch import MissingExtraError
 from seqq.experiments.experiment import experiment_names, load_experiment
 from seqq.experiments.report import build_report
-from seqq.experiments.sweep_report import build_sweep_report
+from seqq.experiments.sweep_report import build_sweep_report, cut_runs_note
 from seqq.experiments.usage import Parser, UsageError
 
 __all__ = ["report_command"]
@@ -34,6 +35,11 @@ def report_command(argv: list[str]) -> int:
         experiment = None if args.experiment is None else load_experiment(args.experiment)
     except ValueError as exc:
         raise UsageError(f"--{exc}") from None
+    if not args.folder.is_dir():
+        raise UsageError(
+            f"folder: no such folder: {str(args.folder)!r} (a folder written by seqq reproduce "
+            "or seqq sweep)"
+        )
     try:
         if (args.folder / "sweep.json").is_file():
             path = build_sweep_report(args.folder, experiment)
@@ -42,4 +48,7 @@ def report_command(argv: list[str]) -> int:
     except (FileNotFoundError, ValueError, MissingExtraError) as exc:
         raise UsageError(str(exc)) from None
     print(f"wrote {path} and {path.with_suffix('.html')}")
+    note = cut_runs_note(path.parent) if (args.folder / "sweep.json").is_file() else None
+    if note:
+        print(f"seqq report: warning: {note}", file=sys.stderr)
     return 0

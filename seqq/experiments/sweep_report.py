@@ -28,7 +28,7 @@ from typing import Any
 
 import pandas as pd
 
-from seqq.experiments.batch.results import read_sweep_file, system_allocator
+from seqq.experiments.batch.results import load_results, read_sweep_file, system_allocator
 from seqq.experiments.experiment import Experiment, experiment_of_model
 from seqq.experiments.figures import (
     declared_reporters,
@@ -46,7 +46,7 @@ from seqq.experiments.report import (
     verdicts,
 )
 
-__all__ = ["build_sweep_report"]
+__all__ = ["build_sweep_report", "cut_runs_note"]
 
 _EXECUTION_COLUMNS = [
     "algorithm", "replicates", "median", "q1", "q3", "mean", "completion",
@@ -126,6 +126,9 @@ def _markdown(
             "own runs; the figures pool the settings.",
             "",
         ]
+    note = _cut_note(sweep.runs, sweep.definition)
+    if note:
+        lines += [f"**Warning: {note}**", ""]
     lines += [
         "Execution time is the number of steps of a trial; a trial that hits the step limit "
         "counts at the limit (censored), so its mean is a lower bound: completion is shown "
@@ -144,6 +147,32 @@ def _markdown(
     versions = ", ".join(f"{k} {v}" for k, v in sorted(sweep.versions.items()))
     lines += ["", f"Built from the sweep's data by `seqq report`. Versions: {versions}.", ""]
     return "\n".join(lines)
+
+
+def _cut_note(runs: pd.DataFrame, definition: dict[str, Any]) -> str | None:
+    """What to say of the runs that ``max_steps`` stopped with trials still to run, or None."""
+    if "running" not in runs.columns or not len(runs):
+        return None
+    ok = runs[runs["status"] == "ok"]
+    cut = ok[ok["running"].astype("boolean").fillna(False).astype(bool)]
+    if cut.empty:
+        return None
+    by = ""
+    if "algorithm" in cut.columns:
+        counts = cut["algorithm"].value_counts().sort_index()
+        by = " (" + ", ".join(f"{name}: {n}" for name, n in counts.items()) + ")"
+    return (
+        f"{len(cut)} of the {len(ok)} runs{by} stopped at max_steps "
+        f"({definition.get('max_steps')}) with trials still to run, so each algorithm's "
+        "figures count only the trials its runs finished, fewer for the slower one: raise "
+        "max_steps and run the sweep again"
+    )
+
+
+def cut_runs_note(folder: str | Path) -> str | None:
+    """The warning about the runs of a sweep folder that ``max_steps`` cut short, or None."""
+    results = load_results(folder)
+    return _cut_note(results.runs, results.sweep.get("definition", {}))
 
 
 def build_sweep_report(folder: str | Path, experiment: Experiment | None = None) -> Path:
@@ -171,9 +200,15 @@ def _build_sweep_report(folder: Path, experiment: Experiment | None) -> Path:
     comparisons = experiment.comparisons if experiment else ABLATION
     curves = experiment.curves if experiment else ()
     trial_means = experiment.trial_means if experiment else ()
+    runs = load_results(folder).runs
+    if not len(runs) or not (runs["status"] == "ok").any():
+        raise ValueError(f"the sweep in {folder} has no finished run yet")
     sweep = read_sweep(folder, curves=curves, trial_means=trial_means)
     if sweep.per_run.empty:
-        raise ValueError(f"the sweep in {folder} has no finished run yet")
+        raise ValueError(
+            f"the sweep in {folder} has finished runs, but none of them finished a trial: "
+            f"max_steps ({sweep.definition.get('max_steps')}) stopped them first; raise it"
+        )
     if baseline not in sweep.algorithms():
         raise ValueError(
             f"the sweep in {folder} must include algorithm {baseline!r}, the baseline; "

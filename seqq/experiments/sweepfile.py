@@ -417,13 +417,14 @@ def sweep_command(args: argparse.Namespace) -> int:
             summary = spec.run(
                 out, executor=executor, number_processes=processes, display_progress=bar
             )
-            if not bar and not args.no_progress:
+            printed = not bar and not args.no_progress
+            if printed:
                 print(summary, flush=True)
     except SweepAbortedError as exc:
         return _fail(exc, 1)
     except (ValueError, TypeError, OSError, MissingExtraError, UsageError) as exc:
         return _fail(exc, 2)
-    if summary.failed and args.no_progress:
+    if (summary.failed or summary.cut) and not printed:  # what the user must know, still
         print(f"seqq {summary}", file=sys.stderr)  # the summary starts "sweep: "
     return 1 if summary.failed else 0
 

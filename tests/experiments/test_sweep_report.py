@@ -135,3 +135,55 @@ def test_a_pursuit_sweep_reports_its_own_reporters(tmp_path: Path) -> None:
     md = (out / "report.md").read_text()
     assert "figures/fig_reporters.png" in md
     assert (out / "figures" / "fig_reporters.png").stat().st_size > 10_000
+
+
+def test_runs_cut_by_max_steps_are_said_in_the_sweep_summary_and_the_report(
+    tmp_path: Path, capsys
+) -> None:
+    spec = tmp_path / "cut.toml"
+    # 3 trials of up to 100 steps do not fit in 120 steps: every run is cut
+    spec.write_text(SWEEP.format(algorithms='"conventional", "shared_kb"').replace("301", "120"))
+    out = tmp_path / "cut"
+    assert main(["sweep", str(spec), "--out", str(out), "--processes", "1", "--no-progress"]) == 0
+    said = capsys.readouterr().err  # with --no-progress, only when something is wrong
+    assert "6 runs, 6 ok" in said
+    assert "warning: 6 of the runs stopped at max_steps (120) with trials still to run" in said
+    assert main(["report", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "seqq report: warning: 6 of the 6 runs (conventional: 3, shared_kb: 3) stopped" in err
+    md = (out / "report.md").read_text()
+    assert "**Warning: 6 of the 6 runs (conventional: 3, shared_kb: 3) stopped at max_steps" in md
+
+
+def test_a_full_sweep_gives_no_cut_warning(report: Path, capsys) -> None:
+    assert "Warning" not in (report / "report.md").read_text()
+    assert main(["report", str(report)]) == 0
+    assert "warning" not in capsys.readouterr().err
+
+
+def test_a_sweep_that_leaves_the_algorithm_at_its_default_is_one_line(
+    tmp_path: Path, capsys
+) -> None:
+    spec = tmp_path / "alpha.toml"
+    spec.write_text(SWEEP.replace("algorithm = [{algorithms}]", "alpha = [0.1, 0.5]"))
+    out = tmp_path / "alpha"
+    assert main(["sweep", str(spec), "--out", str(out), "--processes", "1", "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["report", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "must include algorithm 'conventional', the baseline" in err
+
+
+def test_a_missing_folder_or_one_without_a_finished_trial_is_one_line(
+    tmp_path: Path, capsys
+) -> None:
+    assert main(["report", str(tmp_path / "nowhere")]) == 2
+    assert "no such folder: " in capsys.readouterr().err
+    spec = tmp_path / "short.toml"
+    spec.write_text(SWEEP.format(algorithms='"conventional"').replace("301", "50"))
+    out = tmp_path / "short"
+    assert main(["sweep", str(spec), "--out", str(out), "--processes", "1", "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["report", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "has finished runs, but none of them finished a trial: max_steps (50)" in err

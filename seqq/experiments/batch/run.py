@@ -224,6 +224,9 @@ class SweepSummary:
         out: The sweep folder.
         first_failure: The first failed run of this call, ``"<run_id>: <Error>: <message>"``
             in one line, or None.
+        cut: Runs of this call that ``max_steps`` stopped while their model still ran
+            (trials still to run): their results count only the trials they finished.
+        max_steps: The sweep's ``max_steps``.
     """
 
     total: int
@@ -233,6 +236,8 @@ class SweepSummary:
     elapsed: float
     out: Path
     first_failure: str | None = None
+    cut: int = 0
+    max_steps: int | None = None
 
     @property
     def not_run(self) -> int:
@@ -247,6 +252,11 @@ class SweepSummary:
         if self.not_run:
             text += f", {self.not_run} not run"
         text += f", {self.elapsed:.1f} s -> {self.out}"
+        if self.cut:
+            text += (
+                f"; warning: {self.cut} of the runs stopped at max_steps ({self.max_steps}) "
+                "with trials still to run: raise max_steps"
+            )
         if self.failed:
             text += f"; failures listed in {self.out / RUNS}"
         if self.first_failure:
@@ -281,11 +291,13 @@ _FAILURE_CHARS = 300
 class _Progress:
     """Counts and the progress bar; the driver keeps nothing else about the runs."""
 
-    def __init__(self, out: Path, total: int, skipped: int, display: bool) -> None:
+    def __init__(
+        self, out: Path, total: int, skipped: int, display: bool, max_steps: int | None = None
+    ) -> None:
         from tqdm.auto import tqdm
 
-        self.out, self.total, self.skipped = out, total, skipped
-        self.ok = self.failed = 0
+        self.out, self.total, self.skipped, self.max_steps = out, total, skipped, max_steps
+        self.ok = self.failed = self.cut = 0
         self.first_failure: str | None = None
         self.t0 = time.perf_counter()
         self.bar = tqdm(
@@ -297,6 +309,7 @@ class _Progress:
         _store(self.out, outcome)
         if outcome.record["status"] == "ok":
             self.ok += 1
+            self.cut += bool(outcome.record.get("running"))
         else:
             self.failed += 1
             if self.first_failure is None:
@@ -318,6 +331,8 @@ class _Progress:
             elapsed=time.perf_counter() - self.t0,
             out=self.out,
             first_failure=self.first_failure,
+            cut=self.cut,
+            max_steps=self.max_steps,
         )
 
 
@@ -439,7 +454,7 @@ def run_sweep(
         for run in runs()
         if run.run_id not in finished
     )
-    progress = _Progress(out, total, skipped, display_progress)
+    progress = _Progress(out, total, skipped, display_progress, max_steps)
     try:
         _execute(tasks, total - skipped, executor, number_processes, progress.add)
     except _BrokenError as exc:
