@@ -4,7 +4,8 @@ The library holds the concepts of Song et al. (2014), each in its own module, in
 Python and numpy: sensing (:mod:`seqq.sensing`), the behaviours database
 (:mod:`seqq.knowledge`; its file format :mod:`seqq.knowledge_file`, warm starts
 :mod:`seqq.persist`), Q-learning (:mod:`seqq.learning`), expertise and weighted strategy
-sharing (:mod:`seqq.sharing`), the algorithms (:mod:`seqq.learners`), K's guidance
+sharing (:mod:`seqq.sharing`), the algorithms (:mod:`seqq.learners`; their state in arrays
+while a model steps, eqs. (3) and (11) compiled: :mod:`seqq.learner_store`), K's guidance
 (:mod:`seqq.guidance`), the continuous arena (:mod:`seqq.arena`, :mod:`seqq.surround`),
 portable floating point (:mod:`seqq.fpmath`) and the parameter table (:mod:`seqq.params`);
 two helpers for packages built on it: names imported on first use or moved (:mod:`seqq.lazy`) and

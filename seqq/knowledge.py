@@ -33,6 +33,7 @@ from seqq import knowledge_file
 
 if TYPE_CHECKING:
     from seqq.knowledge_file import FileContents, RunState, SavedKnowledge
+    from seqq.learner_store import Store
     from seqq.learners import TeamLearner
 
 __all__ = ["KnowledgeBase", "RulesRepository", "SharedKnowledge", "Target"]
@@ -141,12 +142,41 @@ class RulesRepository:
         self.max_rules = 2**self.n_sectors
         self.keys: list[int] = []
         self.index: dict[int, int] = {}
-        self.q: list[list[float]] = []
-        self.uses: list[int] = []
+        self._q: list[list[float]] = []
+        self._uses: list[int] = []
+        #: The learner's arrays while a model steps (:mod:`seqq.learner_store`), or None.
+        self._store: Store | None = None
         self.lookup(0)
 
     def __len__(self) -> int:
         return len(self.keys)
+
+    def _pulled(self) -> None:
+        store = self._store
+        if store is not None and store.ahead:
+            store.pull()
+
+    @property
+    def q(self) -> list[list[float]]:
+        """The team's action values, one list of N floats per rule (see the class)."""
+        self._pulled()
+        return self._q
+
+    @q.setter
+    def q(self, value: list[list[float]]) -> None:
+        self._pulled()
+        self._q = value
+
+    @property
+    def uses(self) -> list[int]:
+        """How many times each rule chose an action."""
+        self._pulled()
+        return self._uses
+
+    @uses.setter
+    def uses(self, value: list[int]) -> None:
+        self._pulled()
+        self._uses = value
 
     def lookup(self, key: int) -> int:
         """Steps (3.2)-(3.3): return the rule of state ``key``, appending it if it is new.
@@ -158,9 +188,20 @@ class RulesRepository:
             rule = len(self.keys)
             self.index[key] = rule
             self.keys.append(key)
-            self.q.append([0.0] * self.n_actions)
-            self.uses.append(0)
+            store = self._store
+            if store is not None and store.ahead:
+                store.add_rule(rule)
+            else:
+                self._q.append([0.0] * self.n_actions)
+                self._uses.append(0)
         return rule
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle the Python objects, up to date, without the learner's store."""
+        self._pulled()
+        state = self.__dict__.copy()
+        state["_store"] = None
+        return state
 
     def get(self, key: int) -> int | None:
         """The rule number of state ``key``, or None if no robot has met it yet."""

@@ -25,6 +25,11 @@ Four independent switches, held in :class:`LearnerSettings`, make up every algor
 
 :data:`ALGORITHMS` names the paper's two algorithms and the steps in between that the ablation
 compares. A new variant is one more entry there.
+
+:class:`TeamLearner` is the reference, in Python lists and dicts. A model's learner also
+holds its state in arrays while the model steps (:meth:`TeamLearner.use_store`,
+:mod:`seqq.learner_store`), where eqs. (3) and (11) run compiled with the same results; its
+attributes read and write as before.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from itertools import chain
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -42,6 +48,9 @@ from seqq.learning import epsilon_at, q_update, sample_action
 from seqq.sharing import expertise as expertise_values
 from seqq.sharing import team_weights, wss_mix
 
+if TYPE_CHECKING:
+    from seqq.learner_store import Store
+
 __all__ = [
     "ALGORITHMS",
     "DictTables",
@@ -51,6 +60,20 @@ __all__ = [
 ]
 
 TABLES = ("private", "shared", "team")
+
+
+def _pulled_attribute(name: str, doc: str) -> property:
+    """An attribute of the Python objects, brought up to date with the store when read."""
+
+    def get(self: TeamLearner) -> Any:
+        self._pulled()
+        return getattr(self, name)
+
+    def put(self: TeamLearner, value: Any) -> None:
+        self._pulled()
+        setattr(self, name, value)
+
+    return property(get, put, doc=doc)
 
 
 @dataclass(frozen=True)
@@ -138,31 +161,97 @@ class TeamLearner:
         self.n_actions = rules.n_actions
         self.own = settings.table in ("private", "team")
         self._private = settings.table == "private"
-        self.tables: list[dict[int, list[float]]] = [{} for _ in range(n)]
+        self._tables: list[dict[int, list[float]]] = [{} for _ in range(n)]
         self.omega = np.full(n, 1.0 / n) if n else np.zeros(0)
         self._omega = self.omega.tolist()
         self.reward_past = np.zeros(n)
-        self.reward_now = [0.0] * n
+        self._reward_now = [0.0] * n
         self.pos_past = np.zeros(n)
         self.neg_past = np.zeros(n)
-        self.pos_now = [0.0] * n
-        self.neg_now = [0.0] * n
-        self.epsilon = epsilon_at(
+        self._pos_now = [0.0] * n
+        self._neg_now = [0.0] * n
+        self._store: Store | None = None
+        self._epsilon = epsilon_at(
             1, settings.epsilon, settings.epsilon_decay, settings.epsilon_min
         )
+
+    # -- where the state is held ---------------------------------------------------------------
+    def use_store(self) -> Store | None:
+        """Hold the learning state in arrays while the model steps (:mod:`seqq.learner_store`).
+
+        The tables, R's values and the sums read and write as before; only faster. Nothing
+        changes when the dense tables would not fit (:meth:`~seqq.learner_store.Store.fits`).
+
+        Returns:
+            The store, or None when the state stays in the Python objects.
+        """
+        from seqq.learner_store import Store  # numba, only for a model that steps
+
+        if self._store is None and Store.fits(self):
+            self._store = self.rules._store = Store(self)
+        return self._store
+
+    def _pulled(self) -> None:
+        """Bring the Python objects up to date with the store, if it is ahead."""
+        store = self._store
+        if store is not None and store.ahead:
+            store.pull()
+
+    tables = _pulled_attribute(
+        "_tables",
+        "Each robot's own table, ``{rule: [Q(s, a) for a]}`` (empty under ``table='shared'``).",
+    )
+    reward_now = _pulled_attribute("_reward_now", "Each robot's reward sum in this trial.")
+    pos_now = _pulled_attribute("_pos_now", "Each robot's positive rewards in this trial.")
+    neg_now = _pulled_attribute("_neg_now", "Each robot's negative rewards (as > 0), this trial.")
+
+    @property
+    def epsilon(self) -> float:
+        """The exploration probability of the current trial."""
+        return self._epsilon
+
+    @epsilon.setter
+    def epsilon(self, value: float) -> None:
+        self._epsilon = value
+        store = self._store
+        if store is not None and store.ahead:
+            store.set_epsilon(value)
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle the Python objects (up to date), without the store; unpickling makes one."""
+        self._pulled()
+        state = self.__dict__.copy()
+        state["_store"] = None
+        state["_stored"] = self._store is not None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        stored = state.pop("_stored", False)
+        self.__dict__.update(state)
+        if stored:
+            self.use_store()
 
     # -- acting ------------------------------------------------------------------------------
     def values(self, i: int, rule: int) -> list[float]:
         """The action values robot ``i`` acts on in state ``rule``."""
+        self._pulled()
         if self._private:
-            row = self.tables[i].get(rule)
+            row = self._tables[i].get(rule)
             return row if row is not None else self.rules.q[0]
         return self.rules.q[rule]
 
     def choose(self, i: int, rule: int, u: float) -> int:
         """Step (3.4): robot ``i`` picks an action for ``rule`` with eq. (3), from ``u``."""
-        self.rules.uses[rule] += 1
-        return sample_action(self.values(i, rule), self.epsilon, u)
+        store = self._store
+        if store is not None:
+            if not store.ahead:
+                store.push()
+            action = store.choose(store.floats, store.ints, i, rule, u)
+            if action < 0:
+                store.outside(i, rule)
+            return action
+        self.rules._uses[rule] += 1
+        return sample_action(self.values(i, rule), self._epsilon, u)
 
     # -- learning ----------------------------------------------------------------------------
     def learn(self, i: int, rule: int, action: int, reward: float, next_rule: int) -> None:
@@ -171,21 +260,27 @@ class TeamLearner:
         ``R_0`` is never learned: nothing sensed means random search (eq. 5). Its values stay
         0, so a transition into ``S_0`` bootstraps on ``V*(S_0) = 0``.
         """
-        self.reward_now[i] += reward
+        store = self._store
+        if store is not None:
+            if not store.ahead:
+                store.push()
+            if store.learn(store.floats, store.ints, i, rule, action, reward, next_rule):
+                store.outside(i, rule, action, next_rule)
+            return
+        self._reward_now[i] += reward
         if reward > 0.0:
-            self.pos_now[i] += reward
+            self._pos_now[i] += reward
         elif reward < 0.0:
-            self.neg_now[i] -= reward
+            self._neg_now[i] -= reward
         if rule == 0:
             return
         s = self.settings
+        q = self.rules._q
         if not self.own:
-            row = self.rules.q[rule]
-            row[action] = q_update(
-                row[action], reward, max(self.rules.q[next_rule]), s.alpha, s.gamma
-            )
+            row = q[rule]
+            row[action] = q_update(row[action], reward, max(q[next_rule]), s.alpha, s.gamma)
             return
-        table = self.tables[i]
+        table = self._tables[i]
         row = table.get(rule)
         if row is None:
             row = table[rule] = [0.0] * self.n_actions
@@ -194,20 +289,32 @@ class TeamLearner:
         old = row[action]
         row[action] = new = q_update(old, reward, next_max, s.alpha, s.gamma)
         if s.table == "team":
-            self.rules.q[rule][action] += self._omega[i] * (new - old)
+            q[rule][action] += self._omega[i] * (new - old)
 
     # -- between trials ----------------------------------------------------------------------
     def expertise(self, trial: int) -> np.ndarray:
         """Eq. (12) for every robot during ``trial``."""
+        return self._expertise(trial, *self._sums())
+
+    def _sums(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The trial's reward sums ``(all, positive, negative)``, from wherever they are held."""
+        store = self._store
+        if store is not None and store.ahead:
+            return store.sums[:, 0].copy(), store.sums[:, 1].copy(), store.sums[:, 2].copy()
+        return np.asarray(self._reward_now), np.asarray(self._pos_now), np.asarray(self._neg_now)
+
+    def _expertise(
+        self, trial: int, now: np.ndarray, pos: np.ndarray, neg: np.ndarray
+    ) -> np.ndarray:
         return expertise_values(
             self.reward_past,
-            np.asarray(self.reward_now),
+            now,
             trial,
             self.settings.expertise,
             past_pos=self.pos_past,
             past_neg=self.neg_past,
-            current_pos=np.asarray(self.pos_now),
-            current_neg=np.asarray(self.neg_now),
+            current_pos=pos,
+            current_neg=neg,
         )
 
     def end_trial(self, trial: int, tables: DictTables | None = None) -> None:
@@ -216,24 +323,34 @@ class TeamLearner:
         Args:
             trial: The trial that ended.
             tables: Where the robots' own tables and the rules' values are read and written;
-                by default :attr:`tables` and R (:class:`DictTables`). ``engine="fast"``
-                passes its arrays (:class:`models.pursuit.fast.ArrayTables`).
+                by default :attr:`tables` and R (:class:`DictTables`), or the store's arrays
+                while it is ahead (:class:`~seqq.learner_store.StoreTables`).
+                ``engine="fast"`` passes its arrays (:class:`models.pursuit.fast.ArrayTables`).
         """
         s = self.settings
+        store = self._store if self._store is not None and self._store.ahead else None
+        now, pos, neg = self._sums()
         if self.own and self.n:
-            e = self.expertise(trial)
+            e = self._expertise(trial, now, pos, neg)
             mix = s.wss and trial % s.share_every == 0
             if s.table == "team":
                 self.omega = team_weights(e)
                 self._omega = self.omega.tolist()
+                if store is not None:
+                    store.omega[:] = self.omega
             if mix or s.table == "team":
-                self._share(e, mix, DictTables(self) if tables is None else tables)
-        self.reward_past += np.asarray(self.reward_now)
-        self.pos_past += np.asarray(self.pos_now)
-        self.neg_past += np.asarray(self.neg_now)
-        self.reward_now = [0.0] * self.n
-        self.pos_now = [0.0] * self.n
-        self.neg_now = [0.0] * self.n
+                if tables is None:
+                    tables = DictTables(self) if store is None else store.tables()
+                self._share(e, mix, tables)
+        self.reward_past += now
+        self.pos_past += pos
+        self.neg_past += neg
+        if store is not None:
+            store.sums[:] = 0.0
+        else:
+            self._reward_now = [0.0] * self.n
+            self._pos_now = [0.0] * self.n
+            self._neg_now = [0.0] * self.n
         self.epsilon = epsilon_at(trial + 1, s.epsilon, s.epsilon_decay, s.epsilon_min)
 
     def _share(self, e: np.ndarray, mix: bool, tables: DictTables) -> None:

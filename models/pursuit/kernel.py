@@ -43,7 +43,8 @@ from llvmlite import ir
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
-from seqq import fpmath, sensing
+from seqq import fpmath, learner_store, sensing
+from seqq.learner_store import sample_action
 
 __all__ = ["cpython_hypot", "run_steps"]
 
@@ -66,7 +67,8 @@ _SPLIT = 134217729.0  # 2 ** 27 + 1, Veltkamp's splitter
 def _drop_stale_cache() -> None:
     """Delete the compiled cache when this module, or a module it compiles in, changed since.
 
-    Those are :mod:`seqq.sensing` and :mod:`seqq.fpmath`; and the cache of
+    Those are :mod:`seqq.sensing`, :mod:`seqq.fpmath` and :mod:`seqq.learner_store` (whose
+    ``sample_action`` the kernel calls); and the cache of
     :mod:`models.pursuit.vector_kernel`, which compiles this module's functions into its own.
     numba checks only the source file of the function it caches. The kernel compiles the
     sensing primitives and the portable sine, cosine and arctangent into itself, so their
@@ -78,6 +80,7 @@ def _drop_stale_cache() -> None:
     theirs = Path(sensing.__file__).with_name("__pycache__")
     hasher = hashlib.sha256(Path(sensing.__file__).read_bytes())
     hasher.update(Path(fpmath.__file__).read_bytes())
+    hasher.update(Path(learner_store.__file__).read_bytes())  # its sample_action
     hasher.update(Path(__file__).read_bytes())
     digest = hasher.hexdigest()
     stamp = folder / "kernel.sensing.sha256"
@@ -1039,32 +1042,6 @@ def _row_max(row):
         if row[k] > best:
             best = row[k]
     return best
-
-
-@_jit
-def sample_action(q, epsilon, u):
-    """:func:`seqq.learning.sample_action`."""
-    n = q.size
-    if u < epsilon and epsilon / n > 0.0:
-        return min(int(u / epsilon * n), n - 1)
-    best = _row_max(q)
-    count = 0
-    first = -1
-    for k in range(n):
-        if q[k] == best:
-            if count == 0:
-                first = k
-            count += 1
-    if count == 1:
-        return first
-    v = (u - epsilon) / (1.0 - epsilon)
-    pick = min(int(v * count), count - 1)
-    for k in range(n):
-        if q[k] == best:
-            if pick == 0:
-                return k
-            pick -= 1
-    return first
 
 
 @_inline

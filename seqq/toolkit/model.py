@@ -54,7 +54,7 @@ from seqq.learning import action_weights, mean_action_weights
 from seqq.mesa_compat import drop_cell_pickles, reporter_columns
 from seqq.params import Param, check_values
 from seqq.sharing import EXPERTISE_MEASURES
-from seqq.toolkit.robot import ROBOT_HOOKS, LearningRobot, check_hooks
+from seqq.toolkit.robot import ROBOT_HOOKS, LearningRobot, check_hooks, play_robots
 from seqq.toolkit.signature import arguments, honoured, mesa_arguments, signature
 
 __all__ = [
@@ -266,6 +266,9 @@ class LearningModel(mesa.Model, metaclass=_Started):
     TRIAL_COLUMNS: ClassVar[tuple[str, ...]] = ()
     #: Parameters that a saved knowledge file does not keep.
     UNSAVED: ClassVar[tuple[str, ...]] = UNSAVED
+    #: The learner holds its state in arrays while the model steps, and eqs. (3) and (11)
+    #: run compiled (:mod:`seqq.learner_store`): the same results; False keeps it in Python.
+    compiled_learner: ClassVar[bool] = True
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -457,6 +460,8 @@ class LearningModel(mesa.Model, metaclass=_Started):
         self.knowledge = SharedKnowledge(n_state_bits, target_ttl, n_actions)
         settings = settings_for(p["algorithm"], **{k: p[k] for k in _SETTINGS})
         self.learner = TeamLearner(settings, n_robots, self.knowledge.rules)
+        if self.compiled_learner:
+            self.learner.use_store()
         if loaded is not None:
             persist.transfer(loaded, self.knowledge, self.learner)
         saved = {k: v for k, v in p.items() if k not in type(self).UNSAVED}
@@ -573,19 +578,7 @@ class LearningModel(mesa.Model, metaclass=_Started):
         picker = self.picker
         picker.reset(claims)
         self.before_robots()
-        robots = self.robots
-        if self.learner.settings.sequential:
-            for robot in robots:
-                robot._sense()
-                robot._act(u[robot.learner_index])
-                robot._learn()
-        else:
-            for robot in robots:
-                robot._sense()
-            for robot in robots:
-                robot._act(u[robot.learner_index])
-            for robot in robots:
-                robot._learn()
+        play_robots(self, self.robots, u, self.learner.settings.sequential)
         picker.reset(claims)  # the task may change K directly from here on
         self.after_robots()
         self.trial_step += 1
@@ -677,9 +670,16 @@ class LearningModel(mesa.Model, metaclass=_Started):
         rules = self.knowledge.rules
         rule = rules.get(key)
         learner = self.learner
+        store = learner._store if learner._store is not None and learner._store.ahead else None
         if rule is not None and learner.settings.table != "private":
-            return action_weights(rules.q[rule], learner.epsilon)
-        met = [] if rule is None else [table[rule] for table in learner.tables if rule in table]
+            values = rules.q[rule] if store is None else store.q[rule].tolist()
+            return action_weights(values, learner.epsilon)
+        if rule is None:
+            met = []
+        elif store is None:
+            met = [table[rule] for table in learner.tables if rule in table]
+        else:  # the arrays' rows, robot by robot, without bringing every table over
+            met = store.weights_rows(rule)
         if not met:
             return [1.0 / rules.n_actions] * rules.n_actions
         return mean_action_weights(met, learner.epsilon)

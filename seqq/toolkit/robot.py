@@ -43,17 +43,21 @@ from __future__ import annotations
 import inspect
 import numbers
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 from seqq.knowledge import Target
+from seqq.learner_store import outside
 
 if TYPE_CHECKING:
     from seqq.guidance import TargetPicker
     from seqq.learners import TeamLearner
     from seqq.toolkit.model import LearningModel
 
-__all__ = ["GUIDED", "MODES", "SEARCHING", "TRACKING", "LearningRobot", "choose"]
+__all__ = [
+    "ACT", "GUIDED", "LEARN", "MODES", "SEARCHING", "SENSE", "TRACKING", "TURN", "LearningRobot",
+    "choose", "play_robots", "run_turns",
+]  # fmt: skip
 
 #: A robot's ``mode``: the rule chose its action (it senses something),
 TRACKING = "tracking"
@@ -339,78 +343,144 @@ class LearningRobot:
         _renamed("learn", "_learn")
         self._learn()
 
-    # -- the steps of section 4.3 (the model calls them) ------------------------------------
+    # -- the steps of section 4.3, one robot's (the model runs them with run_turns) ----------
     def _sense(self) -> None:
         """Steps (3.1)-(3.3): the state and its rule in R; sightings, forgetting, claims."""
-        model = self.model
-        self.state = state = self.observe()
-        if state.__class__ is not int or not 0 <= state <= model._max_key:
-            _bad_state(self, state, model._max_key)
-        self.rule = model.knowledge.rules.lookup(state)
-        empty = True
-        if model.learner.settings.knowledge_base:
-            picker = model.picker
-            knowledge = picker.knowledge
-            sighted = self.sight()
-            if sighted:
-                if sighted.__class__ is not list and sighted.__class__ is not tuple:
-                    sighted = _listed(self, sighted)  # read once, as K and the goal read it
-                _check_sightings(self, sighted)
-                picker.record(sighted, model.steps)
-            goal = self.goal
-            if (
-                goal >= 0
-                and goal in knowledge
-                and all(key != goal for key, _, _ in sighted)
-                and self.arrived(knowledge.targets[goal])
-            ):
-                picker.forget(goal)
-            if state != 0:
-                tracked = self.tracked()
-                if tracked is not None:
-                    picker.claim(tracked)
-            empty = not len(knowledge)
-        if state == 0:
-            model.count_s0 += 1
-            if empty:
-                model.count_searching += 1
+        run_turns(self.model, (self,), SENSE)
 
     def _act(self, u: float) -> None:
         """Step (3.4): choose an action (:func:`choose`) from the uniform ``u``; perform it."""
-        model = self.model
-        if self.state != 0:  # choose()'s first case, without its call
-            action = model.learner.choose(self.learner_index, self.rule, u)
-            self.mode = TRACKING
-            self.goal = -1
-        else:
-            action, self.mode, target = choose(
-                model.learner,
-                model.picker,
-                self.learner_index,
-                self.rule,
-                0,
-                u,
-                self.where,
-                self.head_for,
-            )
-            self.goal = -1 if target is None else target.key
-        self.action = action
-        self.perform(action)
+        run_turns(self.model, (self,), ACT, {self.learner_index: u})
 
     def _learn(self) -> None:
         """Step (3.5): the reward and the new state; eq. (11) when the state was not ``S_0``."""
-        reward = self.reward()
-        if reward.__class__ is not float or not -_INF < reward < _INF:
-            _check_reward(self, reward)
-        self.last_reward = reward
-        if self.state == 0:  # nothing to learn, nor to count towards expertise
-            return
-        model = self.model
-        state = self.observe()
-        if state.__class__ is not int or not 0 <= state <= model._max_key:
-            _bad_state(self, state, model._max_key)
-        next_rule = model.knowledge.rules.lookup(state)
-        model.learner.learn(self.learner_index, self.rule, self.action, reward, next_rule)
+        run_turns(self.model, (self,), LEARN)
+
+
+#: The phases of a robot's turn, for :func:`run_turns`: sense, act, learn, or all three.
+SENSE, ACT, LEARN = 1, 2, 4
+TURN = SENSE | ACT | LEARN
+
+
+def play_robots(
+    model: LearningModel, robots: Sequence[LearningRobot], u: Sequence[float], sequential: bool
+) -> None:
+    """Every robot's turn in the algorithm's order (:func:`run_turns`).
+
+    Sequential: each robot senses, acts and learns before the next one senses. Otherwise all
+    sense, then all act, then all learn: decisions from the same snapshot.
+    """
+    if sequential:
+        run_turns(model, robots, TURN, u)
+    else:
+        for phase in (SENSE, ACT, LEARN):
+            run_turns(model, robots, phase, u)
+
+
+def run_turns(
+    model: LearningModel,
+    robots: Iterable[LearningRobot],
+    phases: int,
+    u: Sequence[float] | Mapping[int, float] = (),
+) -> None:
+    """Section 4.3 for ``robots``, one after another: the ``phases`` of each one's turn.
+
+    ``phases=TURN`` is the sequential algorithms' turn (each robot senses, acts and learns
+    before the next one senses); the simultaneous ones run ``SENSE`` for every robot, then
+    ``ACT``, then ``LEARN``. This is the one place the toolkit's robots do the steps:
+
+    1. sense (``SENSE``): the state (``observe``), checked, and its rule in R (appended if
+       new); with K on, the sightings (checked) go into K, a target the robot was heading for
+       and finds gone is forgotten, and a robot that senses something claims the target it
+       tracks; the step's counts of robots in ``S_0`` and of searchers;
+    2. act (``ACT``): the action (:func:`choose`, with the robot's uniform number
+       ``u[learner_index]``), its ``mode`` and ``goal``; then ``perform``;
+    3. learn (``LEARN``): the reward (checked), and after acting from a state other than
+       ``S_0`` the new state and eq. (11) (:meth:`~seqq.learners.TeamLearner.learn`).
+
+    While the learner's arrays are ahead (:mod:`seqq.learner_store`), eqs. (3) and (11) are
+    their compiled functions, called directly; the same bits as the learner's methods.
+    """
+    picker = model.picker
+    knowledge = picker.knowledge
+    learner = model.learner
+    use_k = learner.settings.knowledge_base
+    rules = model.knowledge.rules
+    max_key = model._max_key
+    n_actions = learner.n_actions
+    for robot in robots:
+        if phases & SENSE:
+            robot.state = state = robot.observe()
+            if state.__class__ is not int or not 0 <= state <= max_key:
+                _bad_state(robot, state, max_key)
+            rule = rules.index.get(state)
+            robot.rule = rule if rule is not None else rules.lookup(state)
+            empty = True
+            if use_k:
+                sighted = robot.sight()
+                if sighted:
+                    if sighted.__class__ is not list and sighted.__class__ is not tuple:
+                        sighted = _listed(robot, sighted)  # read once, as K and the goal
+                    _check_sightings(robot, sighted)
+                    picker.record(sighted, model.steps)
+                goal = robot.goal
+                if (
+                    goal >= 0
+                    and goal in knowledge
+                    and all(key != goal for key, _, _ in sighted)
+                    and robot.arrived(knowledge.targets[goal])
+                ):
+                    picker.forget(goal)
+                if state != 0:
+                    tracked = robot.tracked()
+                    if tracked is not None:
+                        picker.claim(tracked)
+                empty = not len(knowledge)
+            if state == 0:
+                model.count_s0 += 1
+                if empty:
+                    model.count_searching += 1
+        if phases & ACT:
+            i = robot.learner_index
+            if robot.state != 0:  # choose()'s first case, without its call
+                store = learner._store
+                if store is not None and store.ahead:  # eq. (3) compiled
+                    action = store.choose(store.floats, store.ints, i, robot.rule, u[i])
+                    if action < 0:
+                        outside(learner, i, robot.rule)
+                else:
+                    action = learner.choose(i, robot.rule, u[i])
+                robot.mode = TRACKING
+                robot.goal = -1
+            else:
+                action, robot.mode, target = choose(
+                    learner, picker, i, robot.rule, 0, u[i], robot.where, robot.head_for
+                )
+                robot.goal = -1 if target is None else target.key
+            robot.action = action
+            robot.perform(action)
+        if phases & LEARN:
+            reward = robot.reward()
+            if reward.__class__ is not float or not -_INF < reward < _INF:
+                _check_reward(robot, reward)
+            robot.last_reward = reward
+            if robot.state == 0:  # nothing to learn, nor to count towards expertise
+                continue
+            state = robot.observe()
+            if state.__class__ is not int or not 0 <= state <= max_key:
+                _bad_state(robot, state, max_key)
+            next_rule = rules.index.get(state)
+            if next_rule is None:
+                next_rule = rules.lookup(state)
+            i, rule, action = robot.learner_index, robot.rule, robot.action
+            if action.__class__ is not int or not 0 <= action < n_actions:
+                outside(learner, i, rule, action, next_rule)  # perform() changed it
+            store = learner._store
+            if store is not None and store.ahead:  # eq. (11) compiled
+                if store.learn(store.floats, store.ints, i, rule, action, reward, next_rule):
+                    outside(learner, i, rule, action, next_rule)
+            else:
+                learner.learn(i, rule, action, reward, next_rule)
 
 
 def _positional(function: Callable) -> int:

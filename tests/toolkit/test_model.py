@@ -136,24 +136,18 @@ class _Recorder(LearningRobot):
         self.reset()
 
     def observe(self) -> int:
+        self.log.append(("observe", self.learner_index))
         return 1 + self.learner_index
 
     def perform(self, action: int) -> None:
-        self.log.append(("act", self.learner_index))
+        self.log.append(("perform", self.learner_index))
 
     def reward(self) -> float:
+        self.log.append(("reward", self.learner_index))
         return 0.5
 
     def where(self):
         return 0.0, 0.0
-
-    def _sense(self) -> None:
-        self.log.append(("sense", self.learner_index))
-        super()._sense()
-
-    def _learn(self) -> None:
-        self.log.append(("learn", self.learner_index))
-        super()._learn()
 
 
 class _Toy(LearningModel):
@@ -171,17 +165,27 @@ class _Toy(LearningModel):
         return False
 
 
+#: A robot's turn: it senses (observe), acts (perform), learns (reward, then the next state).
+_TURN = ["observe", "perform", "reward", "observe"]
+
+
 @pytest.mark.parametrize(
     ("algorithm", "order"),
     [
-        ("improved", ["sense", "act", "learn", "sense", "act", "learn"]),
-        ("conventional", ["sense", "sense", "act", "act", "learn", "learn"]),
+        ("improved", [(call, 0) for call in _TURN] + [(call, 1) for call in _TURN]),
+        (
+            "conventional",
+            [
+                *[("observe", 0), ("observe", 1), ("perform", 0), ("perform", 1)],
+                *[("reward", 0), ("observe", 0), ("reward", 1), ("observe", 1)],
+            ],
+        ),
     ],
 )
-def test_sequential_and_simultaneous_orders(algorithm: str, order: list[str]) -> None:
+def test_sequential_and_simultaneous_orders(algorithm: str, order: list) -> None:
     model = _Toy(algorithm=algorithm, seed=1, n_trials=1, max_trial_steps=5)
     model.step()
-    assert [call for call, _ in model.log] == order
+    assert model.log == order
 
 
 def test_actions_are_independent_of_the_state_bits() -> None:
