@@ -12,11 +12,15 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import signal
+import socket
 import subprocess
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
+from seqq.atomic import reason
 from seqq.experiments.usage import Parser, UsageError
 
 __all__ = ["app_command", "app_names", "app_path"]
@@ -114,7 +118,10 @@ def _check_serves_something(file: Path, app: str) -> None:
 
 def _find_module(name: str) -> importlib.machinery.ModuleSpec | None:
     """``name``'s spec, looked for in the current folder too."""
-    spec = importlib.util.find_spec(name)
+    try:
+        spec = importlib.util.find_spec(name)
+    except ModuleNotFoundError:  # a dotted name whose package is only in the current folder
+        spec = None
     if spec is None and os.getcwd() not in sys.path:
         sys.path.insert(0, os.getcwd())
         try:
@@ -153,11 +160,33 @@ def app_command(argv: Sequence[str]) -> int:
         raise UsageError(f"--port must be in [1, 65535], actual value: {args.port}")
     file = app_path(args.app)
     _check_serves_something(file, args.app)
+    _check_listen(args.host, args.port)
     command = [sys.executable, "-m", "solara", "run", str(file)]
     command += ["--host", args.host, "--port", str(args.port)]
     if args.no_open:
         command.append("--no-open")
+    server = subprocess.Popen(command)
+
+    def forward(signum: int, frame: Any) -> None:  # a kill of seqq app stops the server too
+        server.send_signal(signum)
+
+    before = signal.signal(signal.SIGTERM, forward)
     try:
-        return subprocess.call(command)
-    except KeyboardInterrupt:
+        return server.wait()
+    except KeyboardInterrupt:  # the server got the terminal's SIGINT as well
+        server.wait()
         return 130
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
+def _check_listen(host: str, port: int) -> None:
+    """One line, before the app loads, when ``host:port`` cannot be listened on (busy, say)."""
+    try:
+        with socket.create_server((host, port)):
+            pass
+    except OSError as exc:
+        raise UsageError(
+            f"--port: cannot listen on {host}:{port}: {reason(exc)} (another server there? "
+            "choose another --port)"
+        ) from None

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import re
+import signal
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -13,12 +16,35 @@ from seqq.experiments import appcmd
 from seqq.experiments.cli import main
 
 
+class _Server:
+    """Stands for the Solara server's process: records its command and the signals sent."""
+
+    def __init__(self, command: list[str], commands: list, kill_me: bool) -> None:
+        commands.append(command)
+        self.signals: list[int] = []
+        self.kill_me = kill_me
+        _Server.last = self
+
+    def wait(self) -> int:
+        if self.kill_me:  # as `kill PID` of seqq app would, while the server runs
+            os.kill(os.getpid(), signal.SIGTERM)
+        return 0
+
+    def send_signal(self, signum: int) -> None:
+        self.signals.append(signum)
+
+
 @pytest.fixture
 def served(monkeypatch: pytest.MonkeyPatch) -> list[list[str]]:
     """The commands ``seqq app`` would run (none is run)."""
     commands: list[list[str]] = []
-    monkeypatch.setattr(subprocess, "call", lambda command: commands.append(command) or 0)
+    monkeypatch.setattr(subprocess, "Popen", lambda command: _Server(command, commands, False))
+    monkeypatch.setattr(appcmd, "_check_listen", lambda host, port: None)  # a port in use here
     return commands
+
+
+#: The real check of the port, which the fixture leaves out.
+CHECK_LISTEN = appcmd._check_listen
 
 
 def test_the_pursuit_app_by_default_and_the_other_models_by_name(served) -> None:
@@ -105,3 +131,33 @@ def test_an_app_file_that_does_not_parse_is_one_line(served, tmp_path, capsys) -
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert line.startswith("seqq app: error: APP: cannot read ") and "line 1" in line
     assert not served
+
+
+def test_a_module_of_a_package_in_the_current_folder(served, tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mypkg").mkdir()
+    (tmp_path / "mypkg" / "__init__.py").write_text("")
+    (tmp_path / "mypkg" / "app.py").write_text("page = None\n")
+    assert main(["app", "mypkg.app"]) == 0
+    assert main(["app", "mypkg"]) == 0
+    assert [Path(c[4]) for c in served] == [tmp_path / "mypkg" / "app.py"] * 2
+
+
+def test_a_busy_port_is_one_line_before_the_app_loads(served, capsys, monkeypatch) -> None:
+    monkeypatch.setattr(appcmd, "_check_listen", CHECK_LISTEN)
+    with socket.create_server(("localhost", 0)) as taken:
+        port = taken.getsockname()[1]
+        assert main(["app", "--port", str(port), "--no-open"]) == 2
+    err = capsys.readouterr().err
+    assert re.search(rf"--port: cannot listen on localhost:{port}: .*choose another --port", err)
+    assert err.count("\n") == 1 and not served
+
+
+def test_a_kill_of_seqq_app_stops_the_server_too(monkeypatch) -> None:
+    commands: list = []
+    monkeypatch.setattr(subprocess, "Popen", lambda command: _Server(command, commands, True))
+    monkeypatch.setattr(appcmd, "_check_listen", lambda host, port: None)
+    before = signal.getsignal(signal.SIGTERM)
+    assert main(["app", "--no-open"]) == 0
+    assert _Server.last.signals == [signal.SIGTERM]
+    assert signal.getsignal(signal.SIGTERM) is before  # put back
