@@ -490,6 +490,57 @@ def test_seed_typed_as_text_becomes_an_int(page):
     np.testing.assert_array_equal(built.space.agent_positions, reference.space.agent_positions)
 
 
+def _slider(rc, name: str) -> v.Slider:
+    spec = app.MODEL_PARAMS[name]
+    (slider,) = [
+        w for w in rc.find(v.Slider).widgets if (w.min, w.max) == (spec["min"], spec["max"])
+    ]
+    return slider
+
+
+def test_a_typed_value_stays_as_typed_when_the_slider_rounds_it_to_its_step(page):
+    model, rc = page
+    _type(rc, "sensing radius", "1.23")
+    slider = _slider(rc, "sensing_radius")
+    step = app.MODEL_PARAMS["sensing_radius"]["step"]
+    low = app.MODEL_PARAMS["sensing_radius"]["min"]
+    slider.v_model = low + round((1.23 - low) / step) * step  # what the browser's slider sends
+    assert _fields(rc)["sensing radius"].v_model == "1.23"
+    _click(rc, "Reset")
+    assert model.value.sensing_radius == 1.23
+    slider.v_model = 1.5  # a move of the slider still sets the value
+    _click(rc, "Reset")
+    assert model.value.sensing_radius == 1.5 and _fields(rc)["sensing radius"].v_model == "1.5"
+
+
+def test_a_value_refused_for_the_others_is_taken_once_they_make_room(page):
+    model, rc = page
+    _type(rc, "number of predators", "2000")
+    (shown,) = _messages(rc)
+    assert shown.startswith("cannot place 2004 robots")
+    _type(rc, _label("width"), "100")
+    assert _messages(rc) and _messages(rc)[0].startswith("cannot place 2004 robots")
+    _type(rc, _label("height"), "100")
+    assert _messages(rc) == []  # the arena has room now: the 2,000 predators are taken
+    _click(rc, "Reset")
+    assert len(model.value.predators) == 2000 and model.value.params["width"] == 100
+
+
+def test_an_optional_field_emptied_after_a_bad_value_clears_its_message(page):
+    model, rc = page
+    field = rc.find(v.TextField, label=_label("seed")).widget
+    field.v_model = "-1"
+    field.fire_event("keyup.enter", None)
+    assert len(_messages(rc)) == 1
+    field = rc.find(v.TextField, label=_label("seed")).widget
+    assert field.v_model == "-1"  # the field shows what was typed
+    field.v_model = ""
+    field.fire_event("keyup.enter", None)
+    assert _messages(rc) == []
+    _click(rc, "Reset")
+    assert model.value.params["seed"] is None
+
+
 def _saved(**params) -> bytes:
     model = PursuitModel(seed=3, n_trials=2, max_trial_steps=30, **params)
     for _ in range(40):

@@ -63,6 +63,14 @@ def _text(value: Any) -> str:
     return "" if value is None else f"{value:g}" if isinstance(value, float) else str(value)
 
 
+def _snapped(current: Any, number: Any, low: float, step: float) -> bool:
+    """Whether ``number`` is a slider's rounding of ``current`` to its step (not a move)."""
+    if current is None or number == current or not step:
+        return False
+    grid = low + round((current - low) / step) * step
+    return abs(grid - number) <= 1e-9 * max(1.0, abs(number))
+
+
 @solara.component
 def NumberInput(
     label: str,
@@ -70,17 +78,25 @@ def NumberInput(
     on_value: Callable[[Any], str | None],
     spec: Mapping[str, Any],
     hint: str = "",
+    error: str | None = None,
 ) -> None:
     """A number's label, its value as text to type into, and a slider over ``spec``'s range.
 
     ``on_value(number)`` returns the model's message for a bad value (None: taken). Typed
-    text that is not a number gets the same message as the model's parser gives.
+    text that is not a number gets the same message as the model's parser gives. A typed
+    value stays as typed: the slider, which can only show it rounded to its step, does not
+    round it. ``error``: a message the caller keeps for this input (one that depends on other
+    inputs, which it clears when they change), shown until it is None.
     """
     typed = solara.use_reactive(_text(value))
     message = solara.use_reactive(None)
     integer = spec["type"] == "SliderInt"
+    low, high, step = spec["min"], spec["max"], spec["step"]
+    solara.use_effect(lambda: message.set(None), [error])
 
     def take(number: Any) -> None:
+        if _snapped(value, number, low, step):
+            return  # the slider drawing a typed value at its step, not the user moving it
         message.value = on_value(number)
         typed.value = _text(number)
 
@@ -106,31 +122,37 @@ def NumberInput(
                 classes=["seqq-value"],
             )
         slider = solara.SliderInt if integer else solara.SliderFloat
-        low, high = spec["min"], spec["max"]
         slider(
             label="",
             value=min(max(value, low), high),
             on_value=take,
             min=low,
             max=high,
-            step=spec["step"],
+            step=step,
         )
-        if message.value:
-            solara.Text(message.value, style=ERROR_STYLE, classes=["seqq-error"])
+        shown = message.value or error
+        if shown:
+            solara.Text(shown, style=ERROR_STYLE, classes=["seqq-error"])
         elif hint:
             solara.Text(hint, style={"font-size": "0.75em", "color": "grey"})
 
 
 @solara.component
-def _TextInput(label: str, value: Any, on_value: Callable[[Any], str | None]) -> None:
+def _TextInput(
+    label: str, value: Any, on_value: Callable[[Any], str | None], error: str | None = None
+) -> None:
+    typed = solara.use_reactive("" if value is None else str(value))
     message = solara.use_reactive(None)
+    solara.use_effect(lambda: message.set(None), [error])
 
     def on_text(text: str) -> None:
+        typed.value = text  # what is in the field now, so that emptying it is a change too
         message.value = on_value(text)
 
-    solara.InputText(label=label, value=value, on_value=on_text, continuous_update=False)
-    if message.value:
-        solara.Text(message.value, style=ERROR_STYLE, classes=["seqq-error"])
+    solara.InputText(label=label, value=typed.value, on_value=on_text, continuous_update=False)
+    shown = message.value or error
+    if shown:
+        solara.Text(shown, style=ERROR_STYLE, classes=["seqq-error"])
 
 
 @solara.component
@@ -139,16 +161,32 @@ def ParameterInputs(
 ) -> None:
     """An input per entry of ``specs`` (``seqq.toolkit.model_params``), setting ``values``.
 
-    A value is set only when the model accepts it (:func:`check_inputs`).
+    A value is set only when the model accepts it (:func:`check_inputs`). One refused for
+    what depends on others (2,000 robots in a 10 x 10 arena) is kept aside with its message,
+    and tried again whenever another value is taken: enlarging the arena then takes it, and
+    its message goes.
     """
     table: Mapping[str, Param] = model_class.PARAMETERS
+    pending = solara.use_reactive({})  # name -> (refused value, its message)
 
     def setter(name: str) -> Callable[[Any], str | None]:
         def on_value(value: Any) -> str | None:
             candidate = {**values.value, name: value}
             problem = check_inputs(model_class, candidate, name)
+            waiting = {k: v for k, v in pending.value.items() if k != name}
             if problem is None:
+                for other, (refused, _) in list(waiting.items()):  # now that this one moved
+                    retry = {**candidate, other: refused}
+                    again = check_inputs(model_class, retry, other)
+                    if again is None:
+                        candidate = retry
+                        del waiting[other]
+                    else:
+                        waiting[other] = (refused, again)
                 values.value = candidate
+            elif _checked_alone(model_class, name, value):
+                waiting[name] = (value, problem)  # good alone: the others may make room
+            pending.value = waiting
             return problem
 
         return on_value
@@ -158,15 +196,30 @@ def ParameterInputs(
             continue
         label = spec.get("label", name)
         kind, current = spec["type"], values.value.get(name, spec.get("value"))
+        error = pending.value.get(name, (None, None))[1]
         if kind in _SLIDERS:
             hint = describe_range(table[name]) if name in table else ""
-            NumberInput(label, current, setter(name), spec, hint)
+            NumberInput(label, current, setter(name), spec, hint, error)
         elif kind == "Select":
             solara.Select(label, value=current, values=spec["values"], on_value=setter(name))
         elif kind == "Checkbox":
             solara.Checkbox(label=label, value=current, on_value=setter(name))
         else:
-            _TextInput(label, current, setter(name))
+            _TextInput(label, current, setter(name), error)
+        if kind in ("Select", "Checkbox") and error:
+            solara.Text(error, style=ERROR_STYLE, classes=["seqq-error"])
+
+
+def _checked_alone(model_class: type, name: str, value: Any) -> bool:
+    """Whether ``value`` passes the table's own check of ``name`` (others aside)."""
+    table = model_class.PARAMETERS
+    try:
+        parsed = from_text(table, {name: value})[name]
+        if name in table:
+            check_value(table[name], parsed)
+    except (TypeError, ValueError):
+        return False
+    return True
 
 
 def upload(name: str, data: bytes) -> SharedKnowledge:
