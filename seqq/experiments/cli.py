@@ -374,7 +374,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"seqq {name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print(f"seqq {name}: interrupted", file=sys.stderr)
+        kept = (
+            "; the finished runs are saved, and the same command again resumes from them"
+            if name in ("sweep", "reproduce")
+            else ""
+        )
+        print(f"seqq {name}: interrupted{kept}", file=sys.stderr)
         return 130
 
 

@@ -670,3 +670,70 @@ def test_batched_map_gives_the_runs_whole_and_the_same_result(
         assert all(counts[r] == n for r, n in frame["run_id"].value_counts().items())
     batched = scan.map(means, columns=["run_id", "draw"], batch_rows=batch_rows)
     pd.testing.assert_frame_equal(pd.concat(batched, ignore_index=True), one_by_one)
+
+
+INTERRUPTED_SWEEP = """
+model = "models.foraging:ForagingModel"
+replicates = 40
+max_steps = 2000
+[fixed]
+n_trials = 5
+max_trial_steps = 300
+[sweep]
+algorithm = ["conventional", "improved"]
+"""
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_a_parallel_sweep_stops_it_at_once_and_the_same_command_resumes(
+    tmp_path: Path,
+) -> None:
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    spec = tmp_path / "long.toml"
+    spec.write_text(INTERRUPTED_SWEEP)
+    out = tmp_path / "long"
+    command = [sys.executable, "-m", "seqq", "sweep", str(spec), "--out", str(out)]
+    command += ["--processes", "2", "--no-progress"]
+    # Ctrl-C goes to the terminal's whole process group: the command and its workers
+    sweep = subprocess.Popen(
+        command, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # as from a terminal
+    )  # fmt: skip
+    deadline = time.monotonic() + 240
+    while not list((out / "runs").glob("*")) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    os.killpg(sweep.pid, signal.SIGINT)
+    _, err = sweep.communicate(timeout=60)
+    assert sweep.returncode == 130
+    assert "seqq sweep: interrupted; the finished runs are saved" in err
+    assert "Traceback" not in err, err
+    deadline = time.monotonic() + 20  # no worker left behind (the group empties)
+    with pytest.raises(ProcessLookupError):
+        while time.monotonic() < deadline:
+            os.killpg(sweep.pid, 0)
+            time.sleep(0.2)
+    kept = len(load_results(out).runs)
+    assert 0 < kept < 80
+    done = subprocess.run(command[:-1], capture_output=True, text=True, timeout=600)  # a log
+    assert done.returncode == 0, done.stderr
+    assert f"80 runs, 80 ok ({kept} resumed)" in done.stdout + done.stderr
+
+
+def _interrupt_handler() -> str:
+    import signal
+
+    return str(signal.getsignal(signal.SIGINT))
+
+
+def test_the_local_workers_leave_ctrl_c_to_the_sweep() -> None:
+    import signal
+
+    from seqq.experiments.batch.run import local_processes
+
+    with local_processes(1) as pool:
+        assert pool.submit(_interrupt_handler).result(timeout=120) == str(signal.SIG_IGN)

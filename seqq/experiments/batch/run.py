@@ -10,6 +10,7 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import socket
 import time
 import traceback
@@ -502,14 +503,39 @@ def local_processes(workers: int) -> Iterator[ProcessPoolExecutor]:
 
     Started with spawn, as ``import mesa`` does for the whole process anyway; explicit, so
     that results do not depend on the platform's default start method.
+
+    The workers ignore Ctrl-C, which the terminal sends the whole process group: the parent
+    alone handles it, cancels what has not started and stops the workers (a worker that took
+    the signal itself printed a traceback, and the exit could wait on it for good).
     """
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    pool = ProcessPoolExecutor(
+        workers, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_interrupts
+    )
     try:
         yield pool
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
+        _stop_workers(pool)
         raise
     pool.shutdown(wait=True)
+
+
+def _ignore_interrupts() -> None:
+    """A worker's start: Ctrl-C is the parent's to handle (:func:`local_processes`)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """End the pool's worker processes now: their runs are lost, and a resume redoes them."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python 3.14
+    if terminate is not None:
+        terminate()
+        return
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # CPython's
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(5)
 
 
 def _executor_width(executor: Executor) -> int:
