@@ -56,6 +56,7 @@ __all__ = [
     "DictTables",
     "LearnerSettings",
     "TeamLearner",
+    "check_epsilons",
     "settings_for",
 ]
 
@@ -114,6 +115,25 @@ ALGORITHMS: dict[str, dict] = {
     "shared_kb": dict(table="shared", knowledge_base=True, wss=False, sequential=False),
     "shared_kb_wss": dict(table="team", knowledge_base=True, wss=True, sequential=False),
 }
+
+
+def check_epsilons(values: dict[str, Any], default_min: float) -> None:
+    """Refuse ``epsilon_min > epsilon`` in one line, naming the one that was set.
+
+    Args:
+        values: The checked parameters, defaults filled in (``epsilon``, ``epsilon_min``).
+        default_min: ``epsilon_min``'s default: while it is there, ``epsilon`` is what was
+            set too low, and the message names it.
+    """
+    epsilon, floor = values["epsilon"], values["epsilon_min"]
+    if floor <= epsilon:
+        return
+    if floor == default_min:
+        raise ValueError(
+            f"epsilon must be in [epsilon_min={floor}, 1] (epsilon_min is at its default; "
+            f"give a lower one too), actual value: {epsilon}"
+        )
+    raise ValueError(f"epsilon_min must be in [0, epsilon={epsilon}], actual value: {floor}")
 
 
 def settings_for(algorithm: str, **values: float | int | str) -> LearnerSettings:

@@ -52,7 +52,7 @@ except ImportError:  # pragma: no cover - depends on the environment
 
 from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge, Target
-from seqq.learners import TeamLearner, settings_for
+from seqq.learners import TeamLearner, check_epsilons, settings_for
 from seqq.params import check_values
 from seqq.toolkit.model import LEARNING_PARAMETERS
 from seqq.toolkit.robot import choose
@@ -161,11 +161,7 @@ class EnvLearners:
         if not 1 <= n_state_bits <= 30:
             raise ValueError(f"n_state_bits must be in [1, 30], actual value: {n_state_bits}")
         p = check_values(_TABLE, {"algorithm": algorithm, **settings})
-        if p["epsilon_min"] > p["epsilon"]:
-            raise ValueError(
-                f"epsilon_min must be in [0, epsilon={p['epsilon']}], "
-                f"actual value: {p['epsilon_min']}"
-            )
+        check_epsilons(p, _TABLE["epsilon_min"].default)
         self.env = env
         self.agents = list(env.possible_agents)
         self.index = {agent: i for i, agent in enumerate(self.agents)}

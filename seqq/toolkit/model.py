@@ -49,7 +49,7 @@ import pandas as pd
 from seqq import persist
 from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
-from seqq.learners import ALGORITHMS, TeamLearner, settings_for
+from seqq.learners import ALGORITHMS, TeamLearner, check_epsilons, settings_for
 from seqq.learning import action_weights, mean_action_weights
 from seqq.mesa_compat import drop_cell_pickles, reporter_columns
 from seqq.params import Param, check_values
@@ -321,11 +321,7 @@ class LearningModel(mesa.Model, metaclass=_Started):
                     "docs/toolkit.md, section 1)"
                 )
             p = check_values(table, given)
-            if p["epsilon_min"] > p["epsilon"]:
-                raise ValueError(
-                    f"epsilon_min must be in [0, epsilon={p['epsilon']}], "
-                    f"actual value: {p['epsilon_min']}"
-                )
+            check_epsilons(p, table["epsilon_min"].default)
             super().__init__(rng=p["seed"])  # Mesa's name: the same streams on 3.3 and 3.5
             self.params = p
             self.n_trials = p["n_trials"]
