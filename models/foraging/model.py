@@ -133,7 +133,6 @@ class ForagingModel(LearningModel):
             "reward_pickup", "reward_deliver",
         ):  # fmt: skip
             setattr(self, name, p[name])
-        self._check_room()
         self.grid = OrthogonalMooreGrid((self.width, self.height), torus=False, random=self.random)
         self.nest = (self.width // 2, self.height // 2)
         self.food = np.zeros((self.width, self.height), dtype=np.int64)
@@ -146,56 +145,18 @@ class ForagingModel(LearningModel):
         robots = [Forager(self) for _ in range(self.n_robots)]
         self.start(robots, n_state_bits=9, n_actions=8)
 
-    def _check_room(self) -> None:
-        side = 2 * self.patch_radius + 1
-        nest = (2 * self.nest_radius + 1) ** 2
-        cells = self.width * self.height
-        need = nest + self.n_patches * side * side + self.n_robots
-        if side > min(self.width, self.height) or 2 * self.nest_radius + 1 > min(
-            self.width, self.height
-        ):
-            raise ValueError(
-                f"patch_radius and nest_radius must fit the grid: a patch is {side} cells "
-                f"across and the grid is {self.width} x {self.height}"
-            )
-        nx, ny = self.width // 2, self.height // 2
-        r = self.patch_radius
-        reach = max(nx - r, self.width - 1 - r - nx, ny - r, self.height - 1 - r - ny)
-        if reach <= r + self.nest_radius:
-            raise ValueError(
-                f"patch_radius={r} and nest_radius={self.nest_radius} leave no room for a "
-                f"patch outside the nest on a {self.width} x {self.height} grid"
-            )
-        if need > cells // 2:
-            raise ValueError(
-                f"n_robots, n_patches, patch_radius and nest_radius need {need} cells (the "
-                f"nest, the patches and one cell per robot); at most half the grid's {cells} "
-                f"cells may be used, so that a random placement always succeeds"
-            )
-        centres = self._free_centres()
-        blocked = (4 * r + 1) ** 2
-        always = 1 + (centres - 1) // blocked
-        if self.n_patches > always:
-            raise ValueError(
-                f"n_patches={self.n_patches} of patch_radius={r} may not fit a {self.width} x "
-                f"{self.height} grid in a later trial: each patch placed rules out up to "
-                f"{blocked} of the {centres} centres clear of the nest, so at most {always} "
-                f"always fit; lower n_patches or patch_radius, or enlarge the grid"
-            )
+    @classmethod
+    def check_parameters(cls, p: dict[str, Any]) -> None:
+        """The learning's checks, then room on the grid for the nest, the patches and robots."""
+        super().check_parameters(p)
+        _check_room(
+            p["width"], p["height"], p["n_patches"], p["patch_radius"], p["nest_radius"],
+            p["n_robots"],
+        )  # fmt: skip
 
     def _centre_grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every centre where a patch fits inside the grid, and which of them clear the nest."""
-        r = self.patch_radius
-        xs, ys = np.meshgrid(
-            np.arange(r, self.width - r), np.arange(r, self.height - r), indexing="ij"
-        )
-        nx, ny = self.width // 2, self.height // 2
-        clear_of_nest = np.maximum(abs(xs - nx), abs(ys - ny)) > (r + self.nest_radius)
-        return xs, ys, clear_of_nest
-
-    def _free_centres(self) -> int:
-        """How many centres a patch may take before any other patch is placed."""
-        return int(self._centre_grid()[2].sum())
+        return _centre_grid(self.width, self.height, self.patch_radius, self.nest_radius)
 
     # -- the task ----------------------------------------------------------------------------
     def in_nest(self, x: int, y: int) -> bool:
@@ -278,3 +239,53 @@ class ForagingModel(LearningModel):
     def food_left(self) -> int:
         """Units of food still in the patches."""
         return int(sum(self.patch_food))
+
+
+def _check_room(
+    width: int, height: int, n_patches: int, patch_radius: int, nest_radius: int, n_robots: int
+) -> None:
+    """Refuse sizes whose nest, patches and robots may not fit the grid in some trial."""
+    side = 2 * patch_radius + 1
+    nest = (2 * nest_radius + 1) ** 2
+    cells = width * height
+    need = nest + n_patches * side * side + n_robots
+    if side > min(width, height) or 2 * nest_radius + 1 > min(width, height):
+        raise ValueError(
+            f"patch_radius and nest_radius must fit the grid: a patch is {side} cells "
+            f"across and the grid is {width} x {height}"
+        )
+    nx, ny = width // 2, height // 2
+    r = patch_radius
+    reach = max(nx - r, width - 1 - r - nx, ny - r, height - 1 - r - ny)
+    if reach <= r + nest_radius:
+        raise ValueError(
+            f"patch_radius={r} and nest_radius={nest_radius} leave no room for a "
+            f"patch outside the nest on a {width} x {height} grid"
+        )
+    if need > cells // 2:
+        raise ValueError(
+            f"n_robots, n_patches, patch_radius and nest_radius need {need} cells (the "
+            f"nest, the patches and one cell per robot); at most half the grid's {cells} "
+            f"cells may be used, so that a random placement always succeeds"
+        )
+    centres = int(_centre_grid(width, height, patch_radius, nest_radius)[2].sum())
+    blocked = (4 * r + 1) ** 2
+    always = 1 + (centres - 1) // blocked
+    if n_patches > always:
+        raise ValueError(
+            f"n_patches={n_patches} of patch_radius={r} may not fit a {width} x "
+            f"{height} grid in a later trial: each patch placed rules out up to "
+            f"{blocked} of the {centres} centres clear of the nest, so at most {always} "
+            f"always fit; lower n_patches or patch_radius, or enlarge the grid"
+        )
+
+
+def _centre_grid(
+    width: int, height: int, patch_radius: int, nest_radius: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every centre where a patch fits inside the grid, and which of them clear the nest."""
+    r = patch_radius
+    xs, ys = np.meshgrid(np.arange(r, width - r), np.arange(r, height - r), indexing="ij")
+    nx, ny = width // 2, height // 2
+    clear_of_nest = np.maximum(abs(xs - nx), abs(ys - ny)) > (r + nest_radius)
+    return xs, ys, clear_of_nest

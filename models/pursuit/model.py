@@ -281,7 +281,6 @@ class PursuitModel(CompiledSteps, LearningModel):
         self.egocentric = p["frame"] == "egocentric"
         self.sector_width = 2.0 * math.pi / self.n_sectors
         n = self.n_predators + self.n_preys
-        _check_room(n, p["width"], p["height"], p["min_distance"])
 
         self._fast = None
         loaded = self.build_learning(
@@ -336,6 +335,13 @@ class PursuitModel(CompiledSteps, LearningModel):
                 "trials", dict(zip(TRIAL_COLUMNS, values, strict=True))
             )
         self._resume(run)
+
+    @classmethod
+    def check_parameters(cls, p: dict[str, Any]) -> None:
+        """The learning's checks, then room in the arena for the team (:func:`_check_room`)."""
+        super().check_parameters(p)
+        n = p["n_predators"] + p["n_preys"]
+        _check_room(n, p["width"], p["height"], p["min_distance"])
 
     def place(self) -> None:
         """Place every robot at random again; the rules carry over (algorithm.md gap 10)."""

@@ -120,7 +120,7 @@ def noise_share(sweep: Sweep, output: str) -> float:
 
 
 def sobol_table(
-    sweep: Sweep,
+    sweep: Sweep | str | Path,
     outputs: Mapping[str, str] = OUTPUTS,
     *,
     level: float = LEVEL,
@@ -147,6 +147,10 @@ def sobol_table(
     require_salib()
     from SALib.analyze import sobol
 
+    if isinstance(sweep, str | Path):  # a sweep's folder
+        from seqq.experiments.report import read_sweep
+
+        sweep = read_sweep(sweep)
     design = design_of(sweep)
     names = design["names"]
     problem = {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names)}

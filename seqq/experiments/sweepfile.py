@@ -51,6 +51,7 @@ from seqq.experiments.batch import (
     dask_executor,
     run_sweep,
 )
+from seqq.experiments.batch.plan import check_combinations
 from seqq.experiments.design import SobolDesign, load_design
 from seqq.experiments.usage import UsageError, import_module_here, output_folder
 from seqq.params import Param, check_value
@@ -210,7 +211,18 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
         checked_sweep[name] = [
             _check_param(path, "sweep", name, value, table, model_cls) for value in values
         ]
+        for k, value in enumerate(checked_sweep[name]):
+            if any(value == v and type(value) is type(v) for v in checked_sweep[name][:k]):
+                raise SweepFileError(
+                    f"{path}: [sweep] key {name!r} lists the value {value!r} twice; each "
+                    "combination must be a distinct run"
+                )
     cases = _cases(path, data.get("cases", []), {**fixed, **sweep}, table, model_cls)
+    grid = {**{name: [value] for name, value in checked_fixed.items()}, **checked_sweep}
+    try:  # what depends on several parameters, before any run starts
+        check_combinations(model_cls, grid, list(cases or [{}]))
+    except ValueError as exc:
+        raise SweepFileError(f"{path}: {exc}") from None
     design = (
         _design(path, data, {**fixed, **sweep}, table, model_cls) if "design" in data else None
     )

@@ -321,7 +321,7 @@ class LearningModel(mesa.Model, metaclass=_Started):
                     "docs/toolkit.md, section 1)"
                 )
             p = check_values(table, given)
-            check_epsilons(p, table["epsilon_min"].default)
+            type(self).check_parameters(p)
             super().__init__(rng=p["seed"])  # Mesa's name: the same streams on 3.3 and 3.5
             self.params = p
             self.n_trials = p["n_trials"]
@@ -340,6 +340,16 @@ class LearningModel(mesa.Model, metaclass=_Started):
             self._closing = False
 
     # -- what a model writes ---------------------------------------------------------------
+    @classmethod
+    def check_parameters(cls, p: dict[str, Any]) -> None:
+        """What depends on several parameters, on the checked values (defaults filled in).
+
+        Runs before anything is built, and for every run of a sweep before the first starts.
+        A subclass adds its own (room for the team, say) after ``super()``'s; a one-line
+        ValueError names what to change. Here: ``epsilon_min <= epsilon``.
+        """
+        check_epsilons(p, cls.PARAMETERS["epsilon_min"].default)
+
     def place(self) -> None:
         """Put everything where it starts a trial (the robots, the targets of the task)."""
         raise NotImplementedError(f"{type(self).__name__} must define place()")

@@ -89,6 +89,7 @@ def test_the_indices_are_recomputed_from_the_trials(results: Path) -> None:
     sweep = read_sweep(folder)
     assert design_outputs(sweep, "exec_mean") == pytest.approx(steps)
     table = sobol_table(sweep)
+    pd.testing.assert_frame_equal(sobol_table(folder), table)  # the folder itself, read
     d = len(design["names"])
     for label, y in (("execution time", steps), ("completion", done)):
         rows = table[table["output"] == label]

@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from seqq.experiments.batch import load_results
+from seqq.experiments.batch import load_results, run_sweep
 from seqq.experiments.sweepfile import (
     SweepFileError,
     SweepSpec,
@@ -192,6 +192,21 @@ def test_running_a_spec_equals_run_sweep(tmp_path: Path) -> None:
             'model = "tests.experiments.toy_model:ToyModel"\nmax_steps = \n',
             r"invalid TOML: .*\(at line 2, column 13\)",
         ),
+        (
+            'model = "tests.experiments.toy_model:ToyModel"\n[sweep]\nn_trials = [1, 2, 1]\n',
+            r"\[sweep\] key 'n_trials' lists the value 1 twice; each combination must be a "
+            r"distinct run$",
+        ),
+        (  # what depends on several parameters, for every combination, before any run
+            'model = "models.pursuit:PursuitModel"\n[sweep]\nn_predators = [20, 200]\n',
+            r"the runs with n_predators=200: cannot place 204 robots at min_distance 0\.6 in a "
+            r"10 x 10 arena",
+        ),
+        (
+            'model = "models.foraging:ForagingModel"\n[fixed]\nepsilon = 0.005\n'
+            '[sweep]\nalgorithm = ["improved", "conventional"]\n',
+            r"the runs with algorithm='improved': epsilon must be in \[epsilon_min=0\.01, 1\]",
+        ),
     ],
 )
 def test_mistakes_name_the_file_and_the_key(tmp_path: Path, text: str, match: str) -> None:
@@ -345,3 +360,11 @@ def test_sweep_command_on_a_local_dask_cluster(tmp_path: Path) -> None:
     for name in a.tables:
         pd.testing.assert_frame_equal(a.tables[name], b.tables[name])
     pd.testing.assert_frame_equal(a.runs.drop(columns=TIMING), b.runs.drop(columns=TIMING))
+
+
+def test_run_sweep_checks_every_combination_before_any_run(tmp_path: Path) -> None:
+    from models.foraging import ForagingModel
+
+    with pytest.raises(ValueError, match=r"^the runs with n_patches=15: n_patches=15 of "):
+        run_sweep(ForagingModel, {"n_patches": [1, 15]}, out=tmp_path / "out")
+    assert not (tmp_path / "out").exists()  # refused before the folder is made

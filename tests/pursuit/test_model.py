@@ -265,8 +265,12 @@ def test_seed_must_be_an_integer() -> None:
         (dict(n_preys=2.0), TypeError, r"n_preys must be an integer.*actual value: 2\.0"),
         (dict(epsilon=True), TypeError, r"epsilon must be a number.*actual value: True"),
         (dict(epsilon=0.1, epsilon_min=0.2), ValueError, r"epsilon_min must be in \[0, epsilon"),
-        (dict(epsilon=0.005), ValueError, r"^epsilon must be in \[epsilon_min=0\.01, 1\] "
-         r"\(epsilon_min is at its default; give a lower one too\), actual value: 0\.005$"),
+        (
+            dict(epsilon=0.005),
+            ValueError,
+            r"^epsilon must be in \[epsilon_min=0\.01, 1\] "
+            r"\(epsilon_min is at its default; give a lower one too\), actual value: 0\.005$",
+        ),
         (dict(bogus=1), TypeError, r"unknown parameter 'bogus'"),
         (dict(sensing_radius=float("nan")), ValueError, r"sensing_radius .*nan"),
     ],

@@ -17,9 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from seqq.params import Param, check_value
+from seqq.params import Param, check_value, check_values
 
-__all__ = ["MAX_SEED", "SEED", "SEED_MODES", "SETTINGS", "RunSpec", "derive_seed", "plan_runs"]
+__all__ = [
+    "MAX_SEED", "SEED", "SEED_MODES", "SETTINGS", "RunSpec", "check_combinations", "derive_seed",
+    "plan_runs",
+]  # fmt: skip
 
 MAX_SEED = 2**63 - 1
 """Largest seed :func:`run_sweep` gives or accepts, so that seeds fit Parquet's int64."""
@@ -226,6 +229,36 @@ def _check_cases(
     if not checked:
         raise ValueError("cases must hold at least one case, actual value: []")
     return checked
+
+
+def check_combinations(
+    model_cls: type, grid: Mapping[str, list[Any]], cases: list[dict[str, Any]]
+) -> None:
+    """Every run's parameters through the model's ``check_parameters``, before any run starts.
+
+    What depends on several parameters (``epsilon_min <= epsilon``, room for the team) would
+    otherwise fail each such run when it starts. Each distinct combination is checked once,
+    on the values the run would get (defaults filled in); a model without the hook, or
+    without a parameter table, is not checked here.
+
+    Raises:
+        ValueError: The first combination refused, its swept values named, and why.
+    """
+    check = getattr(model_cls, "check_parameters", None)
+    table = getattr(model_cls, "PARAMETERS", None)
+    if check is None or table is None:
+        return
+    names = list(grid)
+    varied = [name for name in names if len(grid[name]) > 1] + list(cases[0] if cases else [])
+    for combo in itertools.product(*grid.values()):
+        for case in cases or [{}]:
+            params = dict(zip(names, combo, strict=True)) | case
+            known = {name: value for name, value in params.items() if name in table}
+            try:
+                check(check_values(table, known))
+            except ValueError as exc:
+                which = ", ".join(f"{name}={params[name]!r}" for name in varied)
+                raise ValueError(f"the runs with {which or 'these parameters'}: {exc}") from None
 
 
 def _iter_runs(

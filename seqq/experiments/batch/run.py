@@ -38,6 +38,7 @@ from seqq.experiments.batch.plan import (
     _check_grid,
     _check_settings,
     _iter_runs,
+    check_combinations,
 )
 from seqq.experiments.batch.store import (
     _TABLE_NAME,
@@ -422,6 +423,7 @@ def run_sweep(
         )
     grid = _check_grid(model_cls, parameters)
     checked_cases = _check_cases(model_cls, cases, grid)
+    check_combinations(model_cls, grid, checked_cases)
     if design is not None and not isinstance(design, Mapping):
         raise TypeError(f"design must be a mapping (JSON values), actual value: {design!r}")
     out = Path(out)
