@@ -434,3 +434,35 @@ def test_the_comparison_steps_both_algorithms_on_one_seed(page):
     assert [w["label"] for w in worlds] == ["world at step 1"] * 2
     labels = {e.get("data-series") for e in _marks(figures["pair"], "series")}
     assert labels == {f"{a} {r}" for a in pair.models for r in ("delivered", "carrying")}
+
+
+def test_a_step_that_fails_stops_the_run_and_the_page_says_why(page, capsys):
+    model, rc, _ = page
+    broken = model.value
+
+    def fail() -> None:
+        raise ValueError("Forager.head_for must return an action in [0, 7], actual value: 9")
+
+    broken.after_robots = fail  # the task's mistake, in the middle of a step
+    rc.find(v.Btn, children=["Step"]).widget.click()  # no traceback page: the click returns
+    viz.live.settle()
+    assert broken.running is False
+    (shown,) = rc.find(v.Alert, class_="seqq-step-error").widgets
+    assert shown.children == [
+        "error in step 1: Forager.head_for must return an action in [0, 7], actual value: 9"
+    ]
+    assert rc.find(v.Btn, children=["Step"]).widget.disabled
+    assert "seqq app: error in step 1" in capsys.readouterr().err
+    rc.find(v.Btn, children=["Reset"]).widget.click()
+    assert model.value is not broken and not rc.find(v.Alert, class_="seqq-step-error").widgets
+
+
+def test_the_end_of_a_run_is_said(page):
+    model, rc, _ = page
+    model.value = AppForaging(**{**_small(), "n_trials": 1, "max_trial_steps": 2})
+    assert not rc.find(v.Alert, class_="seqq-run-over").widgets
+    while model.value.running:
+        rc.find(v.Btn, children=["Step"]).widget.click()
+        viz.live.settle()
+    (shown,) = rc.find(v.Alert, class_="seqq-run-over").widgets
+    assert shown.children == ["The run is over: its last trial has ended. Reset starts a new one."]

@@ -120,11 +120,25 @@ class AppModel:
         super().__init__(**from_text(type(self).PARAMETERS, kwargs))
         self.datacollector.__class__ = _snapshot_class(type(self.datacollector))
 
+    #: The error of the step that failed (one line), or None; the run stops there.
+    step_error: str | None = None
+
     def step(self) -> None:
-        """One step of the model, holding :attr:`lock`; then the trails' record."""
+        """One step of the model, holding :attr:`lock`; then the trails' record.
+
+        A step that raises stops the run (``running`` False) and leaves its one-line message
+        in :attr:`step_error`, which the page shows under the step counter: Mesa's Step
+        button would otherwise replace the whole page with the traceback.
+        """
         with self.lock:
-            super().step()
-            self.trails.record(self)
+            try:
+                super().step()
+            except Exception as exc:  # the task's own mistake: the page says it
+                self.step_error = f"error in step {self.steps}: {' '.join(str(exc).split())}"
+                self.running = False
+                print(f"seqq app: {self.step_error}", file=sys.stderr)
+            else:
+                self.trails.record(self)
             self.changes += 1
             self.stepped.notify_all()
 
@@ -245,6 +259,18 @@ def ShowSteps(model: Any) -> None:
     solara.Text(f"Step: {model.steps}")
 
 
+@solara.component
+def ShowRunState(model: Any) -> None:
+    """Under the counter: the error that stopped the run, or that the run is over."""
+    update_counter.get()
+    error = getattr(model, "step_error", None)
+    if error:
+        solara.Error(error, dense=True, classes=["seqq-step-error"])
+    elif not getattr(model, "running", True):
+        solara.Info("The run is over: its last trial has ended. Reset starts a new one.",
+                    dense=True, classes=["seqq-run-over"])  # fmt: skip
+
+
 #: Seconds between two looks at a shown notice (:func:`ShowNotice`).
 NOTICE_POLL = 1.0
 
@@ -318,6 +344,7 @@ def make_page(
                 Controls(current, values, play, render, threads)
             with solara.Card("Information"):
                 ShowSteps(current.value)
+                ShowRunState(current.value)
                 if notice is not None:
                     ShowNotice(current.value, notice)
             with solara.Card("Model parameters (on Reset)"):
