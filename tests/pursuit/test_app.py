@@ -447,8 +447,8 @@ def test_the_slider_sets_the_value_and_shows_it(page):
     [
         ("number of predators", "0", "n_predators must be an integer in [1, 1000000], actual "
          "value: 0"),
-        ("number of predators", "many", "number of predators must be an integer, actual value: "
-         "'many'"),
+        ("number of predators", "many", "number of predators must be an integer in [1, 1000000], "
+         "actual value: 'many'"),
         ("lowest epsilon", "0.9", "epsilon_min must be in [0, epsilon=0.5], actual value: 0.9"),
         ("number of predators", "500", "cannot place 504 robots at min_distance 0.6 in a 10 x 10"),
     ],

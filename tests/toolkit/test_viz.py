@@ -258,6 +258,10 @@ def test_rules_frame_names_the_most_likely_action_from_one():
     row = frame[frame["rule"] == f"R{rule}"].iloc[0]
     assert row["state S"] == "010000000" and row["best action"] == "3"
     assert frame.loc[0, "best action"] == "any"
+    tie = model.knowledge.rules.lookup(0b11)
+    model.knowledge.rules.q[tie][1] = model.knowledge.rules.q[tie][4] = 2e-5  # a small tie
+    row = viz.inspector.rules_frame(model).set_index("rule").loc[f"R{tie}"]
+    assert row["best action"] == "2 5" and row["max Q"] == 2e-5
 
 
 def test_targets_frame_numbers_the_targets_from_one():

@@ -104,8 +104,8 @@ def NumberInput(
         typed.value = text
         try:
             number = int(text) if integer else float(text)
-        except ValueError:
-            kind = "an integer" if integer else "a number"
+        except ValueError:  # the range too, as the model's own messages say it
+            kind = hint or ("an integer" if integer else "a number")
             message.value = f"{label} must be {kind}, actual value: {text!r}"
             return
         message.value = on_value(number)

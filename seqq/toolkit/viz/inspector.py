@@ -59,22 +59,24 @@ def rule_weights(model: Any, key: int) -> list[float]:
 def rules_frame(model: Any) -> pd.DataFrame:
     """The rules repository R as a table: state bits, weight vector W (eq. 3), best action, uses.
 
-    The most likely action is numbered from 1 as in the paper; "any" means all weights are
-    equal (``R_0``, or a rule not yet learned).
+    The most likely action is numbered from 1 as in the paper; actions tied for it are all
+    listed (``"2 5"``), and "any" means all weights are equal (``R_0``, or a rule not yet
+    learned). The largest Q value keeps 3 significant digits, so a small one does not show as 0.
     """
     rules = model.knowledge.rules
     rows = []
     n = min(len(rules.keys), len(rules.q), len(rules.uses))  # a rule may be being appended
     for r, key in enumerate(rules.keys[:n]):
         w = np.asarray(rule_weights(model, key))
-        best = "any" if np.ptp(w) < 1e-12 else str(int(np.argmax(w)) + 1)
+        tied = np.flatnonzero(w >= w.max() - 1e-12) + 1
+        best = "any" if tied.size == w.size else " ".join(map(str, tied.tolist()))
         rows.append(
             {
                 "rule": f"R{r}",
                 "state S": "".join(str(int(b)) for b in key_to_bits(key, rules.n_sectors)),
                 "weights W": " ".join(f"{v:.2f}" for v in w),
                 "best action": best,
-                "max Q": round(max(rules.q[r]), 4),
+                "max Q": float(f"{max(rules.q[r]):.3g}"),
                 "uses": rules.uses[r],
             }
         )

@@ -217,8 +217,6 @@ def Controls(
         shown.current = model.value
 
     solara.use_effect(let_go, [model.value])
-    if threads.value:
-        solara.Text("Increase play interval to avoid skipping plots")
     solara.Checkbox(label="Use Threads", value=threads)
     ModelController(
         model,
