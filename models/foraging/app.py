@@ -50,7 +50,7 @@ def agent_portrayal(agent: Any, options: Mapping[str, bool]) -> AgentPortrayalSt
 def legend(options: Mapping[str, bool]) -> list[tuple[str, viz.Mark]]:
     """The robots' three looks, food and the nest."""
     return [
-        ("searching", viz.agent_mark(robot_style(False, False))),
+        ("empty-handed", viz.agent_mark(robot_style(False, False))),  # any mode but guided
         ("carrying food", viz.agent_mark(robot_style(True, False))),
         ("guided by K", viz.agent_mark(robot_style(False, True))),
         ("food", viz.swatch(FOOD)),
