@@ -534,6 +534,7 @@ class LearningModel(mesa.Model, metaclass=_Started):
         )
         for row in trials:
             self.datacollector.add_table_row("trials", row)
+        self.trial = 0  # a second start begins trial 1 again, not trial 2
         self._first_trial()
         self.datacollector.collect(self)
 

@@ -81,7 +81,9 @@ def test_a_subclass_that_starts_again_with_other_robots_replaces_its_parents() -
     assert len(robots) == 3 and all(type(a) is Tired for a in robots)
     assert all(robot.cell is None for robot in model.first)  # off the grid too
     assert all(robot.cell is not None for robot in model.robots)
+    assert model.trial == 1  # the second start begins trial 1 again
     model.step()
+    assert model.trial == 1 and model.trial_step == 1
 
 
 def test_a_state_key_beyond_n_state_bits_is_one_line() -> None:
