@@ -21,6 +21,7 @@ execution times (a bootstrap 95% interval) and a Mann-Whitney U test
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
@@ -149,6 +150,20 @@ def _markdown(
     return "\n".join(lines)
 
 
+def _runs_the_model(swept: str, model: str) -> bool:
+    """Whether the class ``swept`` is the class ``model`` or derives from it (module:Class)."""
+    if swept == model:
+        return True
+    try:
+        classes = [
+            getattr(importlib.import_module(module), name)
+            for module, _, name in (swept.partition(":"), model.partition(":"))
+        ]
+    except (ImportError, AttributeError, ValueError):
+        return False
+    return isinstance(classes[0], type) and issubclass(classes[0], classes[1])
+
+
 def _cut_note(runs: pd.DataFrame, definition: dict[str, Any]) -> str | None:
     """What to say of the runs that ``max_steps`` stopped with trials still to run, or None."""
     if "running" not in runs.columns or not len(runs):
@@ -193,9 +208,14 @@ def build_sweep_report(folder: str | Path, experiment: Experiment | None = None)
 
 
 def _build_sweep_report(folder: Path, experiment: Experiment | None) -> Path:
+    swept = str(read_sweep_file(folder).get("definition", {}).get("model", ""))
     if experiment is None:
-        definition = read_sweep_file(folder).get("definition", {})
-        experiment = experiment_of_model(str(definition.get("model", "")))
+        experiment = experiment_of_model(swept)
+    elif swept and not _runs_the_model(swept, experiment.model):
+        raise ValueError(
+            f"the sweep in {folder} ran {swept}, and the experiment {experiment.name!r} is "
+            f"{experiment.model}'s: give the sweep's own experiment, or none"
+        )
     baseline = experiment.baseline if experiment else ABLATION[0][1]
     comparisons = experiment.comparisons if experiment else ABLATION
     curves = experiment.curves if experiment else ()

@@ -187,3 +187,10 @@ def test_a_missing_folder_or_one_without_a_finished_trial_is_one_line(
     assert main(["report", str(out)]) == 2
     err = capsys.readouterr().err
     assert "has finished runs, but none of them finished a trial: max_steps (50)" in err
+
+
+def test_another_models_experiment_is_refused_in_one_line(report: Path, capsys) -> None:
+    assert main(["report", str(report), "--experiment", "pursuit"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "ForagingModel, and the experiment 'pursuit' is models.pursuit:PursuitModel" in err
