@@ -608,6 +608,10 @@ def _collect(
 # Dask
 
 
+#: How long ``dask_executor`` tries to reach a scheduler before it gives up.
+SCHEDULER_TIMEOUT = "10s"
+
+
 class MissingExtraError(ImportError):
     """An optional dependency of seqq is not installed."""
 
@@ -650,6 +654,6 @@ def dask_executor(
             distributed.Client(cluster) as client,
         ):
             yield client.get_executor(pure=False)
-    else:
-        with distributed.Client(scheduler) as client:
+    else:  # 10 s to reach it (Dask's default, 30 s, is long to wait for a typo's error)
+        with distributed.Client(scheduler, timeout=SCHEDULER_TIMEOUT) as client:
             yield client.get_executor(pure=False)
