@@ -114,6 +114,33 @@ def _check_serves_something(file: Path, app: str) -> None:
             f"routes; docs/toolkit.md, section 9, builds one), actual value: {app!r} defines "
             "none"
         )
+    _check_imports(tree, file)
+
+
+def _check_imports(tree: Any, file: Path) -> None:
+    """Refuse a file whose top-level imports name a module that is not there.
+
+    Looked up, not imported: the usual reason an app fails to start, for which Solara would
+    print a long traceback. A module beside the file counts (Solara runs it from there).
+    """
+    import ast
+
+    for node in tree.body:
+        if isinstance(node, ast.Import):
+            modules = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            modules = [node.module]
+        else:
+            continue
+        for module in modules:
+            top = module.partition(".")[0]
+            beside = (file.parent / top).is_dir() or (file.parent / f"{top}.py").is_file()
+            found = beside or _find_module(top) is not None
+            if not found:
+                raise UsageError(
+                    f"APP: {str(file)!r} imports {module!r} (line {node.lineno}), which is not "
+                    "installed here, nor beside the file"
+                )
 
 
 def _find_module(name: str) -> importlib.machinery.ModuleSpec | None:

@@ -114,6 +114,7 @@ def test_an_app_file_must_define_what_solara_serves(
 ) -> None:
     monkeypatch.chdir(tmp_path)
     (tmp_path / "an_app.py").write_text(source)
+    (tmp_path / "my_pages.py").write_text("app = None\n")  # the module the imports name
     assert main(["app", "an_app.py"]) == (0 if served_by else 2)
     assert bool(served) is served_by
     if not served_by:
@@ -161,3 +162,15 @@ def test_a_kill_of_seqq_app_stops_the_server_too(monkeypatch) -> None:
     assert main(["app", "--no-open"]) == 0
     assert _Server.last.signals == [signal.SIGTERM]
     assert signal.getsignal(signal.SIGTERM) is before  # put back
+
+
+def test_an_app_file_that_imports_what_is_not_there_is_one_line(served, tmp_path, capsys) -> None:
+    app = tmp_path / "app.py"
+    app.write_text("import solara\nfrom nowhere_such_module.sub import x\npage = None\n")
+    assert main(["app", str(app)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and not served
+    assert "imports 'nowhere_such_module.sub' (line 2), which is not installed here" in err
+    (tmp_path / "helpers.py").write_text("")  # a module beside the file is fine
+    app.write_text("import solara\nimport helpers\nfrom . import x\npage = None\n")
+    assert main(["app", str(app)]) == 0
