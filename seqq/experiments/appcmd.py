@@ -192,7 +192,7 @@ def app_command(argv: Sequence[str]) -> int:
     command += ["--host", args.host, "--port", str(args.port)]
     if args.no_open:
         command.append("--no-open")
-    server = subprocess.Popen(command)
+    server = subprocess.Popen(command, env=_server_env())
 
     def forward(signum: int, frame: Any) -> None:  # a kill of seqq app stops the server too
         server.send_signal(signum)
@@ -205,6 +205,23 @@ def app_command(argv: Sequence[str]) -> int:
         return 130
     finally:
         signal.signal(signal.SIGTERM, before)
+
+
+def _server_env() -> dict[str, str]:
+    """The server's environment: Mesa 3.3's own rules-of-hooks warning left out.
+
+    ``seqq`` filters it on import (``seqq/__init__.py``), but an app file imports Mesa's
+    visualization before seqq; the filter goes in through ``PYTHONWARNINGS``, whose message
+    field matches the warning's start, the path of Mesa's ``solara_viz.py`` (only warnings
+    about Mesa's own components start so). Mesa 3.4 and later do not warn.
+    """
+    env = dict(os.environ)
+    spec = importlib.util.find_spec("mesa.visualization.solara_viz")
+    origin = spec.origin if spec is not None else None
+    if origin and "," not in origin and ":" not in origin:
+        mesa_filter = f"ignore:{origin}:UserWarning:solara.validate_hooks"
+        env["PYTHONWARNINGS"] = ",".join(filter(None, [env.get("PYTHONWARNINGS"), mesa_filter]))
+    return env
 
 
 def _check_listen(host: str, port: int) -> None:

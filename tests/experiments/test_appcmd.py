@@ -174,3 +174,13 @@ def test_an_app_file_that_imports_what_is_not_there_is_one_line(served, tmp_path
     (tmp_path / "helpers.py").write_text("")  # a module beside the file is fine
     app.write_text("import solara\nimport helpers\nfrom . import x\npage = None\n")
     assert main(["app", str(app)]) == 0
+
+
+def test_the_server_starts_without_mesas_own_hook_warning() -> None:
+    env = appcmd._server_env()
+    done = subprocess.run(
+        [sys.executable, "-c", "import mesa.visualization"],
+        env=env, capture_output=True, text=True, timeout=300, check=True,
+    )  # fmt: skip
+    assert "use_state" not in done.stderr  # Mesa 3.3 warns here without the filter
+    assert "solara.validate_hooks" in env["PYTHONWARNINGS"]
