@@ -38,7 +38,9 @@ class _Server:
 def served(monkeypatch: pytest.MonkeyPatch) -> list[list[str]]:
     """The commands ``seqq app`` would run (none is run)."""
     commands: list[list[str]] = []
-    monkeypatch.setattr(subprocess, "Popen", lambda command: _Server(command, commands, False))
+    monkeypatch.setattr(
+        subprocess, "Popen", lambda command, **kwargs: _Server(command, commands, False)
+    )
     monkeypatch.setattr(appcmd, "_check_listen", lambda host, port: None)  # a port in use here
     return commands
 
@@ -156,7 +158,9 @@ def test_a_busy_port_is_one_line_before_the_app_loads(served, capsys, monkeypatc
 
 def test_a_kill_of_seqq_app_stops_the_server_too(monkeypatch) -> None:
     commands: list = []
-    monkeypatch.setattr(subprocess, "Popen", lambda command: _Server(command, commands, True))
+    monkeypatch.setattr(
+        subprocess, "Popen", lambda command, **kwargs: _Server(command, commands, True)
+    )
     monkeypatch.setattr(appcmd, "_check_listen", lambda host, port: None)
     before = signal.getsignal(signal.SIGTERM)
     assert main(["app", "--no-open"]) == 0
