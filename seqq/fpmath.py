@@ -45,7 +45,18 @@ def ordered_sum(values: np.ndarray) -> np.ndarray | float:
     v = np.asarray(values, dtype=float)
     if v.shape[0] == 0:
         return np.zeros(v.shape[1:]) if v.ndim > 1 else 0.0
+    if v.ndim > 1 and v[0].size >= _WIDE:
+        # the same additions row by row: numpy accumulates over a first axis column by
+        # column, 0.4 us a column, where a row costs 1 us (24 x 2,048: 0.8 ms against 0.04)
+        total = v[0].copy()
+        for row in v[1:]:
+            total += row
+        return total
     return np.add.accumulate(v, axis=0)[-1]
+
+
+#: From how many values a row :func:`ordered_sum` adds row by row.
+_WIDE = 128
 
 
 # -- argument reduction (fdlibm's e_rem_pio2.c, its "medium" case) ---------------------------

@@ -102,3 +102,20 @@ def test_ordered_sum_adds_in_index_order() -> None:
     assert np.array_equal(fpmath.ordered_sum(rows), want)
     assert fpmath.ordered_sum(np.zeros(0)) == 0.0
     assert fpmath.ordered_sum(np.zeros((0, 4))).shape == (4,)
+
+
+@pytest.mark.parametrize("shape", [(1, 300), (2, 128), (24, 256, 8), (9, 127), (300, 2)])
+def test_ordered_sum_of_wide_rows_is_the_accumulation(shape: tuple[int, ...]) -> None:
+    """Rows of 128 values or more are added row by row: the same bits as numpy's accumulate."""
+    rng = np.random.default_rng(sum(shape))
+    rows = rng.normal(size=shape) * 10.0 ** rng.integers(-8, 17, size=shape)
+    rows.reshape(-1)[::7] = -0.0  # signed zeros stay as the accumulation leaves them
+    got = fpmath.ordered_sum(rows)
+    want = np.add.accumulate(rows, axis=0)[-1]
+    assert got.shape == want.shape
+    assert np.array_equal(got.view(np.int64), want.view(np.int64))
+    column = rows.reshape(shape[0], -1)[:, 0].tolist()
+    total = column[0]
+    for v in column[1:]:
+        total += v
+    assert got.reshape(-1)[0] == total
