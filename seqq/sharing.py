@@ -153,15 +153,31 @@ def wss_mix(tables: np.ndarray, expertise: np.ndarray, impressibility: float = 0
     total = 0.0  # Z of the current level
     above_sum = np.zeros(flat.shape[1])  # sum of Q over the robots above the current level
     above_count = 0
+    scratch = np.empty(flat.shape[1])
+    keep = 1.0 - impressibility
+    # in place where a level has one robot (the usual case): the same operations, in the same
+    # order, as (1 - a) * Q_i + a * (G / Z) and above + Q_i, without the temporary arrays
     for k in range(len(levels) - 1, -1, -1):
         members = order[bounds[k] : bounds[k + 1]]
         if k < len(levels) - 1:
             step = levels[k + 1] - levels[k]
-            gain = gain + step * above_sum
+            np.multiply(step, above_sum, out=scratch)
+            gain += scratch
             total = total + step * above_count
-        if total > 0.0:
-            out[members] = (1.0 - impressibility) * flat[members] + impressibility * (gain / total)
-        above_sum = above_sum + ordered_sum(flat[members])
+        if members.size == 1:
+            i = members[0]
+            if total > 0.0:
+                np.divide(gain, total, out=scratch)
+                scratch *= impressibility
+                np.multiply(keep, flat[i], out=out[i])
+                out[i] += scratch
+            if k:  # the sums above are for the levels below
+                above_sum += flat[i]
+        else:
+            if total > 0.0:
+                out[members] = keep * flat[members] + impressibility * (gain / total)
+            if k:
+                above_sum += ordered_sum(flat[members])
         above_count += members.size
     return out.reshape(q.shape)
 

@@ -245,6 +245,41 @@ def test_wss_mix_is_exact_when_expertise_differs_by_rounding_only():
     np.testing.assert_allclose(wss_mix(tables, e, 0.5), [[0.1], [0.05]], rtol=1e-9)
 
 
+def _mix_by_expressions(q: np.ndarray, e: np.ndarray, a: float) -> np.ndarray:
+    """wss_mix's walk down the levels, written with whole-array expressions (no in-place)."""
+    order = np.argsort(e, kind="stable")
+    levels, start = np.unique(e[order], return_index=True)
+    bounds = [*start.tolist(), e.size]
+    out = q.copy()
+    gain, total = np.zeros(q.shape[1]), 0.0
+    above_sum, above_count = np.zeros(q.shape[1]), 0
+    for k in range(len(levels) - 1, -1, -1):
+        members = order[bounds[k] : bounds[k + 1]]
+        if k < len(levels) - 1:
+            step = levels[k + 1] - levels[k]
+            gain = gain + step * above_sum
+            total = total + step * above_count
+        if total > 0.0:
+            out[members] = (1.0 - a) * q[members] + a * (gain / total)
+        above_sum = above_sum + np.add.accumulate(q[members], axis=0)[-1]
+        above_count += members.size
+    return out
+
+
+@pytest.mark.parametrize("ties", [False, True])
+def test_wss_mix_in_place_gives_the_expressions_bits(ties: bool) -> None:
+    """The levels of one robot are mixed in place: bit for bit the expressions' result."""
+    rng = np.random.default_rng(7 + ties)
+    for _ in range(60):
+        n, width = int(rng.integers(1, 30)), int(rng.integers(1, 200))
+        q = rng.normal(size=(n, width)) * 10.0 ** rng.integers(-6, 7, size=(n, width))
+        q[rng.random((n, width)) < 0.3] = 0.0
+        e = rng.integers(-2, 3, size=n).astype(float) if ties else rng.normal(size=n)
+        a = float(rng.choice([0.0, 0.25, 0.5, 1.0]))
+        got, want = wss_mix(q, e, a), _mix_by_expressions(q, e, a)
+        assert np.array_equal(got.view(np.int64), want.view(np.int64))
+
+
 # --- team weights --------------------------------------------------------------------------
 
 
