@@ -49,6 +49,9 @@ MAX_BYTES = 512 * 2**20
 #: Without reference counting, as the pursuit kernel's (``models.pursuit.kernel._jit``): the
 #: arrays belong to the caller for the call, and nothing here allocates.
 _jit = numba.njit(cache=True, nogil=True, _nrt=False)
+#: The same, holding the GIL, for the two functions a robot's Python step calls: releasing
+#: and taking it back cost a quarter of such a call (85 of 350 ns), and the step holds it.
+_step_jit = numba.njit(cache=True, _nrt=False)
 
 
 @_jit
@@ -93,7 +96,7 @@ def _offsets(ints: np.ndarray) -> tuple[int, int, int, int, int, int, int]:
     return cap, actions, n, sums, omega, q, own
 
 
-@_jit
+@_step_jit
 def choose(floats: np.ndarray, ints: np.ndarray, i: int, rule: int, u: float) -> int:
     """:meth:`seqq.learners.TeamLearner.choose` on the arrays: uses, then eq. (3).
 
@@ -118,7 +121,7 @@ def _row_max(floats: np.ndarray, base: int, actions: int) -> float:
     return best
 
 
-@_jit
+@_step_jit
 def learn(
     floats: np.ndarray, ints: np.ndarray, i: int, rule: int, action: int, reward: float, nxt: int
 ) -> int:
@@ -368,6 +371,14 @@ def _entry_points() -> tuple[Callable[..., int], Callable[..., None]]:
 _ENTRIES: tuple[Callable[..., int], Callable[..., None]] | None = None
 
 
+def _columns(block: list[int]) -> slice | np.ndarray:
+    """Rules ``block`` as an index of the arrays: a slice for a run of consecutive rules."""
+    at = np.asarray(block, dtype=np.int64)
+    if at.size and at[-1] - at[0] + 1 == at.size and bool((np.diff(at) == 1).all()):
+        return slice(int(at[0]), int(at[-1]) + 1)
+    return at
+
+
 class StoreTables:
     """The robots' own tables and R's values in a :class:`Store`, for the sharing step.
 
@@ -390,16 +401,15 @@ class StoreTables:
         store = self.store
         for start in range(0, len(rules), size):
             block = rules[start : start + size]
-            at = np.asarray(block, dtype=np.int64)
-            yield block, store.own[:, at], store.stamps[:, at] >= 0
+            at = _columns(block)
+            yield block, store.own[:, at].copy(), store.stamps[:, at] >= 0
 
     def put(self, block: list[int], mixed: np.ndarray, gets: np.ndarray) -> None:
         """:meth:`seqq.learners.DictTables.put`."""
         store = self.store
-        at = np.asarray(block, dtype=np.int64)
-        rows = store.own[:, at]
-        rows[gets] = mixed[gets]
-        store.own[:, at] = rows
+        at = _columns(block)
+        rows = store.own[:, at]  # a view of a run of rules, which the writes reach directly
+        np.copyto(rows, mixed, where=gets[:, :, None])
         stamps = store.stamps[:, at]
         new = gets & (stamps < 0)
         stamp = int(store.ints[H_STAMP])
@@ -407,9 +417,11 @@ class StoreTables:
             ks = np.flatnonzero(new[i])
             stamps[i, ks] = np.arange(stamp, stamp + ks.size)
             stamp += ks.size
-        store.stamps[:, at] = stamps
+        if not isinstance(at, slice):
+            store.own[:, at] = rows
+            store.stamps[:, at] = stamps
         store.ints[H_STAMP] = stamp
 
-    def set_values(self, rule: int, values: np.ndarray) -> None:
+    def set_values(self, rules: list[int], values: np.ndarray) -> None:
         """:meth:`seqq.learners.DictTables.set_values`."""
-        self.store.q[rule] = values
+        self.store.q[_columns(rules)] = values

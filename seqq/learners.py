@@ -392,24 +392,37 @@ class TeamLearner:
             if mix:
                 mixed = wss_mix(stack.reshape(self.n, -1), e, self.settings.impressibility)
                 mixed = mixed.reshape(stack.shape)
-                gets = has | np.any(mixed != 0.0, axis=2)
+                gets = _any_nonzero(mixed, has)
                 tables.put(block, mixed, gets)
                 stack = np.where(gets[:, :, None], mixed, 0.0)
             if team:
                 values = ordered_sum(self.omega[:, None, None] * stack)
-                for k, rule in enumerate(block):
-                    if 0 < rule < n_rules:
-                        tables.set_values(rule, values[k])
-                        done.add(rule)
+                at = np.asarray(block, dtype=np.int64)
+                shared = (at > 0) & (at < n_rules)
+                tables.set_values(at[shared].tolist(), values[shared])
+                done.update(at[shared].tolist())
         if team:  # the rules no robot has: sum_j omega_j * 0
-            nobody = np.zeros(self.n_actions)
-            for rule in range(1, n_rules):
-                if rule not in done:
-                    tables.set_values(rule, nobody)
+            nobody = [rule for rule in range(1, n_rules) if rule not in done]
+            tables.set_values(nobody, np.zeros((len(nobody), self.n_actions)))
 
 
 #: How many floats the sharing step of :meth:`TeamLearner.end_trial` stacks at once.
 SHARE_BLOCK = 1 << 21
+
+
+def _any_nonzero(mixed: np.ndarray, has: np.ndarray) -> np.ndarray:
+    """``has | (mixed != 0).any(axis=2)``; action by action when there are few actions.
+
+    numpy's reduction over a short last axis costs about 30 ns an entry (24 robots, 255 rules
+    and 8 actions: 0.19 ms, against 0.03 action by action).
+    """
+    nonzero = mixed != 0.0
+    if mixed.shape[2] > 16:
+        return has | nonzero.any(axis=2)
+    gets = has.copy()
+    for k in range(mixed.shape[2]):
+        gets |= nonzero[:, :, k]
+    return gets
 
 
 class DictTables:
@@ -476,9 +489,11 @@ class DictTables:
             ks = np.flatnonzero(gets[i])  # in block order, as a new rule joins a table
             tables[i].update(zip(keys[ks].tolist(), mixed[i, ks].tolist(), strict=True))
 
-    def set_values(self, rule: int, values: np.ndarray) -> None:
-        """The shared rule ``rule``'s action values in R."""
-        self.learner.rules.q[rule] = values.tolist()
+    def set_values(self, rules: list[int], values: np.ndarray) -> None:
+        """The shared rules' action values in R: row ``k`` of ``values`` for ``rules[k]``."""
+        q = self.learner.rules.q
+        for rule, row in zip(rules, values.tolist(), strict=True):
+            q[rule] = row
 
 
 #: Names that moved to the report layer (report content, not the learners'), for one release.

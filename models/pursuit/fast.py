@@ -515,9 +515,9 @@ class ArrayTables:
         kernel.rebuild_hash(engine.hash_keys, engine.hash_slots, engine.slot_key, total)
         cnt[kernel.C_ROWS_USED] = cnt[kernel.C_HASH_USED] = total
 
-    def set_values(self, rule: int, values: np.ndarray) -> None:
+    def set_values(self, rules: list[int], values: np.ndarray) -> None:
         """:meth:`seqq.learners.DictTables.set_values`."""
-        self.engine.rule_q[rule] = values
+        self.engine.rule_q[np.asarray(rules, dtype=np.int64)] = values
 
 
 def kernel_cached(function: Any = None) -> bool | None:
