@@ -18,7 +18,9 @@ checks each on the Mesa it runs on (``make test`` runs it on both). ``docs/mesa.
 - ``Model._default_schedule``, ``_event_list`` and ``_user_step`` (3.5 and later), and
   ``Model._simulator`` (3.4): steps counted without ``Model.step`` keep Mesa's clock and its
   next scheduled step right.
-- ``DataCollector.model_vars`` (undocumented): the columns that seqq extends in bulk.
+- ``DataCollector.model_vars`` (undocumented): the columns that seqq extends in bulk, and
+  that :class:`StepCollector` appends to; ``DataCollector._collection_steps`` (3.5 and
+  later), the times of the collected rows, which ``batch_run`` reads.
 
 One warning of Mesa 3.3.1's own is hidden, by ``seqq/__init__.py`` (which runs before an
 app's ``mesa.visualization`` import): Solara's rules-of-hooks check warns about Mesa's
@@ -34,6 +36,7 @@ from __future__ import annotations
 import inspect
 import sys
 from collections.abc import Mapping
+from copy import deepcopy
 from importlib.metadata import version
 from typing import Any
 
@@ -45,6 +48,7 @@ __all__ = [
     "MESA_VERSION",
     "MODEL_HAS_EVENTS",
     "MODEL_HAS_TIME",
+    "StepCollector",
     "batch_run",
     "clear_cell_caches",
     "count_steps",
@@ -237,3 +241,49 @@ def count_steps(model: mesa.Model, n: int) -> None:
 def reporter_columns(datacollector: mesa.DataCollector) -> dict[str, list]:
     """The DataCollector's model reporter columns: name -> the list of collected values."""
     return datacollector.model_vars
+
+
+#: The types whose values ``copy.deepcopy`` returns as they are.
+_ATOMIC = frozenset({int, float, bool, str, type(None)})
+
+
+class StepCollector(mesa.DataCollector):
+    """``mesa.DataCollector``, with the same rows, whose attribute reporters cost less.
+
+    At every ``collect`` Mesa tests each model reporter's kind and deep-copies its value. Here
+    a reporter given as an attribute's name is read directly, and its value kept as it is
+    when it is an int, float, bool, str or None (what ``deepcopy`` returns for those; any
+    other value is still deep-copied). The other model reporters, the agents' and the times
+    of the rows (Mesa 3.5's ``_collection_steps``) are Mesa's own ``collect``'s. The first
+    ``collect`` is all Mesa's: it checks the reporters.
+    """
+
+    def collect(self, model: mesa.Model) -> None:
+        """One row of every reporter."""
+        split = self.__dict__.get("_split")
+        if split is None or split[0] is not self.model_reporters:
+            super().collect(model)
+            reporters = self.model_reporters
+            named = [(self.model_vars[n], r) for n, r in reporters.items() if isinstance(r, str)]
+            others = {n: r for n, r in reporters.items() if not isinstance(r, str)}
+            self._split = (reporters, named, others)
+            return
+        reporters, named, others = split
+        if not others:  # Mesa's collect records the row's time only when it has reporters
+            times = self.__dict__.get("_collection_steps")
+            if times is not None:
+                times.append(model.time)
+        for column, attribute in named:
+            value = getattr(model, attribute, None)
+            column.append(value if value.__class__ in _ATOMIC else deepcopy(value))
+        if others or self.agent_reporters or self.agenttype_reporters:
+            self.model_reporters = others
+            try:
+                super().collect(model)
+            finally:
+                self.model_reporters = reporters
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state.pop("_split", None)  # built again at the next collect
+        return state

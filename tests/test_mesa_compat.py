@@ -134,6 +134,94 @@ def test_reporter_columns_are_the_collected_lists() -> None:
     assert columns["Trial"] == frame["Trial"].tolist()
 
 
+def _twice(model: mesa.Model) -> int:
+    return model.count * 2
+
+
+class _Reported(mesa.Model):
+    """Every kind of reporter Mesa takes, some values that deepcopy copies, and agents."""
+
+    def __init__(self, collector: type, agents: bool) -> None:
+        super().__init__(rng=3)
+        self.count, self.share, self.label, self.nothing = 0, 0.5, "a", None
+        self.flags: list[bool] = []
+        self.numbers = np.zeros(2)
+        mesa.Agent.create_agents(self, 3)
+        self.datacollector = collector(
+            model_reporters={
+                "Count": "count",
+                "Share": "share",
+                "Label": "label",
+                "Nothing": "nothing",
+                "Flags": "flags",  # a list: each row its own copy
+                "Numbers": "numbers",
+                "Function": _twice,
+                "Method": self.doubled,
+                "Listed": [pow, [2, 3]],
+            },
+            agent_reporters={"Id": "unique_id"} if agents else None,  # not picklable
+        )
+
+    def doubled(self) -> float:
+        return self.share * 2
+
+    def step(self) -> None:
+        self.count += 1
+        self.share /= 3
+        self.label += "b"
+        self.flags.append(self.count % 2 == 0)
+        self.numbers += 1
+        self.datacollector.collect(self)
+
+
+def _collected(collector: type, agents: bool = False, pickled_at: int = 2) -> mesa.Model:
+    model = _Reported(collector, agents)
+    model.datacollector.collect(model)
+    for k in range(5):
+        if k == pickled_at and not agents:
+            model = pickle.loads(pickle.dumps(model))
+        model.step()
+    return model
+
+
+def test_the_step_collector_collects_what_mesas_does() -> None:
+    mine, theirs = _collected(mesa_compat.StepCollector), _collected(mesa.DataCollector)
+    for name, column in theirs.datacollector.model_vars.items():
+        got = mine.datacollector.model_vars[name]
+        assert len(got) == len(column) == 6
+        for a, b in zip(got, column, strict=True):
+            assert type(a) is type(b)
+            assert np.array_equal(a, b) if isinstance(b, np.ndarray) else a == b
+    flags = mine.datacollector.model_vars["Flags"]
+    assert flags[1] == [False] and flags[-1] == [False, True, False, True, False]
+    assert flags[-1] is not mine.flags  # copied, as Mesa copies it
+    times = "_collection_steps"  # Mesa 3.5 and later: the rows' times, which batch_run reads
+    assert getattr(mine.datacollector, times, None) == getattr(theirs.datacollector, times, None)
+
+
+def test_the_step_collector_collects_the_agents_as_mesa_does() -> None:
+    mine = _collected(mesa_compat.StepCollector, agents=True)
+    theirs = _collected(mesa.DataCollector, agents=True)
+    frame = mine.datacollector.get_agent_vars_dataframe()
+    assert len(frame) == 18 and frame.equals(theirs.datacollector.get_agent_vars_dataframe())
+    assert mine.datacollector.model_vars["Count"] == [0, 1, 2, 3, 4, 5]
+
+
+def test_the_step_collector_keeps_the_times_with_attribute_reporters_only() -> None:
+    model = mesa.Model(rng=0)
+    model.value = 1
+    collector = mesa_compat.StepCollector(model_reporters={"Value": "value"})
+    reference = mesa.DataCollector(model_reporters={"Value": "value"})
+    for _ in range(3):
+        collector.collect(model)
+        reference.collect(model)
+        model.value += 1
+    assert collector.model_vars == reference.model_vars == {"Value": [1, 2, 3]}
+    assert getattr(collector, "_collection_steps", None) == getattr(
+        reference, "_collection_steps", None
+    )
+
+
 def test_mesa_rng_is_the_seed_and_a_scenario_is_read() -> None:
     a = PursuitModel(seed=5, n_trials=1, max_trial_steps=3)
     b = PursuitModel(rng=5, n_trials=1, max_trial_steps=3)

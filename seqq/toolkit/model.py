@@ -51,7 +51,7 @@ from seqq.guidance import TargetPicker
 from seqq.knowledge import SharedKnowledge
 from seqq.learners import ALGORITHMS, TeamLearner, check_epsilons, settings_for
 from seqq.learning import action_weights, mean_action_weights
-from seqq.mesa_compat import drop_cell_pickles, reporter_columns
+from seqq.mesa_compat import StepCollector, drop_cell_pickles, reporter_columns
 from seqq.params import Param, check_values
 from seqq.sharing import EXPERTISE_MEASURES
 from seqq.toolkit.robot import ROBOT_HOOKS, LearningRobot, check_hooks, play_robots
@@ -147,7 +147,7 @@ _SETTINGS = (
 )  # fmt: skip
 
 
-class LastRowCollector(mesa.DataCollector):
+class LastRowCollector(StepCollector):
     """A DataCollector that keeps only the latest row of the model reporters.
 
     ``step_data="last"``: per-step memory stays constant in a long run; the tables (trials)
@@ -526,7 +526,7 @@ class LearningModel(mesa.Model, metaclass=_Started):
         for i, robot in enumerate(self.robots):
             robot.learner_index = i
         cls = type(self)
-        collector = mesa.DataCollector if self.params["step_data"] == "all" else LastRowCollector
+        collector = StepCollector if self.params["step_data"] == "all" else LastRowCollector
         reporters = {**REPORTERS, **cls.MODEL_REPORTERS}
         self.datacollector = collector(
             model_reporters={n: reporters[n] for n in _in_order(REPORTERS, cls.MODEL_REPORTERS)},
