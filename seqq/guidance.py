@@ -159,7 +159,10 @@ class TargetPicker:
     def reset(self, claims: dict[int, int]) -> None:
         """Forget the index; ``claims`` is the claim count of this step (key -> count)."""
         self.claims = claims
-        self._indexed = False
+        self._indexed = False  # the index (its dicts, made by _build) counts only while True
+
+    def _empty(self) -> None:
+        """An empty index."""
         self._level: dict[int, int] = {}  # key -> claims, for the targets of K
         self._cell: dict[int, int] = {}  # key -> grid cell
         self._groups: dict[int, set[int]] = {}  # claims -> targets
@@ -283,7 +286,7 @@ class TargetPicker:
         # a margin far above rounding, squared; 0 for the 3 x 3 block
         margin = 1e-9 * (side + self.width + self.height)
         self._floors = [distance_floor(b, side, margin) for b, _, _ in self._offsets]
-        self.reset(self.claims)
+        self._empty()
         for n, (key, t) in enumerate(targets.items()):
             self._order[key] = n
             self._add(key, self.claims.get(key, 0), self._cell_of(t.x, t.y))

@@ -51,6 +51,7 @@ from seqq.learner_store import outside
 
 if TYPE_CHECKING:
     from seqq.guidance import TargetPicker
+    from seqq.knowledge import RulesRepository
     from seqq.learners import TeamLearner
     from seqq.toolkit.model import LearningModel
 
@@ -406,15 +407,20 @@ def run_turns(
     learner = model.learner
     use_k = learner.settings.knowledge_base
     rules = model.knowledge.rules
+    rule_of = rules.index.get
     max_key = model._max_key
     n_actions = learner.n_actions
+    store = learner._store or _NO_STORE  # its arrays are re-read at each call: R may grow
+    choose_compiled, learn_compiled = store.choose, store.learn
+    targets = knowledge.targets
+    sensing, acting, learning = phases & SENSE, phases & ACT, phases & LEARN
     for robot in robots:
-        if phases & SENSE:
+        if sensing:
             robot.state = state = robot.observe()
-            if state.__class__ is not int or not 0 <= state <= max_key:
-                _bad_state(robot, state, max_key)
-            rule = rules.index.get(state)
-            robot.rule = rule if rule is not None else rules.lookup(state)
+            rule = rule_of(state)
+            if rule is None or state.__class__ is not int:  # new, or to be checked
+                rule = _rule(robot, rules, state, max_key)
+            robot.rule = rule
             empty = True
             if use_k:
                 sighted = robot.sight()
@@ -428,24 +434,23 @@ def run_turns(
                     goal >= 0
                     and goal in knowledge
                     and all(key != goal for key, _, _ in sighted)
-                    and robot.arrived(knowledge.targets[goal])
+                    and robot.arrived(targets[goal])
                 ):
                     picker.forget(goal)
                 if state != 0:
                     tracked = robot.tracked()
                     if tracked is not None:
                         picker.claim(tracked)
-                empty = not len(knowledge)
+                empty = not targets
             if state == 0:
                 model.count_s0 += 1
                 if empty:
                     model.count_searching += 1
-        if phases & ACT:
+        if acting:
             i = robot.learner_index
             if robot.state != 0:  # choose()'s first case, without its call
-                store = learner._store
-                if store is not None and store.ahead:  # eq. (3) compiled
-                    action = store.choose(store.floats, store.ints, i, robot.rule, u[i])
+                if store.ahead:  # eq. (3) compiled
+                    action = choose_compiled(store.floats, store.ints, i, robot.rule, u[i])
                     if action < 0:
                         outside(learner, i, robot.rule)
                 else:
@@ -459,7 +464,7 @@ def run_turns(
                 robot.goal = -1 if target is None else target.key
             robot.action = action
             robot.perform(action)
-        if phases & LEARN:
+        if learning:
             reward = robot.reward()
             if reward.__class__ is not float or not -_INF < reward < _INF:
                 _check_reward(robot, reward)
@@ -467,20 +472,37 @@ def run_turns(
             if robot.state == 0:  # nothing to learn, nor to count towards expertise
                 continue
             state = robot.observe()
-            if state.__class__ is not int or not 0 <= state <= max_key:
-                _bad_state(robot, state, max_key)
-            next_rule = rules.index.get(state)
-            if next_rule is None:
-                next_rule = rules.lookup(state)
+            next_rule = rule_of(state)
+            if next_rule is None or state.__class__ is not int:
+                next_rule = _rule(robot, rules, state, max_key)
             i, rule, action = robot.learner_index, robot.rule, robot.action
             if action.__class__ is not int or not 0 <= action < n_actions:
                 outside(learner, i, rule, action, next_rule)  # perform() changed it
-            store = learner._store
-            if store is not None and store.ahead:  # eq. (11) compiled
-                if store.learn(store.floats, store.ints, i, rule, action, reward, next_rule):
+            if store.ahead:  # eq. (11) compiled
+                if learn_compiled(store.floats, store.ints, i, rule, action, reward, next_rule):
                     outside(learner, i, rule, action, next_rule)
             else:
                 learner.learn(i, rule, action, reward, next_rule)
+
+
+def _rule(robot: LearningRobot, rules: RulesRepository, state: Any, max_key: int) -> int:
+    """The rule of a state ``observe`` returned that R has not met, or that is no plain int.
+
+    The state is checked first (:func:`_bad_state`); a new one is appended to R.
+    """
+    if state.__class__ is not int or not 0 <= state <= max_key:
+        _bad_state(robot, state, max_key)  # returns for an integer of numpy's, in range
+    return rules.lookup(state)
+
+
+class _NoStore:
+    """What :func:`run_turns` reads of a learner without arrays: never ahead."""
+
+    ahead = False
+    choose = learn = None
+
+
+_NO_STORE = _NoStore()
 
 
 def _positional(function: Callable) -> int:
