@@ -446,20 +446,22 @@ def run_turns(
                 model.count_s0 += 1
                 if empty:
                     model.count_searching += 1
+        else:  # sensed in an earlier call
+            state, rule = robot.state, robot.rule
+        i = robot.learner_index
         if acting:
-            i = robot.learner_index
-            if robot.state != 0:  # choose()'s first case, without its call
+            if state != 0:  # choose()'s first case, without its call
                 if store.ahead:  # eq. (3) compiled
-                    action = choose_compiled(store.floats, store.ints, i, robot.rule, u[i])
+                    action = choose_compiled(store.floats, store.ints, i, rule, u[i])
                     if action < 0:
-                        outside(learner, i, robot.rule)
+                        outside(learner, i, rule)
                 else:
-                    action = learner.choose(i, robot.rule, u[i])
+                    action = learner.choose(i, rule, u[i])
                 robot.mode = TRACKING
                 robot.goal = -1
             else:
                 action, robot.mode, target = choose(
-                    learner, picker, i, robot.rule, 0, u[i], robot.where, robot.head_for
+                    learner, picker, i, rule, 0, u[i], robot.where, robot.head_for
                 )
                 robot.goal = -1 if target is None else target.key
             robot.action = action
@@ -469,13 +471,13 @@ def run_turns(
             if reward.__class__ is not float or not -_INF < reward < _INF:
                 _check_reward(robot, reward)
             robot.last_reward = reward
-            if robot.state == 0:  # nothing to learn, nor to count towards expertise
+            if state == 0:  # nothing to learn, nor to count towards expertise
                 continue
-            state = robot.observe()
-            next_rule = rule_of(state)
-            if next_rule is None or state.__class__ is not int:
-                next_rule = _rule(robot, rules, state, max_key)
-            i, rule, action = robot.learner_index, robot.rule, robot.action
+            next_state = robot.observe()
+            next_rule = rule_of(next_state)
+            if next_rule is None or next_state.__class__ is not int:
+                next_rule = _rule(robot, rules, next_state, max_key)
+            action = robot.action  # as perform() left it
             if action.__class__ is not int or not 0 <= action < n_actions:
                 outside(learner, i, rule, action, next_rule)  # perform() changed it
             if store.ahead:  # eq. (11) compiled
