@@ -182,6 +182,7 @@ class EnvLearners:
             p["algorithm"], **{k: v for k, v in p.items() if k != "algorithm"}
         )
         self.learner = TeamLearner(learner_settings, len(self.agents), self.knowledge.rules)
+        self.learner.use_store()  # eqs. (3) and (11) compiled, as in the toolkit's models
         self._picker = TargetPicker(self.knowledge.targets)
         self.episodes = 0
 

@@ -166,6 +166,65 @@ def test_an_agent_in_s0_heads_for_a_target_another_sees() -> None:
     assert plain.run_episode().modes["guided"] == 0  # no K for conventional
 
 
+class Noisy(ParallelEnv):
+    """Three agents that see and earn random values from the env's own generator."""
+
+    metadata: dict[str, Any] = {"name": "noisy_v0"}  # noqa: RUF012
+
+    def __init__(self) -> None:
+        self.possible_agents = ["a", "b", "c"]
+        self.agents: list[str] = []
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        return spaces.Discrete(16)
+
+    def action_space(self, agent: str) -> spaces.Space:
+        return spaces.Discrete(3)
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        self.rng = np.random.default_rng(seed)
+        self.agents, self.t = list(self.possible_agents), 0
+        return self._seen(), {a: {} for a in self.agents}
+
+    def _seen(self) -> dict[str, int]:
+        return {a: int(self.rng.integers(0, 16)) for a in self.agents}
+
+    def step(self, actions: dict[str, int]) -> tuple[dict, dict, dict, dict, dict]:
+        self.t += 1
+        rewards = {a: float(self.rng.normal()) + 0.1 * actions[a] for a in self.agents}
+        done = self.t >= 15
+        observations = self._seen()
+        flags = dict.fromkeys(self.agents, done)
+        infos = {a: {} for a in self.agents}
+        if done:
+            self.agents = []
+        return observations, rewards, flags, dict.fromkeys(flags, False), infos
+
+
+@pytest.mark.parametrize("algorithm", ["improved", "conventional", "shared_table"])
+def test_the_compiled_learner_learns_what_the_python_one_does(algorithm: str) -> None:
+    """EnvLearners' learner runs on its arrays: the same tables, rules and sums, bit for bit."""
+    teams = []
+    for compiled in (True, False):
+        team = EnvLearners(
+            Noisy(), lambda agent, obs: obs, n_state_bits=4, rng=np.random.default_rng(5),
+            algorithm=algorithm, epsilon=0.3,
+        )  # fmt: skip
+        if not compiled:
+            team.learner._store = team.knowledge.rules._store = None  # the Python objects
+        teams.append(team)
+        for episode in range(6):
+            team.run_episode(seed=episode)
+    fast, slow = teams
+    assert fast.learner._store is not None and fast.learner._store.ahead
+    assert fast.learner.tables == slow.learner.tables and fast.learner.tables
+    assert fast.knowledge.rules.keys == slow.knowledge.rules.keys
+    assert fast.knowledge.rules.q == slow.knowledge.rules.q
+    assert fast.knowledge.rules.uses == slow.knowledge.rules.uses
+    assert fast.learner.reward_past.tolist() == slow.learner.reward_past.tolist()
+    assert fast.learner.epsilon == slow.learner.epsilon
+
+
 def test_heading_action_points_along_the_direction() -> None:
     moves = [(-1, 0), (1, 0), (0, 1), (0, -1), (0, 0)]
     assert heading_action(moves, 3, 1, 0.5) == 1
