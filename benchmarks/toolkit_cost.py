@@ -15,9 +15,12 @@ space (``benchmarks.bench``), in the same process, blocks rotated from repeat to
 figure is the median of the repeats, and the ratio says how many of the toolkit's agent-steps
 fit in one of boid_flockers'.
 
-The row ``task-calls`` is the floor under the others: the same robots' own methods, called as
+Two rows are floors under the others. ``task-calls``: the same robots' own methods, called as
 an improved step calls them (``observe`` twice, ``sight``, ``tracked``, ``perform``,
-``reward``), with nothing of the toolkit between them.
+``reward``), with nothing of the toolkit between them. ``mesa-step``: a Mesa model whose
+``step`` does nothing, stepped the same way, per agent-step of 24 agents: what every Mesa model
+pays for ``model.step()`` (Mesa 3.5 runs it through its event list). Below the table, what the
+toolkit itself adds: the improved row less those two floors.
 """
 
 from __future__ import annotations
@@ -28,17 +31,25 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+import mesa
 from mesa.discrete_space import CellAgent, OrthogonalMooreGrid
 
 from benchmarks import bench
 from benchmarks.bench import BASELINE, SEED
 from seqq.toolkit import LEARNING_PARAMETERS, LearningModel, LearningRobot
 
-__all__ = ["IMPLEMENTATIONS", "TaskCalls", "build", "main", "measure"]
+__all__ = ["IMPLEMENTATIONS", "EmptyModel", "TaskCalls", "build", "main", "measure"]
 
 #: The rows: the task under two algorithms, with random states or always ``S_0``; the task's
-#: own calls alone; and Mesa's boid_flockers.
-IMPLEMENTATIONS = ("improved", "conventional", "improved-empty", "task-calls", BASELINE)
+#: own calls alone; an empty Mesa model's step; and Mesa's boid_flockers.
+IMPLEMENTATIONS = (
+    "improved",
+    "conventional",
+    "improved-empty",
+    "task-calls",
+    "mesa-step",
+    BASELINE,
+)
 N_AGENTS = 24
 
 
@@ -105,12 +116,21 @@ class TaskCalls:
             robot.observe()
 
 
+class EmptyModel(mesa.Model):
+    """A Mesa model whose step does nothing: the cost of ``model.step()`` itself."""
+
+    def step(self) -> None:
+        """Nothing: only Mesa's own work around it is timed."""
+
+
 def build(implementation: str, seed: int = SEED) -> Any:
     """One model of :data:`IMPLEMENTATIONS` (``task-calls``: a :class:`TaskCalls`)."""
     if implementation == BASELINE:  # 24 boids in 10 x 10, vision 1, on every Mesa version
         return bench.build(BASELINE, N_AGENTS, seed)
     if implementation == "task-calls":
         return TaskCalls(build("improved", seed))
+    if implementation == "mesa-step":
+        return EmptyModel(rng=seed)
     algorithm, _, empty = implementation.partition("-")
     return IdleModel(
         algorithm=algorithm, bits=0 if empty else 8, n_trials=10**6, max_trial_steps=500, seed=seed
@@ -147,6 +167,15 @@ def report(results: dict[str, dict[str, Any]]) -> str:
     rows = ["| task | us per agent-step | boid_flockers / this |", "|---|---|---|"]
     for name, figures in results.items():
         rows.append(f"| {name} | {figures['us']:.2f} | {base / figures['us']:.1f} |")
+    floors = ("improved", "task-calls", "mesa-step")
+    if all(name in results for name in floors):
+        own = results["improved"]["us"] - results["task-calls"]["us"] - results["mesa-step"]["us"]
+        rows.append("")
+        rows.append(
+            f"What the toolkit adds under improved (improved less task-calls and mesa-step): "
+            f"{own:.2f} us per agent-step"
+            + (f", boid_flockers / that = {base / own:.1f}" if own > 0 else "")
+        )
     return "\n".join(rows)
 
 

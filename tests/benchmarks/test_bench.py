@@ -129,6 +129,7 @@ def test_the_toolkit_cost_benchmark_times_every_row():
     assert set(res) == set(toolkit_cost.IMPLEMENTATIONS)
     assert all(len(f["samples"]) == 2 and f["us"] > 0.0 for f in res.values())
     assert "boid_flockers / this" in toolkit_cost.report(res)
+    assert "What the toolkit adds under improved" in toolkit_cost.report(res)
     model = toolkit_cost.build("improved")
     model.step()
     assert model.n_rules > 1 and toolkit_cost.build("improved-empty").n_rules == 1
