@@ -214,8 +214,13 @@ def _server_env() -> dict[str, str]:
     visualization before seqq; the filter goes in through ``PYTHONWARNINGS``, whose message
     field matches the warning's start, the path of Mesa's ``solara_viz.py`` (only warnings
     about Mesa's own components start so). Mesa 3.4 and later do not warn.
+
+    Solara's "This website runs on Solara" banner is off unless the user set
+    ``SOLARA_THEME_SHOW_BANNER``: it sits over the page's bottom right corner, where the
+    apps draw a chart's axis.
     """
     env = dict(os.environ)
+    env.setdefault("SOLARA_THEME_SHOW_BANNER", "False")
     spec = importlib.util.find_spec("mesa.visualization.solara_viz")
     origin = spec.origin if spec is not None else None
     if origin and "," not in origin and ":" not in origin:

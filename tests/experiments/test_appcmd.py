@@ -188,3 +188,12 @@ def test_the_server_starts_without_mesas_own_hook_warning() -> None:
     )  # fmt: skip
     assert "use_state" not in done.stderr  # Mesa 3.3 warns here without the filter
     assert "solara.validate_hooks" in env["PYTHONWARNINGS"]
+
+
+def test_the_server_hides_solaras_banner_unless_the_user_set_it(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.delenv("SOLARA_THEME_SHOW_BANNER", raising=False)
+    assert appcmd._server_env()["SOLARA_THEME_SHOW_BANNER"] == "False"
+    monkeypatch.setenv("SOLARA_THEME_SHOW_BANNER", "True")
+    assert appcmd._server_env()["SOLARA_THEME_SHOW_BANNER"] == "True"
