@@ -205,7 +205,7 @@ Page = viz.model_page(
     [FIGURE4],
     COMPARISON,
     model_params=MODEL_PARAMS,
-    name="Pursuit: sequential Q-learning with knowledge sharing (Song et al. 2014)",
+    name="Pursuit: robots learning to surround preys",  # fits the app bar of a laptop
     number=prey_number,
     notice=compile_notice,
 )
