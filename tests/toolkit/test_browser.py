@@ -148,7 +148,7 @@ def test_step_play_and_screenshot(browser, server):
     try:
         assert [t.inner_text() for t in s.page.get_by_role("tab").all()] == [
             "ARENA", "KNOWLEDGE", "COMPARE"]  # fmt: skip
-        assert s.page.title().startswith("Pursuit: sequential Q-learning")  # the tab's name
+        assert s.page.title() == "Pursuit: robots learning to surround preys"  # the tab's name
         for n in (1, 2, 3):
             s.click("Step")
             s.wait_steps(n)
