@@ -434,8 +434,9 @@ def test_the_comparison_steps_both_algorithms_on_one_seed(page):
     rc.find(v.Btn, children=["Step both"]).widget.click()
     assert [m.steps for m in pair.models.values()] == [1, 1] and model.value.steps == 0
     figures = _figures(rc)
-    worlds = [w.frame for w in rc.find(ipyvue.VueTemplate).widgets if hasattr(w, "frame")]
-    assert [w["label"] for w in worlds] == ["world at step 1"] * 2
+    canvases = [w for w in rc.find(ipyvue.VueTemplate).widgets if hasattr(w, "frame")]
+    assert [w.frame["label"] for w in canvases] == ["world at step 1"] * 2
+    assert sorted(bool(w.legend) for w in canvases) == [False, True]  # one legend for the two
     labels = {e.get("data-series") for e in _marks(figures["pair"], "series")}
     assert labels == {f"{a} {r}" for a in pair.models for r in ("delivered", "carrying")}
 

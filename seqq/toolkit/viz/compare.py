@@ -87,14 +87,14 @@ class Comparison:
         """The controls with the first world, the second world, the chart and the trials."""
         return [self._controls(), self._second(), self._chart(), self._trials()]
 
-    def _world(self) -> Callable:
+    def _world(self, legend: bool = True) -> Callable:
         portrayal, tick = self.portrayal, self.tick
 
         @solara.component
         def CompareWorld(model: Any) -> None:
             tick.get()
             with reading(model):
-                draw_world(model, portrayal, COMPARE_WORLD_PX)
+                draw_world(model, portrayal, COMPARE_WORLD_PX, legend=legend)
 
         return CompareWorld
 
@@ -157,7 +157,7 @@ class Comparison:
         return CompareControls
 
     def _second(self) -> Callable:
-        this, world = self, self._world()
+        this, world = self, self._world(legend=False)  # the first world's legend is its too
 
         @solara.component
         def CompareSecond(model: Any) -> None:

@@ -470,12 +470,14 @@ def draw_world(
     max_px: float | None = None,
     trails: bool = False,
     live: bool = False,
+    legend: bool = True,
 ) -> None:
     """The world as the switches say, with its title (made untraced, under the lock).
 
     ``trails``: draw the positions the model recorded (``model.trails``), if the switch is on.
     ``live``: redraw it after every step of the model (:func:`~seqq.toolkit.viz.live.use_live`)
     without re-rendering the component; otherwise it is drawn when the component renders.
+    ``legend``: the legend beside it (False: a world drawn next to another one's legend).
     """
     options = portrayal.options()
     on = trails and portrayal.trails.value and getattr(model, "trails", None) is not None
@@ -487,9 +489,8 @@ def draw_world(
             frame["title"] = portrayal.title(model)
             return frame
 
-    canvas = WorldCanvas(
-        frame=untraced(make), legend=legend_svg(portrayal, tuple(sorted(options.items())), on)
-    )
+    key = legend_svg(portrayal, tuple(sorted(options.items())), on) if legend else ""
+    canvas = WorldCanvas(frame=untraced(make), legend=key)
     if live:
         use_live(model, canvas, lambda: {"frame": make()})
 
