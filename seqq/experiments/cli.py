@@ -87,7 +87,11 @@ def load_model_class(spec: str) -> type:
 
 
 def _converter(param: Param) -> Callable[[str], Any]:
-    """Turn a flag's text into the parameter's type (range checks are the model's)."""
+    """Turn a flag's text into the parameter's type; checks are the model's.
+
+    A text that is no number of the parameter's type stays text, so that the model's check
+    says what is wrong in the same words as for a number out of range.
+    """
 
     def convert(text: str) -> Any:
         if param.allow_none and text.lower() == "none":
@@ -98,9 +102,7 @@ def _converter(param: Param) -> Callable[[str], Any]:
             if param.kind is float:
                 return float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{param.name} must be {describe_range(param)}, actual value: {text!r}"
-            ) from None
+            return text
         return text
 
     convert.__name__ = param.kind.__name__

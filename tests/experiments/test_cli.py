@@ -96,6 +96,22 @@ def test_console_script_entry_point_runs() -> None:
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.parametrize(
+    ("flags", "said"),
+    [
+        (["--seed", "-1"], "seed must be an integer in [0, 9223372036854775807], or None, "
+         "actual value: -1"),
+        (["--seed", "1.5"], "seed must be an integer in [0, 9223372036854775807], or None, "
+         "actual value: '1.5'"),
+        (["--alpha", "abc"], "alpha must be a number in [0, 1], actual value: 'abc'"),
+    ],
+)  # fmt: skip
+def test_a_bad_flag_value_is_the_models_one_line_whatever_is_wrong(flags, said, capsys) -> None:
+    """A value out of range and a text that is no number get the same kind of message."""
+    assert main(["run", *flags]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == f"seqq run: error: {said}"
+
+
 @pytest.mark.parametrize("command", ["reproduce", "report", "app"])
 def test_a_missing_dependency_is_one_line_before_any_work(
     command: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture, tmp_path
