@@ -10,6 +10,7 @@ from __future__ import annotations
 import inspect
 import math
 import numbers
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -58,7 +59,11 @@ def describe_range(param: Param) -> str:
     elif param.kind is bool:
         text = "True or False"
     elif param.low is None and param.high is None:
-        text = f"any {param.kind.__name__}"
+        if param.accepts:  # "a str, os.PathLike or SharedKnowledge"
+            *first, last = [_type_name(t) for t in (param.kind, *param.accepts)]
+            text = f"a {', '.join(first)} or {last}"
+        else:
+            text = f"any {param.kind.__name__}"
     else:
         left = "(" if param.low_open or param.low is None else "["
         right = ")" if param.high_open or param.high is None else "]"
@@ -66,11 +71,17 @@ def describe_range(param: Param) -> str:
         high = "inf" if param.high is None else _fmt(param.high)
         noun = "an integer" if param.kind is int else "a number"
         text = f"{noun} in {left}{low}, {high}{right}"
-    if param.accepts:
-        text += "".join(f" or {t.__name__}" for t in param.accepts)
+    if param.accepts and (
+        param.choices is not None or param.low is not None or param.high is not None
+    ):
+        text += "".join(f" or {_type_name(t)}" for t in param.accepts)
     if param.allow_none:
         text += ", or None"
     return text
+
+
+def _type_name(kind: type) -> str:
+    return "os.PathLike" if kind is os.PathLike else kind.__name__
 
 
 def _fmt(x: float) -> str:

@@ -548,7 +548,7 @@ def test_every_truncation_is_refused_cleanly(tmp_path, good_text) -> None:
 def test_an_empty_knowledge_path_is_refused() -> None:
     with pytest.raises(ValueError, match=r"knowledge must be the path of a knowledge file"):
         PursuitModel(knowledge="")
-    with pytest.raises(TypeError, match=r"knowledge must be any str or PathLike or Shared"):
+    with pytest.raises(TypeError, match=r"knowledge must be a str, os.PathLike or Shared"):
         PursuitModel(knowledge=3)
 
 
