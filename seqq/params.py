@@ -54,14 +54,16 @@ class Param:
 
 def describe_range(param: Param) -> str:
     """Say in words which values ``param`` allows, for error messages and ``--help``."""
+    accepts = param.accepts  # the other types it takes, said after the kind's values
     if param.choices is not None:
         text = "one of " + ", ".join(repr(c) for c in param.choices)
     elif param.kind is bool:
         text = "True or False"
     elif param.low is None and param.high is None:
-        if param.accepts:  # "a str, os.PathLike or SharedKnowledge"
+        if param.accepts:  # "a str, os.PathLike or SharedKnowledge": the others said here
             *first, last = [_type_name(t) for t in (param.kind, *param.accepts)]
             text = f"a {', '.join(first)} or {last}"
+            accepts = ()
         else:
             text = f"any {param.kind.__name__}"
     else:
@@ -71,10 +73,7 @@ def describe_range(param: Param) -> str:
         high = "inf" if param.high is None else _fmt(param.high)
         noun = "an integer" if param.kind is int else "a number"
         text = f"{noun} in {left}{low}, {high}{right}"
-    if param.accepts and (
-        param.choices is not None or param.low is not None or param.high is not None
-    ):
-        text += "".join(f" or {_type_name(t)}" for t in param.accepts)
+    text += "".join(f" or {_type_name(t)}" for t in accepts)
     if param.allow_none:
         text += ", or None"
     return text
