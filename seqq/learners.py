@@ -399,8 +399,9 @@ class TeamLearner:
                 values = ordered_sum(self.omega[:, None, None] * stack)
                 at = np.asarray(block, dtype=np.int64)
                 shared = (at > 0) & (at < n_rules)
-                tables.set_values(at[shared].tolist(), values[shared])
-                done.update(at[shared].tolist())
+                keys = at[shared].tolist()
+                tables.set_values(keys, values[shared])
+                done.update(keys)
         if team:  # the rules no robot has: sum_j omega_j * 0
             nobody = [rule for rule in range(1, n_rules) if rule not in done]
             tables.set_values(nobody, np.zeros((len(nobody), self.n_actions)))
