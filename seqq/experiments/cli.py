@@ -102,7 +102,7 @@ def _converter(param: Param) -> Callable[[str], Any]:
             if param.kind is float:
                 return float(text)
         except ValueError:
-            return text
+            pass  # stays text: the model's check says what is wrong
         return text
 
     convert.__name__ = param.kind.__name__
