@@ -208,7 +208,7 @@ def app_command(argv: Sequence[str]) -> int:
 
 
 def _server_env() -> dict[str, str]:
-    """The server's environment: Mesa 3.3's own rules-of-hooks warning left out.
+    """The server's environment: Mesa 3.3's own rules-of-hooks warning and Solara's banner off.
 
     ``seqq`` filters it on import (``seqq/__init__.py``), but an app file imports Mesa's
     visualization before seqq; the filter goes in through ``PYTHONWARNINGS``, whose message
