@@ -79,8 +79,8 @@ def browser(server: str):
 class Session:
     """One browser context on the app, recording console errors and uncaught exceptions."""
 
-    def __init__(self, browser, url: str) -> None:
-        self.context = browser.new_context(viewport={"width": 1600, "height": 1150})
+    def __init__(self, browser, url: str, width: int = 1600) -> None:
+        self.context = browser.new_context(viewport={"width": width, "height": 1150})
         self.page = self.context.new_page()
         self.errors: list[str] = []
         self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else 0)
@@ -193,6 +193,29 @@ def test_step_play_and_screenshot(browser, server):
             s.page.screenshot(path=str(ARTIFACTS / f"app-{name.lower()}.png"), full_page=True)
         s.click("Step both")
         s.page.get_by_text(re.compile(r"Seed \d+, step 1;")).wait_for(timeout=30_000)
+        s.assert_healthy()
+    finally:
+        s.close()
+
+
+#: Each table's width and its scrolling wrapper's, on the page.
+TABLE_WIDTHS = """() => [...document.querySelectorAll('table')].map(
+  t => [t.offsetWidth, t.parentElement.clientWidth])"""
+
+
+def test_the_knowledge_tables_fit_a_laptop_window(browser, server):
+    # R's weights wrap instead of pushing its last columns out of sight (1,400 px: a laptop)
+    s = Session(browser, server, width=1400)
+    try:
+        for _ in range(3):
+            s.click("Step")
+        s.wait_steps(3)
+        s.tab("Knowledge")
+        s.page.get_by_text("Rules repository R").first.wait_for()
+        s.page.get_by_role("columnheader", name="uses").first.wait_for()
+        widths = s.page.evaluate(TABLE_WIDTHS)
+        assert len(widths) >= 3  # R, K, the settings
+        assert all(table <= room + 1 for table, room in widths), widths
         s.assert_healthy()
     finally:
         s.close()

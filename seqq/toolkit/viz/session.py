@@ -334,6 +334,7 @@ def make_page(
         play, render = solara.use_reactive(100), solara.use_reactive(1)
         threads = solara.use_reactive(use_threads)
         solara.Title(name)  # the browser's tab
+        solara.Style(TABLE_CSS)
         with solara.AppBar():
             solara.AppBarTitle(name)
             solara.lab.ThemeToggle()
@@ -365,6 +366,23 @@ def note(content: str) -> None:
     solara.HTML(tag="div", unsafe_innerHTML=content, style="margin: 4px 0")
 
 
+#: The class of :func:`scrolling`'s column, and what :data:`TABLE_CSS` makes of its tables.
+TABLES = "seqq-tables"
+#: Tables in a :func:`scrolling` column: narrower cells, and text that wraps where a column
+#: is too narrow. Solara gives each cell Vuetify's ``text-no-wrap`` and ``text-truncate``,
+#: which keep it on one line (R's eight weights pushed its last columns out of a laptop's
+#: window); the second selector outranks Vuetify 2's ``.v-application .text-no-wrap``.
+TABLE_CSS = f"""
+.{TABLES} th, .{TABLES} td {{ padding: 0 8px !important; }}
+.{TABLES} td, .{TABLES} td.text-no-wrap.text-truncate {{ white-space: normal !important; }}
+"""
+
+
 def scrolling() -> Any:
-    """A column that scrolls when it is higher than most of the window (it keeps its height)."""
-    return solara.Column(style={"overflow": "auto", "max-height": "85vh", "flex": "none"})
+    """A column that scrolls when it is higher than most of the window (it keeps its height).
+
+    Its tables are compact and wrap their text (:data:`TABLE_CSS`, which the page puts in).
+    """
+    return solara.Column(
+        style={"overflow": "auto", "max-height": "85vh", "flex": "none"}, classes=[TABLES]
+    )
