@@ -192,7 +192,7 @@ def test_step_play_and_screenshot(browser, server):
             time.sleep(2)
             s.page.screenshot(path=str(ARTIFACTS / f"app-{name.lower()}.png"), full_page=True)
         s.click("Step both")
-        s.page.get_by_text(re.compile(r"Seed \d+, step 1;")).wait_for(timeout=30_000)
+        s.page.get_by_text(re.compile(r"^Seed \d+, step 1$")).wait_for(timeout=30_000)
         s.assert_healthy()
     finally:
         s.close()

@@ -150,8 +150,11 @@ class Comparison:
                         small=True,
                         disabled=playing.value or idle,
                     )
+                # on a line of its own: wrapped under the buttons, it covered their shadows
+                with solara.Row(gap="8px", style={"align-items": "center", "margin-top": "4px"}):
+                    solara.Text("Steps per click")
                     solara.ToggleButtonsSingle(value=per_tick, values=STEPS_PER_TICK, dense=True)
-                solara.Text(f"Seed {current.seed}, step {steps}; steps per click {per_tick.value}")
+                solara.Text(f"Seed {current.seed}, step {steps}")
                 world(current.models[this.algorithms[0]])
 
         return CompareControls
