@@ -161,20 +161,40 @@ def measure(
     return {name: {"us": statistics.median(s), "samples": s} for name, s in samples.items()}
 
 
+def _paired(results: dict[str, dict[str, Any]], us: Sequence[float]) -> str:
+    """boid_flockers over ``us`` repeat by repeat (the same rotation): median (least-most)."""
+    ratios = [b / u for b, u in zip(results[BASELINE]["samples"], us, strict=True) if u > 0]
+    if not ratios:
+        return ""
+    return f"{statistics.median(ratios):.1f} ({min(ratios):.1f}-{max(ratios):.1f})"
+
+
 def report(results: dict[str, dict[str, Any]]) -> str:
-    """A Markdown table: us per agent-step, and the ratio to boid_flockers."""
+    """A Markdown table: us per agent-step, and the ratio to boid_flockers.
+
+    The ratio is of the medians, and, in the last column, repeat by repeat: each repeat times
+    every row once, close together, so its ratios are not moved by the machine's drift from
+    one repeat to the next; the median of those and their range.
+    """
     base = results[BASELINE]["us"]
-    rows = ["| task | us per agent-step | boid_flockers / this |", "|---|---|---|"]
+    rows = [
+        "| task | us per agent-step | boid_flockers / this | the same, per repeat |",
+        "|---|---|---|---|",
+    ]
     for name, figures in results.items():
-        rows.append(f"| {name} | {figures['us']:.2f} | {base / figures['us']:.1f} |")
+        paired = "" if name == BASELINE else _paired(results, figures["samples"])
+        rows.append(f"| {name} | {figures['us']:.2f} | {base / figures['us']:.1f} | {paired} |")
     floors = ("improved", "task-calls", "mesa-step")
     if all(name in results for name in floors):
         own = results["improved"]["us"] - results["task-calls"]["us"] - results["mesa-step"]["us"]
+        columns = (results[name]["samples"] for name in floors)
+        per_repeat = [a - b - c for a, b, c in zip(*columns, strict=True)]
         rows.append("")
         rows.append(
             f"What the toolkit adds under improved (improved less task-calls and mesa-step): "
             f"{own:.2f} us per agent-step"
             + (f", boid_flockers / that = {base / own:.1f}" if own > 0 else "")
+            + (f"; per repeat {paired}" if (paired := _paired(results, per_repeat)) else "")
         )
     return "\n".join(rows)
 

@@ -137,3 +137,22 @@ def test_the_toolkit_cost_benchmark_times_every_row():
     before = [robot.state for robot in calls.robots]
     calls.step()  # the task's methods alone: no robot senses, chooses or learns
     assert [robot.state for robot in calls.robots] == before
+
+
+def test_the_toolkit_cost_report_pairs_the_rows_repeat_by_repeat():
+    from benchmarks import toolkit_cost
+
+    def row(*samples: float) -> dict:
+        return {"us": sorted(samples)[len(samples) // 2], "samples": list(samples)}
+
+    # the machine twice as slow in the second repeat: every row's time doubles with boid's
+    res = {
+        "improved": row(2.0, 4.0, 2.5),
+        "task-calls": row(0.5, 1.0, 0.5),
+        "mesa-step": row(0.5, 1.0, 0.5),
+        "boid_flockers": row(60.0, 120.0, 60.0),
+    }
+    lines = toolkit_cost.report(res).splitlines()
+    assert "| improved | 2.50 | 24.0 | 30.0 (24.0-30.0) |" in lines
+    # the difference is taken within each repeat: 1.0, 2.0 and 1.5 us
+    assert lines[-1].endswith("boid_flockers / that = 40.0; per repeat 60.0 (40.0-60.0)")
