@@ -7,6 +7,7 @@ The leaf that every command's module imports (:mod:`seqq.experiments.cli`,
 from __future__ import annotations
 
 import argparse
+import difflib
 import importlib
 import os
 import sys
@@ -28,8 +29,35 @@ class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line and exit with status 2."""
 
     def error(self, message: str) -> None:
-        """Raise :class:`UsageError` instead of printing the usage and exiting."""
+        """Raise :class:`UsageError` instead of printing the usage and exiting.
+
+        An unknown option gets the nearest known one as a hint: ``--n_predators`` (a model
+        parameter written as in Python) or ``--n-predator`` is ``--n-predators``.
+        """
+        if message.startswith("unrecognized arguments:"):
+            hints = {}
+            for word in message.partition(":")[2].split():
+                guess = self._nearest_option(word)
+                if guess is not None:
+                    hints[word.partition("=")[0]] = guess
+            if len(hints) == 1:
+                message += f"; did you mean {next(iter(hints.values()))}?"
+            elif hints:
+                pairs = ", ".join(f"{guess} for {word}" for word, guess in hints.items())
+                message += f"; did you mean {pairs}?"
         raise UsageError(message)
+
+    def _nearest_option(self, word: str) -> str | None:
+        """The known option the unknown ``word`` (``--option[=value]``) most likely is."""
+        if not word.startswith("--"):
+            return None
+        name = word.partition("=")[0]
+        known = [o for o in self._option_string_actions if o.startswith("--")]
+        dashed = name[:2] + name[2:].replace("_", "-")
+        if dashed in known:
+            return dashed
+        close = difflib.get_close_matches(dashed, known, n=1, cutoff=0.8)
+        return close[0] if close else None
 
 
 def import_module_here(module_name: str) -> ModuleType:

@@ -52,7 +52,18 @@ def test_run_writes_steps_and_trials(tmp_path, algorithm: str, capsys) -> None:
         (["run", "--alpha", "x"], r"alpha must be a number in \[0, 1\], actual value: 'x'"),
         (["run", "--seed", "1.5"], r"seed must be an integer"),
         (["run", "--algorithm", "best"], r"algorithm must be one of"),
-        (["run", "--bogus"], r"unrecognized arguments: --bogus"),
+        (["run", "--bogus"], r"unrecognized arguments: --bogus$"),  # no near option
+        (
+            ["run", "--n_predators", "3"],  # a parameter as Python spells it
+            r"unrecognized arguments: --n_predators 3; did you mean --n-predators\?$",
+        ),
+        (["run", "--sensing-radiuss", "2"], r"; did you mean --sensing-radius\?$"),
+        (
+            ["run", "--n_predators=3", "--max_trial_steps", "9"],
+            r"did you mean --n-predators for --n_predators, --max-trial-steps for "
+            r"--max_trial_steps\?$",
+        ),
+        (["reproduce", "--quik"], r"unrecognized arguments: --quik; did you mean --quick\?$"),
         (["run", "--n-predators", "900"], r"cannot place 904 robots"),
         (["run", "--max-steps", "0"], r"--max-steps must be an integer >= 1"),
         (["run", "--model", "nothing"], r"--model must look like 'module:Class'"),
