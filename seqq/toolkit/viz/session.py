@@ -242,6 +242,7 @@ def Pages(pages: Mapping[str, Sequence[Callable]], model: Any) -> None:
         for title in titles:
             solara.v.Tab(children=[title])
     lead, *rest = pages[titles[open_index]]
+    solara.Style(TABLE_CSS)  # for the pages' scrolling() columns
     with solara.Row(gap="12px", style={"flex-wrap": "wrap", "margin-top": "12px"}):
         with solara.Div(style=LEAD):
             lead(model)
@@ -334,7 +335,6 @@ def make_page(
         play, render = solara.use_reactive(100), solara.use_reactive(1)
         threads = solara.use_reactive(use_threads)
         solara.Title(name)  # the browser's tab
-        solara.Style(TABLE_CSS)
         with solara.AppBar():
             solara.AppBarTitle(name)
             solara.lab.ThemeToggle()
@@ -381,7 +381,7 @@ TABLE_CSS = f"""
 def scrolling() -> Any:
     """A column that scrolls when it is higher than most of the window (it keeps its height).
 
-    Its tables are compact and wrap their text (:data:`TABLE_CSS`, which the page puts in).
+    Its tables are compact and wrap their text (:data:`TABLE_CSS`, which :func:`Pages` puts in).
     """
     return solara.Column(
         style={"overflow": "auto", "max-height": "85vh", "flex": "none"}, classes=[TABLES]
