@@ -194,7 +194,7 @@ def report(results: dict[str, dict[str, Any]]) -> str:
             f"What the toolkit adds under improved (improved less task-calls and mesa-step): "
             f"{own:.2f} us per agent-step"
             + (f", boid_flockers / that = {base / own:.1f}" if own > 0 else "")
-            + (f"; per repeat {paired}" if (paired := _paired(results, per_repeat)) else "")
+            + (f"; per repeat {adds}" if (adds := _paired(results, per_repeat)) else "")
         )
     return "\n".join(rows)
 

@@ -32,7 +32,8 @@ class Parser(argparse.ArgumentParser):
         """Raise :class:`UsageError` instead of printing the usage and exiting.
 
         An unknown option gets the nearest known one as a hint: ``--n_predators`` (a model
-        parameter written as in Python) or ``--n-predator`` is ``--n-predators``.
+        parameter written as in Python) or ``--n-predatorz`` is ``--n-predators``. (A prefix
+        such as ``--n-predator`` never gets here: argparse takes it as the option.)
         """
         if message.startswith("unrecognized arguments:"):
             hints = {}
